@@ -1,0 +1,13 @@
+# Numbered examples, one feature each, each run by ctest.
+file(GLOB _vcore_examples ${CMAKE_CURRENT_SOURCE_DIR}/[0-9][0-9]_*.cpp)
+foreach(src ${_vcore_examples})
+  get_filename_component(_name ${src} NAME_WE)
+  add_executable(example_${_name} ${src})
+  target_link_libraries(example_${_name} PRIVATE vcore::vcore vcore_warnings)
+  if(TARGET vcore::sim)
+    target_link_libraries(example_${_name} PRIVATE vcore::sim)
+  endif()
+  target_compile_definitions(example_${_name} PRIVATE VCORE_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared")
+  add_test(NAME example_${_name} COMMAND example_${_name})
+  set_tests_properties(example_${_name} PROPERTIES TIMEOUT 300)
+endforeach()

@@ -1,0 +1,85 @@
+#pragma once
+/// @file messages.hpp
+/// Message value types exchanged between drones. Plain values: the
+/// transport (in-process bus, Cyclone DDS, an integrator's radio) moves them,
+/// the agent validates and applies them. No field has a hidden cap: sizes
+/// are checked against the receiver's ValidationLimits.
+#include <cstdint>
+#include <string>
+#include <variant>
+
+#include "vcore/core/types.hpp"
+
+namespace vcore::comm {
+
+/// Receiver id meaning "every drone".
+inline constexpr DroneId kBroadcast = -1;
+
+/// A B-spline on the shared clock, as sent over the wire.
+struct SplineData {
+  int degree = 3;
+  double knot_span = 0.0;    ///< dt [s]
+  double start_time = 0.0;   ///< t_0 [s], shared clock
+  ControlPoints control_points;  ///< 3 x N
+};
+
+/// A drone's current trajectory (EGO-Swarm broadcast), sent on every replan.
+struct TrajectoryMsg {
+  DroneId sender = 0;
+  std::uint32_t sequence = 0;  ///< increases with every replan of `sender`
+  SplineData spline;
+};
+
+/// The virtual-core trajectory (section II-A); replaces the core everywhere.
+/// Ordered by (version, issuer): a late or duplicated message with an older
+/// version is refused, never applied.
+struct CoreTrajectoryMsg {
+  DroneId sender = 0;
+  std::uint32_t version = 0;
+  SplineData spline;
+};
+
+/// Boundary-search activation (section III-B), sent to the nearest drone
+/// along a principal direction (or forwarded).
+struct ActivationMsg {
+  DroneId sender = 0;
+  DroneId receiver = kBroadcast;
+  DroneId initiator = 0;         ///< drone that started this search
+  double initiation_time = 0.0;  ///< shared clock [s]; earliest wins conflicts
+  Vec3 collision_point = Vec3::Zero();  ///< where the core trajectory hit
+  Vec3 endpoint1 = Vec3::Zero();        ///< p_e1 along the principal direction
+  Vec3 endpoint2 = Vec3::Zero();        ///< p_e2
+  Vec3 search_direction = Vec3::Zero(); ///< unit direction the receiver should search along
+  std::uint32_t hops = 0;               ///< forwarding count
+};
+
+/// The resolved drone's broadcast: boundary point p_b and the core version
+/// re-planned through g_c (the core itself follows as CoreTrajectoryMsg).
+struct BoundaryResolvedMsg {
+  DroneId sender = 0;
+  DroneId initiator = 0;
+  double initiation_time = 0.0;
+  Vec3 collision_point = Vec3::Zero();
+  Vec3 boundary_point = Vec3::Zero();  ///< p_b
+  Vec3 core_guide_point = Vec3::Zero(); ///< g_c
+  std::uint32_t core_version = 0;      ///< version of the new core trajectory
+};
+
+/// A drone's own state, for monitors and ground stations.
+struct StateMsg {
+  DroneId sender = 0;
+  double time = 0.0;  ///< shared clock [s]
+  State state;
+  std::uint8_t status = 0;  ///< agent status code (vcore::agent::AgentStatus)
+};
+
+using Message = std::variant<TrajectoryMsg, CoreTrajectoryMsg, ActivationMsg, BoundaryResolvedMsg, StateMsg>;
+
+/// Sender of any message.
+DroneId sender_of(const Message& m) noexcept;
+/// Receiver of any message (kBroadcast unless addressed).
+DroneId receiver_of(const Message& m) noexcept;
+/// Stable kind name ("trajectory", "core", "activation", "resolved", "state").
+const char* kind_of(const Message& m) noexcept;
+
+}  // namespace vcore::comm

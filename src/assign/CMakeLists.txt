@@ -1,0 +1,1 @@
+# sources of module assign are added here: target_sources(vcore PRIVATE ...)

@@ -1,0 +1,1 @@
+target_sources(vcore PRIVATE log.cpp)

@@ -1,0 +1,1 @@
+# vcore::dds target

@@ -1,0 +1,1 @@
+# sources of module formation are added here: target_sources(vcore PRIVATE ...)

@@ -1,0 +1,1 @@
+# vcore::octomap target defined here (add_library(vcore_octomap ...), ALIAS vcore::octomap)

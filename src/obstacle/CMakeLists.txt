@@ -1,0 +1,1 @@
+# sources of module obstacle are added here: target_sources(vcore PRIVATE ...)

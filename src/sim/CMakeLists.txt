@@ -1,0 +1,1 @@
+# vcore::sim target defined here

@@ -1,0 +1,1 @@
+target_sources(vcore PRIVATE uniform_bspline.cpp fit.cpp)

@@ -1,0 +1,21 @@
+# One folder per module. vcore_add_test(name SOURCES ... [LIBS ...]) builds a
+# gtest executable and registers its cases with ctest.
+function(vcore_add_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE vcore::vcore ${T_LIBS} GTest::gtest_main vcore_warnings)
+  target_compile_definitions(${name} PRIVATE
+    VCORE_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
+    VCORE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+file(GLOB _vcore_test_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(dir ${_vcore_test_dirs})
+  if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt)
+    get_filename_component(_name ${dir} NAME)
+    if(NOT _name STREQUAL "consumer")
+      add_subdirectory(${dir})
+    endif()
+  endif()
+endforeach()

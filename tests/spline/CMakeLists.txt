@@ -1,0 +1,1 @@
+vcore_add_test(test_spline SOURCES test_spline.cpp)
