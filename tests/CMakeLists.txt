@@ -19,3 +19,10 @@ foreach(dir ${_vcore_test_dirs})
     endif()
   endif()
 endforeach()
+
+# The installed package, used the way a downstream project uses it.
+add_test(NAME consumer_find_package
+  COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+          -DWORK_DIR=${CMAKE_BINARY_DIR}/consumer-test -DGENERATOR=${CMAKE_GENERATOR}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
+set_tests_properties(consumer_find_package PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)

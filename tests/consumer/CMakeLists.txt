@@ -1,0 +1,10 @@
+# A downstream project: built against the *installed* vcore package.
+cmake_minimum_required(VERSION 3.22)
+project(vcore_consumer LANGUAGES CXX)
+find_package(vcore 0.1 CONFIG REQUIRED)
+add_executable(consumer main.cpp)
+target_link_libraries(consumer PRIVATE vcore::vcore)
+if(TARGET vcore::octomap)
+  add_executable(consumer_octomap main_octomap.cpp)
+  target_link_libraries(consumer_octomap PRIVATE vcore::octomap)
+endif()
