@@ -1,0 +1,140 @@
+#pragma once
+/// @file agent.hpp
+/// One drone's planner: the integrator's entry point. Ties the modules
+/// together behind a step API. Odometry, map and messages in; trajectory,
+/// outgoing messages, status and timings out. No threads, no clock, no I/O:
+/// time is an argument of every call.
+///
+///   vcore::agent::Agent agent(config, my_id, formation, map);
+///   agent.on_message(msg, now);     // anything from the transport
+///   agent.on_odometry(state, now);  // position, velocity, acceleration
+///   auto r = agent.step(now);       // plan / replan when due
+///   // r.trajectory: new B-spline to execute (if any); r.outbox: to publish
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "vcore/comm/messages.hpp"
+#include "vcore/map/occupancy_map.hpp"
+#include "vcore/spline/uniform_bspline.hpp"
+
+namespace vcore::opt {
+struct PlannerConfig;
+}
+
+namespace vcore::agent {
+
+/// How a drone keeps (or does not keep) formation.
+enum class FormationMode {
+  kVirtualCore,  ///< the paper: core penalty J_v (eq. 4-6) + speed allocation (eq. 7-10)
+  kLaplacian,    ///< EGO-formation-style baseline: normalized-Laplacian formation cost
+  kNone,         ///< EGO-Swarm-style baseline: every drone to its own goal
+};
+const char* to_string(FormationMode m) noexcept;
+
+/// Everything an agent needs; every field has the paper's value as default.
+struct AgentConfig {
+  FormationMode mode = FormationMode::kVirtualCore;
+  int num_drones = 1;                 ///< N of the swarm (messages from ids >= N are refused)
+  Vec3List starts;                    ///< p_i(t_s) of every drone (the formation template), N rows
+  Vec3List goals;                     ///< p_i(t_e) of every drone, N rows
+  double max_speed = 1.5;             ///< v_i,max of this drone [m/s]
+  double max_acc = 3.0;               ///< a_max [m/s^2]
+  double core_speed = 1.5;            ///< virtual core cruise speed [m/s]
+  double radius_margin = 0.5;         ///< R = xi_max + radius_margin [m] (section IV-A)
+  double lambda_smooth = 1.0;         ///< lambda_s (eq. 6)
+  double lambda_feasibility = 0.1;    ///< lambda_d
+  double lambda_collision = 0.5;      ///< lambda_c
+  double lambda_swarm = 0.5;          ///< lambda_w
+  double lambda_core = 0.5;           ///< lambda_v (or the Laplacian weight for kLaplacian)
+  double planning_horizon = 7.5;      ///< local goal distance [m] (EGO-Swarm)
+  double replan_period = 1.0;         ///< replan at least this often [s]
+  double safety_check_period = 0.05;  ///< collision check of the current trajectory [s]
+  double goal_tolerance = 0.3;        ///< "arrived" distance to the final goal [m]
+  bool speed_allocation = true;       ///< dynamic maximum speed allocation (section II-C)
+  double speed_allocation_start = 0;  ///< first allowed allocation time after the first plan [s]
+  double speed_allocation_period = 0.5;  ///< how often the allocation check runs [s]
+  double deviation_tau = 0.5;         ///< tau (eq. 9) [m]
+  double check_horizon = 3.0;         ///< T_d [s]
+  bool large_obstacle_handling = true;   ///< section III
+  double large_obstacle_delta = 4.0;  ///< delta [m]
+  DroneId core_planner = 0;           ///< the drone that plans the initial core
+  /// Throws ConfigError naming the field.
+  void validate() const;
+};
+
+enum class AgentStatus : std::uint8_t {
+  kIdle = 0,          ///< nothing to do this step
+  kWaitingForCore,    ///< kVirtualCore: no core trajectory yet
+  kPlanned,           ///< a new trajectory was produced
+  kApproximate,       ///< a new, usable but not fully safe-checked trajectory
+  kPlanFailed,        ///< replanning failed; the previous trajectory is kept
+  kEmergencyStop,     ///< no safe trajectory: stopping
+  kArrived,           ///< at the final goal
+};
+const char* to_string(AgentStatus s) noexcept;
+std::ostream& operator<<(std::ostream& os, AgentStatus s);
+
+struct StepTimings {
+  double plan_ms = 0;        ///< local replan (front end + optimization), 0 when none
+  double core_ms = 0;        ///< core (re-)planning
+  double detection_ms = 0;   ///< large-obstacle detection
+  double total_ms = 0;
+};
+
+struct StepResult {
+  AgentStatus status = AgentStatus::kIdle;
+  std::optional<spline::UniformBSpline> trajectory;  ///< new trajectory to execute, if any
+  std::vector<comm::Message> outbox;                 ///< to publish
+  StepTimings timings;
+  bool replanned = false;        ///< a local replan ran this step (timings.plan_ms valid)
+  bool core_replanned = false;   ///< this drone re-planned the core
+  std::string detail;            ///< why (for logs)
+};
+
+/// Counters an integrator can watch.
+struct AgentStats {
+  std::uint64_t replans = 0, plan_failures = 0, emergency_stops = 0;
+  std::uint64_t messages_accepted = 0, messages_refused = 0;
+  std::uint64_t core_updates = 0, core_updates_refused = 0, core_replans = 0;
+  std::uint64_t speed_allocations = 0;
+  std::uint64_t large_obstacles = 0;
+};
+
+class Agent {
+ public:
+  /// @param map this drone's map (must outlive the agent; the shell updates it).
+  /// @throws ConfigError for an invalid config or id.
+  Agent(const AgentConfig& config, DroneId id, const map::OccupancyMap& map);
+  ~Agent();
+  Agent(Agent&&) noexcept;
+  Agent& operator=(Agent&&) noexcept;
+
+  /// Hand over a message from the transport (validated; refused ones are
+  /// counted, never applied). Never throws.
+  void on_message(const comm::Message& msg, double now);
+  /// The drone's measured state at `now`. Never throws.
+  void on_odometry(const State& state, double now);
+  /// Plan / replan when due. Never throws.
+  StepResult step(double now);
+
+  DroneId id() const noexcept;
+  const AgentStats& stats() const noexcept;
+  /// The trajectory being executed (empty before the first plan).
+  const std::optional<spline::UniformBSpline>& trajectory() const noexcept;
+  /// The virtual core currently used (empty before it arrives / for baselines).
+  const std::optional<spline::UniformBSpline>& core() const noexcept;
+  std::uint32_t core_version() const noexcept;
+  /// The current maximum speed after allocation [m/s].
+  double allocated_speed() const noexcept;
+  bool arrived() const noexcept;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace vcore::agent

@@ -1,0 +1,88 @@
+#pragma once
+/// @file voxel_grid.hpp
+/// A dense 3-state voxel grid with inflation: the simulator's default map
+/// and a fast map for integrators with a bounded flight volume.
+/// (Declarations fixed by the project lead; implementation in src/map.)
+#include <cstdint>
+#include <vector>
+
+#include "vcore/map/occupancy_map.hpp"
+
+namespace vcore::map {
+
+struct VoxelGridConfig {
+  Box3 bounds = Box3(Vec3(-10, -10, 0), Vec3(10, 10, 3));  ///< covered volume [m]
+  double resolution = 0.1;  ///< cell edge [m], > 0
+  double inflation = 0.0;   ///< radius added around occupied cells by state() [m], >= 0
+  /// Validate; throws ConfigError naming the field.
+  void validate() const;
+};
+
+class VoxelGrid final : public OccupancyMap {
+ public:
+  /// Every cell starts kUnknown.
+  explicit VoxelGrid(const VoxelGridConfig& config);
+
+  // OccupancyMap
+  CellState state(const Vec3& p) const override;
+  CellState raw_state(const Vec3& p) const override;
+  double resolution() const override { return config_.resolution; }
+  Box3 bounds() const override { return config_.bounds; }
+  RayHit raycast(const Vec3& from, const Vec3& to, bool unknown_is_free = false) const override;
+  double inflation() const override { return config_.inflation; }
+
+  const VoxelGridConfig& config() const noexcept { return config_; }
+
+  /// Set every cell to `s` (e.g. kFree for a fully known empty world).
+  void fill(CellState s);
+  /// Mark the cell holding p (ignored outside bounds).
+  void set_occupied(const Vec3& p);
+  void set_free(const Vec3& p);
+  /// Depth ray: cells from `origin` up to (not including) `end` become free
+  /// unless occupied already (occupied cells are kept: the simulated world
+  /// is static); when `end_is_hit`, the cell of `end` becomes occupied.
+  void insert_ray(const Vec3& origin, const Vec3& end, bool end_is_hit);
+  /// A point cloud seen from `origin`: every point is a hit; points farther
+  /// than `max_range` only clear free space up to max_range.
+  void insert_point_cloud(const Vec3& origin, const Vec3List& points, double max_range);
+
+  /// Grid index helpers (row-major x fastest). Index of the cell holding p,
+  /// or -1 outside.
+  std::int64_t index_of(const Vec3& p) const;
+  Vec3 center_of(std::int64_t index) const;
+  Eigen::Vector3i dims() const noexcept { return dims_; }
+  /// Number of cells in each state (raw). O(cells): for tests and debugging.
+  std::int64_t count(CellState s) const;
+
+  /// Total number of cells (dims().prod()).
+  std::int64_t cell_count() const noexcept { return static_cast<std::int64_t>(raw_.size()); }
+  /// Inflated / raw state of a cell by index (precondition: 0 <= index < cell_count()).
+  CellState state_of(std::int64_t index) const noexcept {
+    const auto i = static_cast<std::size_t>(index);
+    if (raw_[i] == CellState::kOccupied || (!inflated_.empty() && inflated_[i] != 0))
+      return CellState::kOccupied;
+    return raw_[i];
+  }
+  CellState raw_state_of(std::int64_t index) const noexcept {
+    return raw_[static_cast<std::size_t>(index)];
+  }
+  /// Number of cell offsets in the inflation sphere (1 when inflation < resolution / 2).
+  std::size_t inflation_offset_count() const noexcept { return inflation_offsets_.size(); }
+
+ private:
+  void inflate_around(std::int64_t idx);
+  void deflate_around(std::int64_t idx);
+  void rebuild_inflation();
+  void set_cell(std::int64_t idx, CellState s);
+  double inv_resolution_ = 10.0;
+  Vec3 extent_cells_ = Vec3::Zero();  ///< bounds size in cells (not rounded)
+  std::vector<std::int64_t> inflation_linear_;  ///< inflation_offsets_ as index deltas
+  int inflation_reach_ = 0;                     ///< max |offset| component [cells]
+  VoxelGridConfig config_;
+  Eigen::Vector3i dims_;
+  std::vector<CellState> raw_;
+  std::vector<std::uint16_t> inflated_;  ///< number of occupied cells within inflation
+  std::vector<Eigen::Vector3i> inflation_offsets_;
+};
+
+}  // namespace vcore::map
