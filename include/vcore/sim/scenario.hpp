@@ -1,0 +1,199 @@
+#pragma once
+/// @file scenario.hpp
+/// The scenario file of the evaluation contract (shared/spec/evaluation.md,
+/// section 2) as a value type, its YAML loader and the command-line
+/// overrides.
+///
+/// Every field of the contract is here under the name it has in the file
+/// (nested structs follow the nesting of the YAML). Defaults are the
+/// contract's example values, which are the paper's section IV-A values.
+/// Fields the contract does not list but that we accept in addition are
+/// marked "(extension)". A key the loader does not know is an error naming
+/// the key and its line, as the contract demands.
+#include <cstdint>
+#include <limits>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "vcore/core/error.hpp"
+#include "vcore/core/types.hpp"
+
+namespace vcore::sim {
+
+/// A scenario (or command-line flag) is invalid. what() reads
+/// "FILE:LINE: FIELD: MESSAGE" so a user can jump to it.
+class ScenarioError : public vcore::Error {
+ public:
+  /// @param file  scenario file name ("<command line>" for flags)
+  /// @param line  1-based line in `file`, 0 when unknown (e.g. a flag)
+  /// @param field dotted path of the field, e.g. "swarm.max_speed[2]"
+  ScenarioError(std::string file, int line, std::string field, std::string message);
+  const std::string& file() const noexcept { return file_; }
+  int line() const noexcept { return line_; }
+  const std::string& field() const noexcept { return field_; }
+  const std::string& message() const noexcept { return message_; }
+
+ private:
+  std::string file_;
+  int line_;
+  std::string field_;
+  std::string message_;
+};
+
+/// One fixed obstacle of `world.obstacles`.
+struct ObstacleSpec {
+  enum class Type { kCylinder, kBox };
+  Type type = Type::kCylinder;
+  /// Cylinder: `center: [x, y]` (z = 0 is its base, z is stored as 0).
+  /// Box: `center: [x, y, z]`, its centroid. [m]
+  Vec3 center = Vec3::Zero();
+  double radius = 0.0;  ///< cylinder radius [m], > 0 (cylinder only, required)
+  double height = 3.0;  ///< cylinder height from z = 0 [m], > 0 (cylinder only)
+  Vec3 size = Vec3::Zero();  ///< box edge lengths along its own x, y, z [m], > 0 (box only, required)
+  double yaw_deg = 0.0;      ///< box rotation about +z [deg] (box only)
+  /// Per-trial jitter: the centre moves by a uniform draw in [-jitter, +jitter]
+  /// per component (box: [3]; cylinder (extension): [2], z stored 0). [m], >= 0
+  Vec3 jitter = Vec3::Zero();
+  int line = 0;  ///< line of this obstacle in the file
+};
+
+/// `world.generators[i]` with `type: forest`: random vertical trunks.
+struct ForestSpec {
+  Vec2 region_min = Vec2::Zero();  ///< region.min [m] (required)
+  Vec2 region_max = Vec2::Zero();  ///< region.max [m] (required)
+  int count = 0;                   ///< number of trunks (required), >= 0
+  double radius_min = 0.2;         ///< radius: [lo, hi], uniform [m]
+  double radius_max = 0.5;
+  double height = 3.0;             ///< trunk height from z = 0 [m]
+  double min_gap = 0.8;            ///< min free space between trunk surfaces [m]
+  double keep_clear = 1.5;         ///< no trunk surface within this of a start or goal [m]
+  int line = 0;
+};
+
+/// `world`.
+struct WorldSpec {
+  Box3 bounds;  ///< flight volume; leaving it is a failure [m] (required)
+  std::vector<ObstacleSpec> obstacles;  ///< default none
+  std::vector<ForestSpec> generators;   ///< default none (only `forest` exists)
+};
+
+/// `swarm`. N = start.size() drones.
+struct SwarmSpec {
+  Vec3List start;  ///< p_i(t_s) [m] (required, N >= 1 rows)
+  /// `goal_offset` when given (goal_i = start_i + offset); exactly one of
+  /// goal_offset / goals is required.
+  std::optional<Vec3> goal_offset;
+  /// Resolved goals, one per drone: from `goals`, or start + goal_offset. [m]
+  Vec3List goals;
+  /// Resolved per-drone maximum speed (file: scalar or one per drone) [m/s], > 0.
+  std::vector<double> max_speed;
+  double max_acc = 3.0;      ///< [m/s^2], > 0
+  double body_radius = 0.2;  ///< [m], > 0
+  int size() const noexcept { return static_cast<int>(start.size()); }
+};
+
+/// `core`: the virtual core (paper section III-B).
+struct CoreSpec {
+  /// Virtual core cruise speed [m/s], > 0. Default (when the file omits it):
+  /// the smallest swarm.max_speed; always resolved after loading.
+  double speed = 1.5;
+  bool speed_given = false;   ///< the file set core.speed explicitly
+  double radius_margin = 0.5; ///< R = xi_max + radius_margin [m], > 0
+};
+
+/// `sensor`: forward depth camera facing the direction of flight.
+struct SensorSpec {
+  double fov_h_deg = 87.0;  ///< fov_deg[0], horizontal, in (0, 180) [deg]
+  double fov_v_deg = 58.0;  ///< fov_deg[1], vertical, in (0, 180) [deg]
+  double range = 5.0;       ///< max depth [m], > 0
+  double rate_hz = 15.0;    ///< frames per second, > 0
+};
+
+/// `comms`: the in-process bus.
+struct CommsSpec {
+  double latency_ms = 0.0;  ///< one-way latency [ms], >= 0
+  double drop_rate = 0.0;   ///< per message and receiver, in [0, 1]
+  /// Beyond this distance a message is not delivered [m], > 0; absent = unlimited.
+  std::optional<double> range_m;
+};
+
+/// `planner.lambda`: weights of the paper's cost (eq. 3).
+struct LambdaSpec {
+  double smooth = 1.0;       ///< lambda_s
+  double feasibility = 0.1;  ///< lambda_d
+  double collision = 0.5;    ///< lambda_c
+  double swarm = 0.5;        ///< lambda_w
+  double core = 0.5;         ///< lambda_v
+};
+
+/// `planner`: paper symbols; defaults = the paper's values.
+struct PlannerSpec {
+  LambdaSpec lambda;
+  double large_obstacle_delta = 4.0;  ///< delta [m], > 0
+  double deviation_tau = 0.5;         ///< tau [m], > 0
+  double check_horizon = 3.0;         ///< T_d [s], > 0
+  bool speed_allocation = true;       ///< dynamic maximum speed allocation on/off
+  /// (extension) allocation switches on this long after the start [s], >= 0 (E1 uses 2).
+  double speed_allocation_start = 0.0;
+  bool large_obstacle_handling = true;
+};
+
+/// (extension) `sim`: simulation step and tracking model.
+struct SimSpec {
+  double dt = 0.01;           ///< simulation step [s], > 0
+  double tracking_lag = 0.0;  ///< first-order tracking lag time constant [s], >= 0 (0 = perfect)
+};
+
+/// A whole scenario file.
+struct Scenario {
+  std::string name;           ///< default: file name without directory and extension
+  std::uint64_t seed = 1;     ///< base seed; trial k uses seed + k
+  int trials = 1;             ///< >= 1
+  std::string method = "vcore";  ///< not validated here (the runner knows the methods)
+  double time_limit = 120.0;  ///< simulated seconds per trial, > 0
+  WorldSpec world;
+  SwarmSpec swarm;
+  CoreSpec core;
+  SensorSpec sensor;
+  CommsSpec comms;
+  PlannerSpec planner;
+  SimSpec sim;
+
+  std::string file;  ///< file name given to the loader (for later error messages)
+  /// 1-based line of every node that was present in the file, by dotted path
+  /// ("swarm.max_speed", "swarm.start[2]", "world.obstacles[0].radius", ...).
+  std::map<std::string, int> lines;
+  /// Line of `field`, or of its nearest present parent, or 0.
+  int line_of(const std::string& field) const;
+  /// Throw a ScenarioError about `field` at its line (for checks done later,
+  /// e.g. the runner refusing an unknown method).
+  [[noreturn]] void fail(const std::string& field, const std::string& message) const;
+};
+
+/// Parse a scenario from YAML text. `file_name` is used for messages and for
+/// the default name. Throws ScenarioError (never a yaml-cpp exception).
+Scenario parse_scenario(const std::string& yaml_text, const std::string& file_name);
+/// Read and parse a file; a missing/unreadable file is a ScenarioError (line 0).
+Scenario load_scenario(const std::string& path);
+
+/// Command-line flags that override the file (evaluation.md section 1).
+struct Overrides {
+  std::optional<int> trials;            ///< --trials N, >= 1
+  std::optional<std::uint64_t> seed;    ///< --seed S
+  std::optional<std::string> method;    ///< --method NAME
+  /// --speed V: sets every drone's max_speed and core.speed to V [m/s], > 0
+  std::optional<double> speed;
+};
+
+/// Apply the flags; an impossible value throws ScenarioError with file
+/// "<command line>", line 0 and field "--trials" / "--speed".
+void apply_overrides(Scenario& scenario, const Overrides& overrides);
+
+/// Check the cross-field rules (starts in obstacles, spacing, bounds...) of
+/// an in-memory scenario; parse_scenario calls it, call it again after
+/// editing a Scenario by hand. Throws ScenarioError.
+void validate(const Scenario& scenario);
+
+}  // namespace vcore::sim
