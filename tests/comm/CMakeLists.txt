@@ -1,0 +1,1 @@
+vcore_add_test(test_comm_validate SOURCES test_validate.cpp)
