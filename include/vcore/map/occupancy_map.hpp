@@ -8,12 +8,15 @@
 /// Queries report the *inflated* map: a point is occupied when an occupied
 /// cell lies within the map's inflation radius, so planners can treat the
 /// drone as a point.
+#include <iosfwd>
+
 #include "vcore/core/types.hpp"
 
 namespace vcore::map {
 
 enum class CellState : unsigned char { kFree = 0, kOccupied = 1, kUnknown = 2 };
 const char* to_string(CellState s) noexcept;
+std::ostream& operator<<(std::ostream& os, CellState s);
 
 /// Result of a ray cast from `from` towards `to`.
 struct RayHit {

@@ -1,0 +1,280 @@
+#include "vcore/map/voxel_grid.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <string>
+
+#include "vcore/core/error.hpp"
+#include "dda.hpp"
+
+namespace vcore::map {
+
+namespace {
+
+constexpr double kMaxCells = 2147483648.0;  // 2^31
+constexpr double kMaxInflationCells = 24.0;
+
+std::string box_text(const Box3& b) {
+  std::ostringstream os;
+  os.precision(17);
+  os << "min (" << b.min().transpose() << ") max (" << b.max().transpose() << ")";
+  return os.str();
+}
+
+/// Cells per axis: the bounds rounded up to whole cells (a sliver below
+/// 1e-6 cell is not rounded up).
+Eigen::Vector3d dims_of(const VoxelGridConfig& c) {
+  const Vec3 ext = (c.bounds.max() - c.bounds.min()) / c.resolution;
+  Vec3 d;
+  for (int a = 0; a < 3; ++a) d[a] = std::max(1.0, std::ceil(ext[a] - 1e-6));
+  return d;
+}
+
+}  // namespace
+
+void VoxelGridConfig::validate() const {
+  require(std::isfinite(resolution) && resolution > 0.0, "VoxelGridConfig.resolution", resolution,
+          "must be finite and > 0");
+  require(std::isfinite(inflation) && inflation >= 0.0, "VoxelGridConfig.inflation", inflation,
+          "must be finite and >= 0");
+  const bool finite = bounds.min().allFinite() && bounds.max().allFinite();
+  if (!finite || !(bounds.min().array() < bounds.max().array()).all())
+    throw ConfigError("VoxelGridConfig.bounds",
+                      "invalid value " + box_text(bounds) + " (must be finite with min < max on every axis)");
+  const Vec3 d = dims_of(*this);
+  const double cells = d.prod();
+  if (!(cells <= kMaxCells)) {
+    std::ostringstream os;
+    os.precision(17);
+    os << "bounds " << box_text(bounds) << " at resolution " << resolution << " m need " << d[0] << " x "
+       << d[1] << " x " << d[2] << " = " << cells
+       << " cells, more than the 2^31 a VoxelGrid allows (raise the resolution or shrink the bounds)";
+    throw ConfigError("VoxelGridConfig.resolution", os.str());
+  }
+  // The sphere of radius 24 cells has < 2^16 cells, so the uint16 counters cannot overflow.
+  const double k = inflation / resolution;
+  if (k > kMaxInflationCells)
+    throw ConfigError("VoxelGridConfig.inflation",
+                      "invalid value " + vcore::detail::to_text(inflation) + " (inflation / resolution = " +
+                          vcore::detail::to_text(k) + " cells; at most 24 cells are supported)");
+}
+
+VoxelGrid::VoxelGrid(const VoxelGridConfig& config) : config_(config) {
+  config_.validate();
+  const Vec3 d = dims_of(config_);
+  dims_ = d.cast<int>();
+  inv_resolution_ = 1.0 / config_.resolution;
+  extent_cells_ = (config_.bounds.max() - config_.bounds.min()) * inv_resolution_;
+  raw_.assign(static_cast<std::size_t>(d.prod()), CellState::kUnknown);
+
+  // Offsets whose cell centre lies within the inflation radius of the
+  // centre of the occupied cell (including the cell itself).
+  const int reach = static_cast<int>(std::floor(config_.inflation * inv_resolution_ + 1e-9));
+  const double r2 = config_.inflation * config_.inflation * inv_resolution_ * inv_resolution_ + 1e-9;
+  for (int z = -reach; z <= reach; ++z)
+    for (int y = -reach; y <= reach; ++y)
+      for (int x = -reach; x <= reach; ++x)
+        if (double(x) * x + double(y) * y + double(z) * z <= r2) {
+          inflation_offsets_.emplace_back(x, y, z);
+          inflation_linear_.push_back(x + static_cast<std::int64_t>(dims_[0]) *
+                                              (y + static_cast<std::int64_t>(dims_[1]) * z));
+        }
+  inflation_reach_ = reach;
+  if (inflation_offsets_.size() > 1) inflated_.assign(raw_.size(), 0);
+}
+
+std::int64_t VoxelGrid::index_of(const Vec3& p) const {
+  const Vec3 g = (p - config_.bounds.min()) * inv_resolution_;
+  // Negated comparisons so that NaN lands outside.
+  if (!(g[0] >= 0.0 && g[1] >= 0.0 && g[2] >= 0.0 && g[0] <= extent_cells_[0] &&
+        g[1] <= extent_cells_[1] && g[2] <= extent_cells_[2]))
+    return -1;
+  const std::int64_t x = std::min(static_cast<int>(g[0]), dims_[0] - 1);
+  const std::int64_t y = std::min(static_cast<int>(g[1]), dims_[1] - 1);
+  const std::int64_t z = std::min(static_cast<int>(g[2]), dims_[2] - 1);
+  return x + dims_[0] * (y + dims_[1] * z);
+}
+
+Vec3 VoxelGrid::center_of(std::int64_t index) const {
+  const std::int64_t nx = dims_[0], nxy = nx * dims_[1];
+  const std::int64_t z = index / nxy, rem = index - z * nxy;
+  const std::int64_t y = rem / nx, x = rem - y * nx;
+  return config_.bounds.min() +
+         config_.resolution * Vec3(double(x) + 0.5, double(y) + 0.5, double(z) + 0.5);
+}
+
+CellState VoxelGrid::state(const Vec3& p) const {
+  const std::int64_t i = index_of(p);
+  return i < 0 ? CellState::kUnknown : state_of(i);
+}
+
+CellState VoxelGrid::raw_state(const Vec3& p) const {
+  const std::int64_t i = index_of(p);
+  return i < 0 ? CellState::kUnknown : raw_[static_cast<std::size_t>(i)];
+}
+
+std::int64_t VoxelGrid::count(CellState s) const {
+  return static_cast<std::int64_t>(std::count(raw_.begin(), raw_.end(), s));
+}
+
+void VoxelGrid::inflate_around(std::int64_t idx) {
+  if (inflated_.empty()) return;
+  const std::int64_t nx = dims_[0], nxy = nx * dims_[1];
+  const int z = static_cast<int>(idx / nxy);
+  const int y = static_cast<int>((idx - z * nxy) / nx);
+  const int x = static_cast<int>(idx - z * nxy - y * nx);
+  const int r = inflation_reach_;
+  if (x >= r && y >= r && z >= r && x + r < dims_[0] && y + r < dims_[1] && z + r < dims_[2]) {
+    for (const std::int64_t off : inflation_linear_) ++inflated_[static_cast<std::size_t>(idx + off)];
+    return;
+  }
+  for (const Eigen::Vector3i& o : inflation_offsets_) {
+    const int a = x + o[0], b = y + o[1], c = z + o[2];
+    if (a < 0 || b < 0 || c < 0 || a >= dims_[0] || b >= dims_[1] || c >= dims_[2]) continue;
+    ++inflated_[static_cast<std::size_t>(a + nx * (b + std::int64_t(dims_[1]) * c))];
+  }
+}
+
+void VoxelGrid::deflate_around(std::int64_t idx) {
+  if (inflated_.empty()) return;
+  const std::int64_t nx = dims_[0], nxy = nx * dims_[1];
+  const int z = static_cast<int>(idx / nxy);
+  const int y = static_cast<int>((idx - z * nxy) / nx);
+  const int x = static_cast<int>(idx - z * nxy - y * nx);
+  const int r = inflation_reach_;
+  if (x >= r && y >= r && z >= r && x + r < dims_[0] && y + r < dims_[1] && z + r < dims_[2]) {
+    for (const std::int64_t off : inflation_linear_) --inflated_[static_cast<std::size_t>(idx + off)];
+    return;
+  }
+  for (const Eigen::Vector3i& o : inflation_offsets_) {
+    const int a = x + o[0], b = y + o[1], c = z + o[2];
+    if (a < 0 || b < 0 || c < 0 || a >= dims_[0] || b >= dims_[1] || c >= dims_[2]) continue;
+    --inflated_[static_cast<std::size_t>(a + nx * (b + std::int64_t(dims_[1]) * c))];
+  }
+}
+
+void VoxelGrid::rebuild_inflation() {
+  if (inflated_.empty()) return;
+  std::fill(inflated_.begin(), inflated_.end(), std::uint16_t{0});
+  const auto n = static_cast<std::int64_t>(raw_.size());
+  for (std::int64_t i = 0; i < n; ++i)
+    if (raw_[static_cast<std::size_t>(i)] == CellState::kOccupied) inflate_around(i);
+}
+
+void VoxelGrid::set_cell(std::int64_t idx, CellState s) {
+  CellState& c = raw_[static_cast<std::size_t>(idx)];
+  if (c == s) return;
+  if (c == CellState::kOccupied) deflate_around(idx);
+  c = s;
+  if (s == CellState::kOccupied) inflate_around(idx);
+}
+
+void VoxelGrid::fill(CellState s) {
+  std::fill(raw_.begin(), raw_.end(), s);
+  if (s == CellState::kOccupied)
+    rebuild_inflation();
+  else if (!inflated_.empty())
+    std::fill(inflated_.begin(), inflated_.end(), std::uint16_t{0});
+}
+
+void VoxelGrid::set_occupied(const Vec3& p) {
+  const std::int64_t i = index_of(p);
+  if (i >= 0) set_cell(i, CellState::kOccupied);
+}
+
+void VoxelGrid::set_free(const Vec3& p) {
+  const std::int64_t i = index_of(p);
+  if (i >= 0) set_cell(i, CellState::kFree);
+}
+
+void VoxelGrid::insert_ray(const Vec3& origin, const Vec3& end, bool end_is_hit) {
+  if (!origin.allFinite() || !end.allFinite()) return;
+  const Vec3 g0 = (origin - config_.bounds.min()) * inv_resolution_;
+  const Vec3 g1 = (end - config_.bounds.min()) * inv_resolution_;
+  detail::Clip clip;
+  if (!detail::clip_segment(g0, g1, extent_cells_, clip)) return;
+  const bool end_inside = clip.t1 >= 1.0;
+  const std::int64_t nx = dims_[0], nxy = nx * dims_[1];
+  detail::walk_cells(g0, g1, clip, dims_, [&](const Eigen::Vector3i& c, bool last) {
+    const std::int64_t idx = c[0] + nx * c[1] + nxy * c[2];
+    if (last && end_inside) {
+      if (end_is_hit) set_cell(idx, CellState::kOccupied);
+    } else {
+      CellState& s = raw_[static_cast<std::size_t>(idx)];
+      if (s == CellState::kUnknown) s = CellState::kFree;
+    }
+    return true;
+  });
+}
+
+void VoxelGrid::insert_point_cloud(const Vec3& origin, const Vec3List& points, double max_range) {
+  if (!origin.allFinite() || !(max_range > 0.0)) return;
+  for (const Vec3& p : points) {
+    if (!p.allFinite()) continue;
+    const Vec3 d = p - origin;
+    const double n = d.norm();
+    if (n <= max_range)
+      insert_ray(origin, p, true);
+    else
+      insert_ray(origin, origin + d * (max_range / n), false);
+  }
+}
+
+RayHit VoxelGrid::raycast(const Vec3& from, const Vec3& to, bool unknown_is_free) const {
+  RayHit r;
+  r.point = to;
+  r.distance = (to - from).norm();
+  if (!from.allFinite() || !to.allFinite()) {
+    r.hit = true;
+    r.state = CellState::kUnknown;
+    r.point = from;
+    r.distance = 0.0;
+    return r;
+  }
+  const Vec3 g0 = (from - config_.bounds.min()) * inv_resolution_;
+  const Vec3 g1 = (to - config_.bounds.min()) * inv_resolution_;
+  detail::Clip clip;
+  const bool inside = detail::clip_segment(g0, g1, extent_cells_, clip);
+  if (!unknown_is_free && (!inside || clip.t0 > 0.0)) {
+    // The ray starts outside the map: outside is unknown.
+    r.hit = true;
+    r.state = CellState::kUnknown;
+    r.point = from;
+    r.distance = 0.0;
+    return r;
+  }
+  if (!inside) return r;
+  const std::int64_t nx = dims_[0], nxy = nx * dims_[1];
+  const CellState* raw = raw_.data();
+  const std::uint16_t* infl = inflated_.empty() ? nullptr : inflated_.data();
+  std::int64_t hit_idx = -1;
+  CellState hit_state = CellState::kFree;
+  detail::walk_cells(g0, g1, clip, dims_, [&](const Eigen::Vector3i& c, bool) {
+    const std::int64_t idx = c[0] + nx * c[1] + nxy * c[2];
+    CellState s = raw[idx];
+    if (infl && infl[idx]) s = CellState::kOccupied;
+    if (s == CellState::kFree || (unknown_is_free && s == CellState::kUnknown)) return true;
+    hit_idx = idx;
+    hit_state = s;
+    return false;
+  });
+  if (hit_idx >= 0) {
+    r.hit = true;
+    r.state = hit_state;
+    r.point = center_of(hit_idx);
+    r.distance = (r.point - from).norm();
+    return r;
+  }
+  if (!unknown_is_free && clip.t1 < 1.0) {
+    // Leaves the map before `to`: the first outside point is unknown.
+    r.hit = true;
+    r.state = CellState::kUnknown;
+    r.point = from + clip.t1 * (to - from);
+    r.distance = (r.point - from).norm();
+  }
+  return r;
+}
+
+}  // namespace vcore::map
