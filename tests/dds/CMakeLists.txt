@@ -1,0 +1,3 @@
+if(TARGET vcore::dds)
+  vcore_add_test(test_dds_transport SOURCES test_dds_transport.cpp LIBS vcore::dds)
+endif()
