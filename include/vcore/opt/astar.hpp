@@ -1,0 +1,54 @@
+#pragma once
+/// @file astar.hpp
+/// Grid A* on an OccupancyMap: the front end that gives the obstacle term's
+/// {p, v} anchors a path around a colliding run of control points
+/// (EGO-Planner / EGO-Swarm). Searches a bounded box around start and goal
+/// at a fixed resolution; reuses its buffers.
+#include <iosfwd>
+#include <vector>
+
+#include "vcore/core/types.hpp"
+#include "vcore/map/occupancy_map.hpp"
+
+namespace vcore::opt {
+
+struct AStarConfig {
+  double resolution = 0.1;     ///< search cell edge [m], > 0 (0.1 = EGO-Swarm's map)
+  double margin = 3.0;         ///< box around start and goal searched [m], >= 0
+  int max_expansions = 40000;  ///< node expansions before giving up, >= 1
+  bool unknown_is_free = true; ///< treat unknown cells as free (EGO-Swarm: yes)
+  void validate() const;
+};
+
+enum class AStarStatus { kFound, kStartBlocked, kGoalBlocked, kNoPath, kLimitReached };
+const char* to_string(AStarStatus s) noexcept;
+std::ostream& operator<<(std::ostream& os, AStarStatus s);
+
+class AStar {
+ public:
+  explicit AStar(const AStarConfig& config = {});
+  const AStarConfig& config() const noexcept { return config_; }
+
+  /// 26-connected search from start to goal; `path` gets cell centres from
+  /// start to goal, with the exact start and goal as first and last points.
+  /// A blocked start or goal cell is moved to the nearest free cell within
+  /// 2 cells when possible. Never throws.
+  AStarStatus search(const map::OccupancyMap& map, const Vec3& start, const Vec3& goal, Vec3List& path);
+  int last_expansions() const noexcept { return expansions_; }
+
+ private:
+  bool blocked(const map::OccupancyMap& map, int x, int y, int z);
+  AStarConfig config_;
+  Vec3 origin_ = Vec3::Zero();
+  Eigen::Vector3i dims_ = Eigen::Vector3i::Zero();
+  std::vector<float> g_;
+  std::vector<int> parent_;
+  std::vector<unsigned> stamp_;       ///< generation when g_/parent_ are valid
+  std::vector<unsigned char> state_;  ///< 0 unknown, 1 free, 2 blocked (cached map query)
+  std::vector<unsigned char> closed_;
+  unsigned generation_ = 0;
+  std::vector<std::pair<float, int>> heap_;
+  int expansions_ = 0;
+};
+
+}  // namespace vcore::opt

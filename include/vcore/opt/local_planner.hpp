@@ -1,0 +1,150 @@
+#pragma once
+/// @file local_planner.hpp
+/// The EGO-Swarm style local planner of one drone (paper eq. 6, following
+/// [14]): initial guess (a least-squares fit), A* front end for the {p, v}
+/// anchors, L-BFGS optimization, rebound, weight raises, time
+/// re-allocation and a final check against the map.
+#include <iosfwd>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "vcore/map/occupancy_map.hpp"
+#include "vcore/opt/astar.hpp"
+#include "vcore/opt/cost_terms.hpp"
+#include "vcore/opt/optimizer.hpp"
+#include "vcore/spline/uniform_bspline.hpp"
+
+namespace vcore::opt {
+
+struct PlannerConfig {
+  double lambda_s = 1.0;         ///< smoothness weight lambda_s (eq. 6; paper 1.0)
+  double lambda_d = 0.1;         ///< feasibility weight lambda_d (eq. 6; paper 0.1)
+  double lambda_c = 0.5;         ///< obstacle weight lambda_c (eq. 6; paper 0.5)
+  double lambda_w = 0.5;         ///< reciprocal weight lambda_w (eq. 6; paper 0.5)
+  double lambda_terminal = 10.0; ///< weight of the terminal term toward the local goal, > 0
+  double max_vel = 2.0;          ///< v_max per axis [m/s], > 0
+  double max_acc = 3.0;          ///< a_max per axis [m/s^2], > 0
+  double max_jerk = std::numeric_limits<double>::infinity();  ///< j_max per axis [m/s^3], > 0 (inf = off, as EGO-Swarm)
+  double control_point_spacing = 0.4;  ///< d_cp [m], > 0; knot span dt = 1.5 d_cp / v_max (section II-C)
+  double obstacle_clearance = 0.5;     ///< s_f of J_c [m], > 0
+  double swarm_clearance = 1.0;        ///< C of J_w, centre to centre [m], > 0
+  double swarm_z_scale = 2.0;          ///< ellipsoid ratio of J_w, > 0
+  double swarm_check_fraction = 2.0 / 3.0;  ///< part of the trajectory J_w checks, in (0, 1]
+  double planning_horizon = 7.5;       ///< local goals farther than this are pulled in [m], > 0
+  int max_rebounds = 20;               ///< rebound restarts per plan, >= 0
+  int max_weight_raises = 3;           ///< lambda_c doublings after a failed check, >= 0
+  int max_time_reallocations = 2;      ///< knot-span stretches per plan, >= 0
+  /// Re-allocate when a control-point limit is exceeded by more than this
+  /// relative amount (the convex hull bounds the curve), >= 0.
+  double reallocation_tolerance = 0.02;
+  int degree = 3;                      ///< spline degree p, >= 1 (cubic as [14])
+  double check_step = 0.0;             ///< final-check sample spacing [m]; 0 = half the map resolution
+  /// Part of the trajectory (from its start) that must be collision-free
+  /// for kApproximate when the rest collides, in (0, 1] (EGO-Swarm checks 2/3).
+  double safe_fraction = 2.0 / 3.0;
+  AStarConfig astar;                   ///< front-end search
+  SolverConfig solver;                 ///< optimizer backend
+  /// @throws ConfigError naming the field and value (speeds <= 0, degree < 1, NaN, ...).
+  void validate() const;
+};
+
+struct PlanRequest {
+  double start_time = 0.0;   ///< shared clock [s]
+  State start;               ///< position / velocity / acceleration at start_time
+  /// Where to go [m]. Farther than planning_horizon: pulled in along the
+  /// straight line (end velocity then free); otherwise the end is pulled to
+  /// it with `goal_velocity` and zero acceleration.
+  Vec3 local_goal = Vec3::Zero();
+  Vec3 goal_velocity = Vec3::Zero();  ///< [m/s]
+  const map::OccupancyMap* map = nullptr;  ///< required (inflated queries)
+  const std::vector<Neighbour>* neighbours = nullptr;  ///< other drones' broadcast trajectories
+  /// More terms (not owned), e.g. the virtual-core penalty J_v (eq. 6), a
+  /// baseline's formation cost. They see the same SplineView.
+  std::vector<WeightedTerm> extra_terms;
+  double max_vel = 0.0;      ///< > 0 overrides config.max_vel (dynamic speed allocation, eq. 9) [m/s]
+  double knot_span = 0.0;    ///< > 0 overrides 1.5 d_cp / v_max (section II-C dt') [s]
+  /// Optional guide points the initial guess passes through in order
+  /// (ALAS guide g_i, section III-C) [m].
+  Vec3List via_points;
+  /// Optional previous trajectory: when it covers start_time, the initial
+  /// guess follows it up to its end before heading to the goal (as [14]).
+  const spline::UniformBSpline* previous = nullptr;
+};
+
+enum class PlanStatus {
+  kSafe,         ///< collision-free on the whole trajectory and within limits
+  kApproximate,  ///< usable: free on the first safe_fraction, or a small limit overrun remains
+  kFailed,       ///< do not fly it (see PlanFailure)
+};
+const char* to_string(PlanStatus s) noexcept;
+std::ostream& operator<<(std::ostream& os, PlanStatus s);
+
+enum class PlanFailure {
+  kNone,
+  kInvalidRequest,    ///< NaN, missing map, bad override
+  kStartInObstacle,   ///< start position occupied (inflated)
+  kGoalOutsideMap,    ///< local goal outside map bounds
+  kGoalInObstacle,    ///< local goal occupied and no free point near it
+  kNoPath,            ///< the A* front end found no way round
+  kOptimizerFailed,   ///< the solver returned kFailed
+  kCollision,         ///< the final check found a collision after all restarts
+  kLimitsExceeded,    ///< over v_max / a_max after all re-allocations
+};
+const char* to_string(PlanFailure f) noexcept;
+std::ostream& operator<<(std::ostream& os, PlanFailure f);
+
+struct TermCost {
+  const char* name = "";  ///< CostTerm::name()
+  double weight = 0.0;    ///< lambda used in the last solve
+  double cost = 0.0;      ///< unweighted value at the result
+};
+
+struct PlanResult {
+  PlanStatus status = PlanStatus::kFailed;
+  PlanFailure reason = PlanFailure::kNone;  ///< why not kSafe (kNone when safe)
+  std::string detail;                       ///< human-readable reason
+  spline::UniformBSpline trajectory;        ///< empty on early failures
+  std::vector<TermCost> costs;              ///< breakdown per term at the result
+  double total_cost = 0.0;                  ///< weighted sum
+  Vec3 local_goal = Vec3::Zero();           ///< the goal actually used (after horizon clipping)
+  int iterations = 0;                       ///< summed over all solves
+  int evaluations = 0;
+  int solves = 0;
+  int rebounds = 0;
+  int weight_raises = 0;
+  bool time_reallocated = false;
+  double knot_span = 0.0;                   ///< of the result [s]
+  std::optional<double> collision_time;     ///< first collision found by the final check [s]
+  double compute_ms = 0.0;                  ///< wall time of plan() [ms]
+  double front_end_ms = 0.0;                ///< of which A* and anchors [ms]
+};
+
+/// The local planner. Reuses its buffers; never throws in plan() (an
+/// invalid request becomes a status). Not thread-safe; one per drone.
+class LocalPlanner {
+ public:
+  /// @throws ConfigError for an invalid config.
+  explicit LocalPlanner(const PlannerConfig& config = {});
+  ~LocalPlanner();
+  LocalPlanner(LocalPlanner&&) noexcept;
+  LocalPlanner& operator=(LocalPlanner&&) noexcept;
+
+  const PlannerConfig& config() const noexcept { return config_; }
+  void set_config(const PlannerConfig& config);
+
+  PlanResult plan(const PlanRequest& request);
+
+ private:
+  struct Impl;
+  PlannerConfig config_;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Safety check: the first time in [t0, t1] (sampled every `step` seconds,
+/// and at t1) whose position is occupied on the (inflated) map, or none.
+/// Unknown cells count as free.
+std::optional<double> first_collision(const spline::UniformBSpline& trajectory,
+                                      const map::OccupancyMap& map, double t0, double t1, double step);
+
+}  // namespace vcore::opt

@@ -1,0 +1,2 @@
+vcore_add_test(test_opt_cost_terms SOURCES test_cost_terms.cpp)
+vcore_add_test(test_opt_optimizer SOURCES test_optimizer.cpp)

@@ -1,0 +1,213 @@
+// Gradient laws of every cost term of module opt (eq. 3, 6): the analytic
+// gradient equals central finite differences at random seeded points, for
+// several degrees and knot spans; plus the penalty shapes.
+#include <gtest/gtest.h>
+
+#include <functional>
+#include <memory>
+#include <random>
+
+#include "vcore/opt.hpp"
+
+using namespace vcore;
+using namespace vcore::opt;
+
+namespace {
+
+struct GradCase {
+  std::string term;
+  int degree;
+  double dt;
+  unsigned seed;
+};
+std::ostream& operator<<(std::ostream& os, const GradCase& c) {
+  return os << c.term << " degree=" << c.degree << " dt=" << c.dt << " seed=" << c.seed;
+}
+
+ControlPoints random_walk(int n, std::mt19937& rng, double step) {
+  std::normal_distribution<double> u(0.0, step);
+  ControlPoints q(3, n);
+  q.col(0) = Vec3(u(rng), u(rng), 1.0 + u(rng));
+  for (int i = 1; i < n; ++i) q.col(i) = q.col(i - 1) + Vec3(step + u(rng), u(rng), u(rng));
+  return q;
+}
+
+/// Owns one term configured so that it is active at the random point.
+struct TermFixture {
+  std::unique_ptr<CostTerm> term;
+  std::vector<Neighbour> neighbours;
+};
+
+TermFixture make_term(const GradCase& c, const ControlPoints& q, std::mt19937& rng) {
+  TermFixture f;
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const int n = static_cast<int>(q.cols());
+  if (c.term == "smoothness") {
+    f.term = std::make_unique<SmoothnessCost>(std::min(3, c.degree + 2));
+  } else if (c.term == "feasibility") {
+    // Limits low enough that many parts are active, but not all.
+    FeasibilityLimits lim{0.6 / c.dt, 0.5 / (c.dt * c.dt), 1.0 / (c.dt * c.dt * c.dt)};
+    f.term = std::make_unique<FeasibilityCost>(lim);
+  } else if (c.term == "obstacle") {
+    auto t = std::make_unique<ObstacleCost>(0.5);
+    t->reset(n);
+    for (int i = 0; i < n; ++i) {
+      const int k = i % 3;  // 0, 1 or 2 anchors
+      for (int a = 0; a < k; ++a) {
+        Vec3 v(u(rng), u(rng), u(rng));
+        v.normalize();
+        // Signed distances spread over both penalty pieces and the free side.
+        const double d = 1.2 * u(rng) - 0.3;
+        t->add_anchor(i, Anchor{q.col(i) - d * v + 0.01 * Vec3(u(rng), u(rng), u(rng)).cross(v), v});
+      }
+    }
+    f.term = std::move(t);
+  } else if (c.term == "reciprocal") {
+    ReciprocalCost::Config rc;
+    rc.clearance = 1.0;
+    rc.check_fraction = 1.0;
+    auto t = std::make_unique<ReciprocalCost>(rc);
+    // Neighbours: the same path shifted by less than the clearance.
+    for (int k = 0; k < 3; ++k) {
+      ControlPoints qn = q;
+      const Vec3 shift(0.4 * u(rng), 0.4 * u(rng), 0.6 * u(rng));
+      qn.colwise() += shift;
+      f.neighbours.push_back(Neighbour{k + 1, spline::UniformBSpline(qn, c.degree, c.dt * 1.1, 0.05)});
+    }
+    t->set_neighbours(&f.neighbours);
+    f.term = std::move(t);
+  } else if (c.term == "terminal") {
+    TerminalCost::Target tg;
+    tg.position = q.col(n - 1) + Vec3(u(rng), u(rng), u(rng));
+    tg.velocity = Vec3(u(rng), u(rng), u(rng));
+    tg.position_weight = 1.0;
+    tg.velocity_weight = 0.7;
+    tg.acceleration_weight = 0.3;
+    f.term = std::make_unique<TerminalCost>(tg);
+  }
+  return f;
+}
+
+class CostGradient : public ::testing::TestWithParam<GradCase> {};
+
+}  // namespace
+
+TEST_P(CostGradient, MatchesCentralDifferences) {
+  const GradCase c = GetParam();
+  std::mt19937 rng(c.seed);
+  const int n = 14;
+  for (int trial = 0; trial < 5; ++trial) {
+    ControlPoints q = random_walk(n, rng, 0.4);
+    TermFixture f = make_term(c, q, rng);
+    ASSERT_TRUE(f.term) << c;
+    const SplineView view{q, c.degree, c.dt, 0.0, 0};
+    ControlPoints g = ControlPoints::Zero(3, n);
+    const double cost = f.term->evaluate(view, g);
+    EXPECT_TRUE(std::isfinite(cost));
+    EXPECT_GE(cost, 0.0);
+    // The term *adds* into the gradient: evaluating onto ones gives ones + g.
+    ControlPoints g1 = ControlPoints::Ones(3, n);
+    f.term->evaluate(view, g1);
+    EXPECT_LT((g1 - ControlPoints::Ones(3, n) - g).cwiseAbs().maxCoeff(), 1e-12) << c;
+
+    const double h = 1e-6;
+    double max_err = 0.0, scale = 1.0;
+    for (int i = 0; i < n; ++i)
+      for (int k = 0; k < 3; ++k) {
+        ControlPoints qp = q, qm = q;
+        qp(k, i) += h;
+        qm(k, i) -= h;
+        ControlPoints dummy = ControlPoints::Zero(3, n);
+        const double fp = f.term->evaluate(SplineView{qp, c.degree, c.dt, 0.0, 0}, dummy);
+        const double fm = f.term->evaluate(SplineView{qm, c.degree, c.dt, 0.0, 0}, dummy);
+        const double fd = (fp - fm) / (2 * h);
+        max_err = std::max(max_err, std::abs(fd - g(k, i)));
+        scale = std::max(scale, std::abs(g(k, i)));
+      }
+    EXPECT_LT(max_err, 1e-5 * scale) << c << " trial " << trial << " cost " << cost;
+    EXPECT_GT(g.cwiseAbs().maxCoeff(), 0.0) << c << ": term inactive at the test point";
+  }
+}
+
+namespace {
+std::vector<GradCase> grad_cases() {
+  std::vector<GradCase> out;
+  unsigned seed = 11;
+  for (const char* t : {"smoothness", "feasibility", "obstacle", "reciprocal", "terminal"})
+    for (int p : {2, 3, 5})
+      for (double dt : {0.1, 0.3}) out.push_back({t, p, dt, seed++});
+  return out;
+}
+}  // namespace
+
+INSTANTIATE_TEST_SUITE_P(AllTerms, CostGradient, ::testing::ValuesIn(grad_cases()),
+                         [](const ::testing::TestParamInfo<GradCase>& pi) {
+                           return pi.param.term + "_p" + std::to_string(pi.param.degree) + "_dt" +
+                                  std::to_string(static_cast<int>(pi.param.dt * 10)) + "_s" +
+                                  std::to_string(pi.param.seed);
+                         });
+
+TEST(ObstacleCost, PenaltyIsC2AtTheJoins) {
+  const double sf = 0.5;
+  for (double c0 : {0.0, sf}) {
+    const double d0 = sf - c0;
+    double dl, dr;
+    const double fl = ObstacleCost::penalty(d0 + 1e-7, sf, &dl), fr = ObstacleCost::penalty(d0 - 1e-7, sf, &dr);
+    EXPECT_NEAR(fl, fr, 1e-6) << "c=" << c0;
+    EXPECT_NEAR(dl, dr, 1e-6) << "c=" << c0;
+    // Second derivative from differences of the first.
+    double a, b, c2, d2;
+    ObstacleCost::penalty(d0 + 2e-5, sf, &a);
+    ObstacleCost::penalty(d0 + 1e-5, sf, &b);
+    ObstacleCost::penalty(d0 - 1e-5, sf, &c2);
+    ObstacleCost::penalty(d0 - 2e-5, sf, &d2);
+    EXPECT_NEAR((a - b) / 1e-5, (c2 - d2) / 1e-5, 1e-3) << "c=" << c0;
+  }
+  EXPECT_EQ(ObstacleCost::penalty(0.6, sf), 0.0);
+  EXPECT_NEAR(ObstacleCost::penalty(0.25, sf), 0.25 * 0.25 * 0.25, 1e-15);
+  // Deep inside: grows quadratically, monotone.
+  EXPECT_GT(ObstacleCost::penalty(-1.0, sf), ObstacleCost::penalty(-0.5, sf));
+}
+
+TEST(FeasibilityCost, ZeroWithinLimitsPositiveBeyond) {
+  ControlPoints q(3, 8);
+  for (int i = 0; i < 8; ++i) q.col(i) = Vec3(0.3 * i, 0, 1);  // 1 m/s at dt 0.3
+  FeasibilityCost f(FeasibilityLimits{2.0, 3.0, 100.0});
+  ControlPoints g = ControlPoints::Zero(3, 8);
+  EXPECT_EQ(f.evaluate(SplineView{q, 3, 0.3, 0, 0}, g), 0.0);
+  f.set_limits(FeasibilityLimits{0.5, 3.0, 100.0});
+  EXPECT_GT(f.evaluate(SplineView{q, 3, 0.3, 0, 0}, g), 0.0);
+  EXPECT_THROW(f.set_limits(FeasibilityLimits{0.0, 3.0, 1.0}), ConfigError);
+  EXPECT_THROW(f.set_limits(FeasibilityLimits{1.0, std::nan(""), 1.0}), ConfigError);
+  try {
+    f.set_limits(FeasibilityLimits{1.0, -3.0, 1.0});
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.field(), "FeasibilityLimits.max_acc");
+  }
+}
+
+TEST(ReciprocalCost, OnlyFirstFractionAndEllipsoid) {
+  // A neighbour sitting on our path: points beyond 2/3 get no gradient.
+  ControlPoints q(3, 12);
+  for (int i = 0; i < 12; ++i) q.col(i) = Vec3(0.0, 0.0, 1.0);
+  ControlPoints qn = q;
+  qn.colwise() += Vec3(0.3, 0.0, 0.0);
+  std::vector<Neighbour> nb{{7, spline::UniformBSpline(qn, 3, 0.3, 0.0)}};
+  ReciprocalCost r;
+  r.set_neighbours(&nb);
+  ControlPoints g = ControlPoints::Zero(3, 12);
+  const double c = r.evaluate(SplineView{q, 3, 0.3, 0.0, 0}, g);
+  EXPECT_GT(c, 0.0);
+  for (int i = 0; i < 12; ++i) {
+    if (i < 8) EXPECT_GT(g.col(i).norm(), 0.0) << i;
+    else EXPECT_EQ(g.col(i).norm(), 0.0) << i;
+  }
+  // Vertical offsets count half: 1.5 m above is within 1 m clearance (1.5/2 = 0.75).
+  ControlPoints qz = q;
+  qz.colwise() += Vec3(0.0, 0.0, 1.5);
+  std::vector<Neighbour> nz{{7, spline::UniformBSpline(qz, 3, 0.3, 0.0)}};
+  r.set_neighbours(&nz);
+  g.setZero();
+  EXPECT_NEAR(r.evaluate(SplineView{q, 3, 0.3, 0.0, 0}, g), 8 * 0.25 * 0.25, 1e-12);
+}
