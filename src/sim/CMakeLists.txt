@@ -12,3 +12,6 @@ target_link_libraries(vcore_sim
 target_sources(vcore_sim PRIVATE scenario.cpp)
 target_sources(vcore_sim PRIVATE world.cpp)
 target_sources(vcore_sim PRIVATE bus.cpp)
+target_sources(vcore_sim PRIVATE sensing.cpp)
+target_sources(vcore_sim PRIVATE truth.cpp)
+target_sources(vcore_sim PRIVATE runner.cpp)
