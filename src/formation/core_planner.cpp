@@ -1,0 +1,262 @@
+#include "vcore/formation/core_planner.hpp"
+
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <ostream>
+#include <string>
+
+#include "vcore/core/error.hpp"
+#include "vcore/opt/cost_terms.hpp"
+#include "vcore/spline/fit.hpp"
+
+namespace vcore::formation {
+
+const char* to_string(CorePlanStatus s) noexcept {
+  switch (s) {
+    case CorePlanStatus::kRefined: return "refined";
+    case CorePlanStatus::kFitOnly: return "fit_only";
+    case CorePlanStatus::kRefineFailed: return "refine_failed";
+  }
+  return "?";
+}
+
+std::ostream& operator<<(std::ostream& os, CorePlanStatus s) { return os << to_string(s); }
+
+void CoreConfig::validate() const {
+  require(std::isfinite(speed) && speed > 0.0, "CoreConfig.speed", speed, "must be finite and > 0");
+  require(std::isfinite(max_acc) && max_acc > 0.0, "CoreConfig.max_acc", max_acc, "must be finite and > 0");
+  require(!std::isnan(max_jerk) && max_jerk > 0.0, "CoreConfig.max_jerk", max_jerk, "must be > 0 (infinity = off)");
+  require(degree >= 2 && degree <= 7, "CoreConfig.degree", degree, "must be in [2, 7]");
+  require(std::isfinite(lambda_s) && lambda_s >= 0.0, "CoreConfig.lambda_s", lambda_s, "must be finite and >= 0");
+  require(std::isfinite(lambda_d) && lambda_d >= 0.0, "CoreConfig.lambda_d", lambda_d, "must be finite and >= 0");
+  require(std::isfinite(control_point_spacing) && control_point_spacing > 0.0, "CoreConfig.control_point_spacing",
+          control_point_spacing, "must be finite and > 0");
+  require(std::isfinite(guess_acc_fraction) && guess_acc_fraction > 0.0 && guess_acc_fraction <= 1.0,
+          "CoreConfig.guess_acc_fraction", guess_acc_fraction, "must be in (0, 1]");
+  require(std::isfinite(speed_tolerance) && speed_tolerance >= 0.0, "CoreConfig.speed_tolerance", speed_tolerance,
+          "must be finite and >= 0");
+  solver.validate();
+}
+
+namespace {
+
+constexpr double kTinyLength = 1e-9;  // m
+
+/// Arc-length parameterised polyline.
+class Polyline {
+ public:
+  explicit Polyline(Vec3List pts) : pts_(std::move(pts)) {
+    cum_.assign(pts_.size(), 0.0);
+    for (std::size_t i = 1; i < pts_.size(); ++i) cum_[i] = cum_[i - 1] + (pts_[i] - pts_[i - 1]).norm();
+  }
+  double length() const { return cum_.back(); }
+  Vec3 at(double s) const {
+    if (s <= 0.0) return pts_.front();
+    if (s >= length()) return pts_.back();
+    const auto it = std::upper_bound(cum_.begin(), cum_.end(), s);
+    const std::size_t i = static_cast<std::size_t>(it - cum_.begin());  // cum_[i-1] <= s < cum_[i]
+    const double seg = cum_[i] - cum_[i - 1];
+    const double x = seg > 0.0 ? (s - cum_[i - 1]) / seg : 0.0;
+    return pts_[i - 1] + x * (pts_[i] - pts_[i - 1]);
+  }
+  /// Unit direction of the first leg of non-zero length (zero if none).
+  Vec3 first_direction() const {
+    for (std::size_t i = 1; i < pts_.size(); ++i) {
+      const Vec3 d = pts_[i] - pts_[i - 1];
+      if (d.norm() > kTinyLength) return d.normalized();
+    }
+    return Vec3::Zero();
+  }
+
+ private:
+  Vec3List pts_;
+  std::vector<double> cum_;
+};
+
+/// Trapezoidal (or triangular) speed profile along a path of length S,
+/// from speed v0 to rest, cruising at vc, with acceleration a.
+struct Profile {
+  double S = 0, v0 = 0, vp = 0, a_acc = 1, a_dec = 1, t1 = 0, t2 = 0, T = 0, s1 = 0, s2 = 0;
+
+  Profile(double length, double start_speed, double vc, double a) : S(length) {
+    a_acc = a_dec = a;
+    v0 = std::clamp(start_speed, 0.0, vc);
+    if (S <= kTinyLength) return;  // T = 0
+    if (v0 * v0 / (2.0 * a) >= S) {  // can only brake: brake harder, over S exactly
+      vp = v0;
+      a_dec = v0 * v0 / (2.0 * S);
+    } else {
+      const double d_acc = (vc * vc - v0 * v0) / (2.0 * a), d_dec = vc * vc / (2.0 * a);
+      vp = d_acc + d_dec <= S ? vc : std::sqrt(a * S + 0.5 * v0 * v0);
+      t1 = (vp - v0) / a;
+      s1 = (vp * vp - v0 * v0) / (2.0 * a);
+    }
+    const double s_dec = vp * vp / (2.0 * a_dec);
+    s2 = std::max(s1, S - s_dec);
+    t2 = t1 + (s2 - s1) / vp;
+    T = t2 + vp / a_dec;
+  }
+  double at(double t) const {
+    if (T <= 0.0) return 0.0;
+    if (t <= 0.0) return 0.0;
+    if (t < t1) return v0 * t + 0.5 * a_acc * t * t;
+    if (t < t2) return s1 + vp * (t - t1);
+    if (t < T) {
+      const double x = t - t2;
+      return std::min(S, s2 + vp * x - 0.5 * a_dec * x * x);
+    }
+    return S;
+  }
+};
+
+/// First p control points from the start state (derivatives 0..p-1 at the
+/// start depend only on them; orders above 2 are set to zero).
+void impose_start(ControlPoints& q, int p, double dt, const Vec3& pos, const Vec3& vel, const Vec3& acc) {
+  Eigen::MatrixXd B(p, p);
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(p, 3);
+  double w[spline::kMaxDegree + 1];
+  for (int r = 0; r < p; ++r) {
+    spline::UniformBSpline::basis(p, 0.0, r, dt, w);
+    for (int j = 0; j < p; ++j) B(r, j) = w[j];
+  }
+  rhs.row(0) = pos.transpose();
+  if (p > 1) rhs.row(1) = vel.transpose();
+  if (p > 2) rhs.row(2) = acc.transpose();
+  const Eigen::MatrixXd x = B.fullPivLu().solve(rhs);
+  for (int j = 0; j < p; ++j) q.col(j) = x.row(j).transpose();
+}
+
+void impose_goal(ControlPoints& q, int p, const Vec3& goal) {
+  const int n = static_cast<int>(q.cols());
+  for (int j = n - p; j < n; ++j) q.col(j) = goal;
+}
+
+double speed_bound(const ControlPoints& q, double dt) {
+  double v = 0.0;
+  for (int i = 0; i + 1 < q.cols(); ++i) v = std::max(v, (q.col(i + 1) - q.col(i)).norm());
+  return v / dt;
+}
+
+double acc_bound(const ControlPoints& q, double dt) {
+  double a = 0.0;
+  for (int i = 0; i + 2 < q.cols(); ++i) a = std::max(a, (q.col(i + 2) - 2.0 * q.col(i + 1) + q.col(i)).norm());
+  return a / (dt * dt);
+}
+
+void require_finite(const Vec3& v, const std::string& field) {
+  if (!v.allFinite()) throw ConfigError(field, "must be finite");
+}
+
+}  // namespace
+
+CorePlanResult plan_core(const CoreRequest& req, const CoreConfig& c) {
+  c.validate();
+  require_finite(req.start, "CoreRequest.start");
+  require_finite(req.goal, "CoreRequest.goal");
+  if (req.start_velocity) require_finite(*req.start_velocity, "CoreRequest.start_velocity");
+  if (req.start_acceleration) require_finite(*req.start_acceleration, "CoreRequest.start_acceleration");
+  for (std::size_t i = 0; i < req.via.size(); ++i)
+    require_finite(req.via[i], "CoreRequest.via[" + std::to_string(i) + "]");
+  require(std::isfinite(req.start_time), "CoreRequest.start_time", req.start_time, "must be finite");
+
+  const int p = c.degree;
+  CorePlanResult res;
+
+  Vec3List pts;
+  pts.reserve(req.via.size() + 2);
+  pts.push_back(req.start);
+  for (const Vec3& v : req.via) pts.push_back(v);
+  pts.push_back(req.goal);
+  const Polyline line(std::move(pts));
+  res.path_length = line.length();
+
+  // Start state; a start speed above the core speed is cut to it.
+  Vec3 v0 = req.start_velocity.value_or(Vec3::Zero());
+  if (v0.norm() > c.speed) v0 *= c.speed / v0.norm();
+  const Vec3 a0 = req.start_acceleration.value_or(Vec3::Zero());
+  const bool start_at_rest = v0.isZero(0.0) && a0.isZero(0.0);
+
+  // (1) trapezoidal guess sampled at the knots.
+  const double v0_along = std::max(0.0, v0.dot(line.first_direction()));
+  const Profile prof(line.length(), v0_along, c.speed, c.guess_acc_fraction * c.max_acc);
+  res.guess_duration = prof.T;
+  const double dt_nominal = c.control_point_spacing / c.speed;
+  int K = 2 * p;
+  double dt = dt_nominal;
+  if (prof.T > 0.0) {
+    K = std::max(2 * p, static_cast<int>(std::ceil(prof.T / dt_nominal - 1e-9)));
+    dt = prof.T / K;
+  }
+  Vec3List wps(static_cast<std::size_t>(K) + 1);
+  for (int k = 0; k <= K; ++k) wps[static_cast<std::size_t>(k)] = line.at(prof.at(k * dt));
+  spline::FitConfig fc;
+  fc.degree = p;
+  fc.knot_span = dt;
+  fc.start_time = req.start_time;
+  fc.start_velocity = v0;
+  fc.start_acceleration = a0;
+  fc.end_velocity = Vec3::Zero();
+  fc.end_acceleration = Vec3::Zero();
+  ControlPoints q = spline::fit_waypoints(wps, fc).control_points();
+
+  // (2) exact boundary blocks.
+  impose_start(q, p, dt, req.start, v0, a0);
+  impose_goal(q, p, req.goal);
+
+  // (3) eq. 3 refinement with the 2p boundary points fixed.
+  res.status = CorePlanStatus::kFitOnly;
+  if (c.refine && q.cols() > 2 * p) {
+    opt::SmoothnessCost smooth(3);
+    opt::FeasibilityLimits lim;
+    lim.max_vel = c.speed;
+    lim.max_acc = c.max_acc;
+    lim.max_jerk = c.max_jerk;
+    opt::FeasibilityCost feas(lim);
+    const std::vector<opt::WeightedTerm> terms{{c.lambda_s, &smooth}, {c.lambda_d, &feas}};
+    opt::Optimizer solver(c.solver);
+    ControlPoints refined = q;
+    res.solve = solver.minimize(refined, p, dt, req.start_time, p, p, terms);
+    if (res.solve.status == opt::SolveStatus::kFailed || !refined.allFinite()) {
+      res.status = CorePlanStatus::kRefineFailed;
+    } else {
+      q = std::move(refined);
+      res.status = CorePlanStatus::kRefined;
+    }
+  }
+
+  // (4) speed / acceleration guarantee by stretching the knot span.
+  const double v_lim = c.speed * (1.0 + c.speed_tolerance);
+  const double a_lim = c.max_acc * (1.0 + c.speed_tolerance);
+  const double dt_guess = dt;
+  for (int iter = 0; iter < 6; ++iter) {
+    const double vb = speed_bound(q, dt), ab = acc_bound(q, dt);
+    if (vb <= v_lim && ab <= a_lim) break;
+    const double f = std::max({1.0, vb / c.speed, std::sqrt(ab / c.max_acc)});
+    dt *= f * (1.0 + 1e-9);
+    if (!start_at_rest) {
+      if (iter < 5) {
+        impose_start(q, p, dt, req.start, v0, a0);  // keep the start state exact for the new dt
+      } else {
+        res.start_state_exact = false;  // last resort: keep the points, the start slows by f
+      }
+    }
+  }
+  // A start block re-solved on the last pass may still exceed: final stretch, no re-solve.
+  {
+    const double vb = speed_bound(q, dt), ab = acc_bound(q, dt);
+    if (vb > v_lim || ab > a_lim) {
+      dt *= std::max({1.0, vb / c.speed, std::sqrt(ab / c.max_acc)}) * (1.0 + 1e-9);
+      if (!start_at_rest) res.start_state_exact = false;
+    }
+  }
+  res.time_scale = dt / dt_guess;
+  res.max_speed_bound = speed_bound(q, dt);
+  res.max_acc_bound = acc_bound(q, dt);
+  res.trajectory = spline::UniformBSpline(std::move(q), p, dt, req.start_time);
+  return res;
+}
+
+spline::UniformBSpline plan_core(const CoreRequest& request) { return plan_core(request, CoreConfig{}).trajectory; }
+
+}  // namespace vcore::formation
