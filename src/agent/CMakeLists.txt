@@ -1,1 +1,1 @@
-# sources of module agent are added here: target_sources(vcore PRIVATE ...)
+target_sources(vcore PRIVATE agent.cpp)

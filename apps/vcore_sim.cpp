@@ -1,0 +1,152 @@
+// vcore-sim: runs the paper's experiments (shared/spec/evaluation.md).
+//   vcore-sim run SCENARIO.yaml [--trials N] [--seed S] [--method NAME]
+//                               [--speed V] [--jobs J] [--out DIR] [--quiet]
+//   vcore-sim list-methods
+// Exit status: 0 when it ran, 2 for a bad scenario or flag, 1 for internal errors.
+#include <CLI/CLI.hpp>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <string>
+#include <thread>
+
+#include "vcore/sim/results.hpp"
+#include "vcore/sim/runner.hpp"
+#include "vcore/sim/scenario.hpp"
+
+#ifndef VCORE_VERSION_STRING
+#define VCORE_VERSION_STRING "unknown"
+#endif
+#ifndef VCORE_PLOT_SCRIPT
+#define VCORE_PLOT_SCRIPT ""
+#endif
+
+namespace {
+
+constexpr int kExitBadInput = 2;
+constexpr int kExitInternal = 1;
+
+void progress_bar(int done, int total, double elapsed_s) {
+  const int width = 30;
+  const int fill = total > 0 ? done * width / total : width;
+  std::fprintf(stderr, "\r[%.*s%*s] %d/%d trials  %.1f s", fill, "##############################",
+               width - fill, "", done, total, elapsed_s);
+  if (done == total) std::fprintf(stderr, "\n");
+  std::fflush(stderr);
+}
+
+std::string plot_script() {
+  if (const char* env = std::getenv("VCORE_PLOT_SCRIPT")) return env;
+  const std::string compiled = VCORE_PLOT_SCRIPT;
+  if (!compiled.empty() && std::filesystem::exists(compiled)) return compiled;
+  return {};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"vcore-sim: virtual-core formation flight simulator"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string(VCORE_VERSION_STRING));
+
+  std::string scenario_path, method, out_dir;
+  int trials = 0, jobs = 1;
+  std::uint64_t seed = 0;
+  double speed = 0.0;
+  bool quiet = false, no_plots = false;
+  CLI::App* run = app.add_subcommand("run", "run the trials of a scenario");
+  run->add_option("scenario", scenario_path, "scenario YAML file")->required();
+  CLI::Option* o_trials = run->add_option("--trials", trials, "number of Monte-Carlo trials");
+  CLI::Option* o_seed = run->add_option("--seed", seed, "base seed (trial k uses seed + k)");
+  CLI::Option* o_method = run->add_option("--method", method, "method (see list-methods)");
+  CLI::Option* o_speed = run->add_option("--speed", speed, "every drone's and the core's speed [m/s]");
+  run->add_option("--jobs", jobs, "parallel trials")->check(CLI::PositiveNumber);
+  run->add_option("--out", out_dir, "write results.json, summary.md and figures here");
+  run->add_flag("--quiet", quiet, "no progress bar");
+  run->add_flag("--no-plots", no_plots, "do not run the plotting step");
+  CLI::App* list = app.add_subcommand("list-methods", "print the methods --method accepts");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : kExitBadInput;
+  }
+
+  if (list->parsed()) {
+    for (const auto& m : vcore::sim::methods()) std::cout << m.name << "  " << m.description << "\n";
+    return 0;
+  }
+
+  vcore::sim::Scenario sc;
+  try {
+    sc = vcore::sim::load_scenario(scenario_path);
+    vcore::sim::Overrides ov;
+    if (*o_trials) ov.trials = trials;
+    if (*o_seed) ov.seed = seed;
+    if (*o_method) ov.method = method;
+    if (*o_speed) ov.speed = speed;
+    vcore::sim::apply_overrides(sc, ov);
+    if (!vcore::sim::is_method(sc.method)) {
+      if (*o_method)
+        throw vcore::sim::ScenarioError("<command line>", 0, "--method",
+                                        "unknown method '" + sc.method + "' (see vcore-sim list-methods)");
+      sc.fail("method", "unknown method '" + sc.method + "' (see vcore-sim list-methods)");
+    }
+  } catch (const vcore::sim::ScenarioError& e) {
+    std::cerr << "vcore-sim: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "vcore-sim: " << scenario_path << ": " << e.what() << "\n";
+    return kExitBadInput;
+  }
+
+  try {
+    vcore::sim::RunOptions opt;
+    opt.jobs = jobs;
+    const bool tty = !quiet && isatty(STDERR_FILENO);
+    const auto t0 = std::chrono::steady_clock::now();
+    if (tty) {
+      opt.on_progress = [&](int done, int total) {
+        progress_bar(done, total,
+                     std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      };
+      progress_bar(0, sc.trials, 0.0);
+    }
+    const std::vector<vcore::sim::TrialMetrics> results = vcore::sim::run_trials(sc, opt);
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const vcore::sim::Summary summary = vcore::sim::aggregate(results);
+    std::cout << vcore::sim::format_summary_table({vcore::sim::SummaryRow{sc.name, summary}});
+    if (!quiet) std::cout << "wall time " << wall << " s for " << sc.trials << " trial(s), " << jobs << " job(s)\n";
+    if (!out_dir.empty()) {
+      vcore::sim::RunInfo info;
+      info.scenario = sc.name;
+      info.method = sc.method;
+      info.version = VCORE_VERSION_STRING;
+      info.trials = sc.trials;
+      info.seed = sc.seed;
+      info.speed = sc.core.speed;
+      vcore::sim::write_results(out_dir, info, summary, results);
+      if (!no_plots) {
+        const std::string script = plot_script();
+        if (!script.empty()) {
+          const std::string cmd = "python3 '" + script + "' '" + out_dir + "' >/dev/null 2>&1";
+          if (std::system(cmd.c_str()) != 0)
+            std::cerr << "vcore-sim: plotting step failed (" << script << "); results are written\n";
+        }
+      }
+      if (!quiet) std::cout << "results in " << out_dir << "\n";
+    }
+  } catch (const vcore::sim::ScenarioError& e) {
+    std::cerr << "vcore-sim: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "vcore-sim: internal error: " << e.what() << "\n";
+    return kExitInternal;
+  }
+  return 0;
+}

@@ -1,0 +1,45 @@
+#pragma once
+/// @file runner.hpp
+/// The Monte-Carlo trial runner: one trial = one world drawn from the
+/// trial's seed, N agents each with its own map filled only by its own depth
+/// camera, every message through the bus, motion along the trajectories the
+/// planners hand over, collision truth on the executed path (FCL), metrics.
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "vcore/sim/metrics.hpp"
+#include "vcore/sim/scenario.hpp"
+
+namespace vcore::sim {
+
+struct MethodInfo {
+  std::string name;
+  std::string description;
+};
+/// Every method `--method` accepts (vcore-sim list-methods).
+const std::vector<MethodInfo>& methods();
+bool is_method(const std::string& name);
+
+/// Map settings of every simulated drone.
+struct SimMapConfig {
+  double resolution = 0.1;        ///< voxel edge [m] (EGO-Swarm: 0.1)
+  double extra_inflation = 0.1;   ///< inflation = body_radius + this [m]
+};
+
+/// Run trial k of the scenario (seed = scenario.seed + k). Never throws for
+/// planner failures (they become the trial's failure); throws vcore::Error
+/// for an invalid scenario (unknown method, ...).
+TrialRecord run_trial(const Scenario& scenario, int trial, const SimMapConfig& map = {});
+
+struct RunOptions {
+  int jobs = 1;  ///< worker threads (results do not depend on it)
+  SimMapConfig map;
+  /// Called after each finished trial with (done, total); may be empty.
+  std::function<void(int, int)> on_progress;
+};
+
+/// Run every trial of the scenario and compute its metrics, in trial order.
+std::vector<TrialMetrics> run_trials(const Scenario& scenario, const RunOptions& options);
+
+}  // namespace vcore::sim

@@ -1,0 +1,303 @@
+#include "vcore/sim/runner.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include "vcore/agent/agent.hpp"
+#include "vcore/formation/core_planner.hpp"
+#include "vcore/formation/formation_template.hpp"
+#include "vcore/map/voxel_grid.hpp"
+#include "vcore/sim/bus.hpp"
+#include "vcore/sim/sensing.hpp"
+#include "vcore/sim/truth.hpp"
+#include "vcore/sim/world.hpp"
+
+namespace vcore::sim {
+
+const std::vector<MethodInfo>& methods() {
+  static const std::vector<MethodInfo> m = {
+      {"vcore", "the paper: virtual core penalty, dynamic speed allocation, large-obstacle search"},
+      {"ego_swarm", "EGO-Swarm-style baseline: every drone to its own goal, reciprocal avoidance"},
+      {"ego_formation", "EGO-formation-style baseline: normalized-Laplacian formation cost"},
+  };
+  return m;
+}
+
+bool is_method(const std::string& name) {
+  for (const auto& m : methods())
+    if (m.name == name) return true;
+  return false;
+}
+
+namespace {
+
+agent::FormationMode mode_of(const std::string& method) {
+  if (method == "vcore") return agent::FormationMode::kVirtualCore;
+  if (method == "ego_formation") return agent::FormationMode::kLaplacian;
+  return agent::FormationMode::kNone;
+}
+
+/// Seed of a sub-stream of a trial (world, bus, ...): splitmix64 of the pair.
+std::uint64_t substream(std::uint64_t trial_seed, std::uint64_t salt) {
+  std::uint64_t z = trial_seed + 0x9E3779B97F4A7C15ull * (salt + 1);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+PlotWorld plot_world(const World& w) {
+  PlotWorld p;
+  p.bounds_min = w.bounds().min();
+  p.bounds_max = w.bounds().max();
+  for (const auto& c : w.cylinders()) p.cylinders.push_back(PlotCylinder{c.center, c.radius, c.height});
+  for (const auto& b : w.boxes()) p.boxes.push_back(PlotBox{b.center, b.size, b.yaw * 180.0 / M_PI});
+  return p;
+}
+
+/// The drone's executed state at time t on its trajectory (rest at the end).
+State state_on(const spline::UniformBSpline& s, double t) {
+  if (t >= s.end_time()) return State{s.position(s.end_time()), Vec3::Zero(), Vec3::Zero()};
+  return State{s.position(t), s.velocity(t), s.acceleration(t)};
+}
+
+}  // namespace
+
+TrialRecord run_trial(const Scenario& sc, int trial, const SimMapConfig& mc) {
+  if (!is_method(sc.method)) sc.fail("method", "unknown method '" + sc.method + "' (see vcore-sim list-methods)");
+  const std::uint64_t seed = sc.seed + static_cast<std::uint64_t>(trial);
+  const int n = sc.swarm.size();
+  const World world = build_world(sc, seed);
+  const TruthChecker truth(world, sc.swarm.body_radius);
+
+  TrialRecord rec;
+  rec.trial = trial;
+  rec.seed = seed;
+  rec.method = sc.method;
+  rec.speed = sc.core.speed;
+  rec.goals = sc.swarm.goals;
+  rec.time_limit = sc.time_limit;
+  rec.world = plot_world(world);
+  rec.drones.resize(n);
+
+  // Reference core (eq. 1-2 at core.speed), for measuring every method alike.
+  const formation::FormationTemplate tmpl(sc.swarm.start, sc.swarm.goals,
+                                          formation::FormationConfig{sc.core.radius_margin, std::nullopt});
+  {
+    formation::CoreRequest req;
+    req.start = tmpl.core_start();
+    req.goal = tmpl.core_goal();
+    req.start_time = 0.0;
+    formation::CoreConfig cc;
+    cc.speed = sc.core.speed;
+    cc.max_acc = sc.swarm.max_acc;
+    rec.reference_core = formation::plan_core(req, cc).trajectory;
+  }
+  rec.formation_offsets = tmpl.offsets();
+
+  // Per-drone maps, cameras, agents.
+  map::VoxelGridConfig gc;
+  gc.bounds = world.bounds();
+  gc.resolution = mc.resolution;
+  gc.inflation = sc.swarm.body_radius + mc.extra_inflation;
+  std::vector<std::unique_ptr<map::VoxelGrid>> maps;
+  std::vector<DepthCamera> cams;
+  std::vector<agent::Agent> agents;
+  const DepthCameraConfig cam_cfg = DepthCameraConfig::from(sc.sensor, mc.resolution);
+  for (int i = 0; i < n; ++i) {
+    maps.push_back(std::make_unique<map::VoxelGrid>(gc));
+    cams.emplace_back(cam_cfg);
+    agent::AgentConfig ac;
+    ac.mode = mode_of(sc.method);
+    ac.num_drones = n;
+    ac.starts = sc.swarm.start;
+    ac.goals = sc.swarm.goals;
+    ac.max_speed = sc.swarm.max_speed[i];
+    ac.max_acc = sc.swarm.max_acc;
+    ac.core_speed = sc.core.speed;
+    ac.radius_margin = sc.core.radius_margin;
+    ac.lambda_smooth = sc.planner.lambda.smooth;
+    ac.lambda_feasibility = sc.planner.lambda.feasibility;
+    ac.lambda_collision = sc.planner.lambda.collision;
+    ac.lambda_swarm = sc.planner.lambda.swarm;
+    ac.lambda_core = sc.planner.lambda.core;
+    ac.speed_allocation = sc.planner.speed_allocation;
+    ac.speed_allocation_start = sc.planner.speed_allocation_start;
+    ac.deviation_tau = sc.planner.deviation_tau;
+    ac.check_horizon = sc.planner.check_horizon;
+    ac.large_obstacle_handling = sc.planner.large_obstacle_handling;
+    ac.large_obstacle_delta = sc.planner.large_obstacle_delta;
+    agents.emplace_back(ac, i, *maps.back());
+  }
+
+  BusConfig bc;
+  bc.latency_s = sc.comms.latency_ms * 1e-3;
+  bc.drop_rate = sc.comms.drop_rate;
+  bc.range_m = sc.comms.range_m.value_or(0.0);
+  bc.seed = substream(seed, 1);
+  Bus bus(n, bc);
+
+  std::vector<State> state(n);
+  std::vector<std::optional<spline::UniformBSpline>> exec(n);
+  std::vector<double> yaw(n), next_sense(n, 0.0);
+  std::vector<bool> at_goal(n, false);
+  for (int i = 0; i < n; ++i) {
+    state[i].position = sc.swarm.start[i];
+    const Vec3 d = sc.swarm.goals[i] - sc.swarm.start[i];
+    yaw[i] = std::atan2(d.y(), d.x());
+  }
+
+  const double dt = sc.sim.dt;
+  const double lag = sc.sim.tracking_lag;
+  double min_clear = std::numeric_limits<double>::infinity();
+  double min_pair = std::numeric_limits<double>::infinity();
+  std::vector<comm::Message> inbox;
+  const long steps = static_cast<long>(std::ceil(sc.time_limit / dt));
+  auto fail = [&](Failure f, double t, int drone, int other, const Vec3& where, std::string detail) {
+    rec.failure = f;
+    rec.failure_time = t;
+    rec.failure_detail = std::move(detail);
+    rec.events.push_back(TrialEvent{t, drone, other, where, to_string(f)});
+  };
+
+  for (long k = 0; k <= steps && rec.failure == Failure::kNone; ++k) {
+    const double t = k * dt;
+    // Record the executed motion.
+    for (int i = 0; i < n; ++i) {
+      rec.drones[i].t.push_back(t);
+      rec.drones[i].position.push_back(state[i].position);
+      rec.drones[i].velocity.push_back(state[i].velocity);
+    }
+    if (k % 10 == 0 && agents[0].core()) {
+      rec.actual_core.t.push_back(t);
+      rec.actual_core.position.push_back(agents[0].core()->position(t));
+    }
+    bool all_home = true;
+    for (int i = 0; i < n; ++i) {
+      at_goal[i] = (state[i].position - sc.swarm.goals[i]).norm() <= rec.goal_tolerance;
+      all_home = all_home && at_goal[i];
+    }
+    if (all_home) break;
+    if (k == steps) break;  // time limit: metrics derive the timeout
+
+    // Sensing: each drone's own camera into its own map.
+    for (int i = 0; i < n; ++i) {
+      if (t + 1e-9 >= next_sense[i]) {
+        yaw[i] = camera_yaw(state[i].velocity, yaw[i]);
+        cams[i].sense(world, state[i].position, yaw[i], *maps[i]);
+        next_sense[i] += cams[i].period();
+      }
+    }
+    // Messages, odometry, planning.
+    bus.set_time(t);
+    for (int i = 0; i < n; ++i) bus.set_position(i, state[i].position);
+    for (int i = 0; i < n; ++i) {
+      inbox.clear();
+      bus.endpoint(i).receive(inbox);
+      for (const auto& m : inbox) agents[i].on_message(m, t);
+    }
+    for (int i = 0; i < n; ++i) {
+      agents[i].on_odometry(state[i], t);
+      agent::StepResult r;
+      try {
+        r = agents[i].step(t);
+      } catch (const std::exception& e) {  // the agent promises not to throw: record, stop
+        fail(Failure::kPlannerError, t, i, -1, state[i].position, std::string("agent threw: ") + e.what());
+        break;
+      }
+      if (r.replanned) rec.replan_ms.push_back(r.timings.plan_ms);
+      if (r.core_replanned) ++rec.core_replans;
+      if (r.trajectory) exec[i] = std::move(r.trajectory);
+      for (const auto& m : r.outbox) bus.endpoint(i).publish(m);
+    }
+    // Motion over [t, t + dt].
+    std::vector<State> next = state;
+    for (int i = 0; i < n; ++i) {
+      if (!exec[i]) {
+        next[i].velocity.setZero();
+        next[i].acceleration.setZero();
+        continue;
+      }
+      const State ref = state_on(*exec[i], t + dt);
+      if (lag > 0.0) {
+        const double a = 1.0 - std::exp(-dt / lag);
+        next[i].position = state[i].position + a * (ref.position - state[i].position);
+        next[i].velocity = (next[i].position - state[i].position) / dt;
+        next[i].acceleration = (next[i].velocity - state[i].velocity) / dt;
+      } else {
+        next[i] = ref;
+      }
+    }
+    // Truth on the executed step: obstacles, bounds, other bodies.
+    for (int i = 0; i < n && rec.failure == Failure::kNone; ++i) {
+      const SegmentCheck c = truth.check_segment(state[i].position, next[i].position);
+      min_clear = std::min(min_clear, c.min_clearance);
+      if (c.collides) {
+        fail(Failure::kObstacleCollision, t + dt, i, -1, c.contact_point,
+             "drone " + std::to_string(i) + " hit obstacle " + std::to_string(c.obstacle));
+      } else if (!truth.segment_in_bounds(state[i].position, next[i].position)) {
+        fail(Failure::kOutOfBounds, t + dt, i, -1, next[i].position, "drone " + std::to_string(i) + " left the bounds");
+      }
+    }
+    for (int i = 0; i < n && rec.failure == Failure::kNone; ++i)
+      for (int j = i + 1; j < n && rec.failure == Failure::kNone; ++j) {
+        const double d = synchronous_distance(state[i].position, next[i].position, state[j].position, next[j].position);
+        min_pair = std::min(min_pair, d);
+        if (d < 2.0 * sc.swarm.body_radius)
+          fail(Failure::kDroneCollision, t + dt, i, j, next[i].position,
+               "drones " + std::to_string(i) + " and " + std::to_string(j));
+      }
+    state = std::move(next);
+  }
+  if (rec.failure != Failure::kNone) {
+    for (int i = 0; i < n; ++i) {
+      rec.drones[i].t.push_back(rec.failure_time);
+      rec.drones[i].position.push_back(state[i].position);
+      rec.drones[i].velocity.push_back(state[i].velocity);
+    }
+  }
+  rec.min_obstacle_clearance = min_clear;
+  rec.min_inter_drone_distance = min_pair;
+  return rec;
+}
+
+std::vector<TrialMetrics> run_trials(const Scenario& sc, const RunOptions& opt) {
+  if (!is_method(sc.method)) sc.fail("method", "unknown method '" + sc.method + "' (see vcore-sim list-methods)");
+  const int total = sc.trials;
+  std::vector<TrialMetrics> out(total);
+  std::atomic<int> next{0}, done{0};
+  std::mutex progress_mutex;
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  auto worker = [&] {
+    for (;;) {
+      const int k = next.fetch_add(1);
+      if (k >= total) return;
+      try {
+        out[k] = compute_metrics(run_trial(sc, k, opt.map));
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error) error = std::current_exception();
+        next = total;
+        return;
+      }
+      const int d = ++done;
+      if (opt.on_progress) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        opt.on_progress(d, total);
+      }
+    }
+  };
+  const int jobs = std::max(1, std::min(opt.jobs, total));
+  std::vector<std::thread> pool;
+  for (int j = 1; j < jobs; ++j) pool.emplace_back(worker);
+  worker();
+  for (auto& th : pool) th.join();
+  if (error) std::rethrow_exception(error);
+  return out;
+}
+
+}  // namespace vcore::sim
