@@ -9,6 +9,7 @@
 #include "vcore/core/log.hpp"
 #include "vcore/formation/core_penalty.hpp"
 #include "vcore/formation/core_planner.hpp"
+#include "vcore/formation/core_track.hpp"
 #include "vcore/formation/formation_template.hpp"
 #include "vcore/formation/laplacian_cost.hpp"
 #include "vcore/formation/speed_allocation.hpp"
@@ -109,9 +110,8 @@ struct Agent::Impl {
   comm::MessageStats msg_stats;
 
   std::optional<spline::UniformBSpline> traj;
-  std::optional<spline::UniformBSpline> core;
-  std::uint32_t core_version = 0;
-  DroneId core_issuer = -1;
+  formation::CoreTrack core_track;
+  const spline::UniformBSpline* core = nullptr;  // &core_track.core() once there is one
   std::uint32_t seq = 0;
 
   std::vector<std::optional<spline::UniformBSpline>> others;  // by drone id
@@ -177,14 +177,12 @@ struct Agent::Impl {
 
   bool apply_core(const spline::UniformBSpline& s, std::uint32_t version, DroneId issuer) {
     // Ordered by (version, issuer); a stale or duplicate update never rolls back.
-    if (core && (version < core_version || (version == core_version && issuer >= core_issuer))) {
+    if (core_track.update(version, issuer, s) != formation::CoreUpdateStatus::kApplied) {
       ++stats.core_updates_refused;
       return false;
     }
-    core = s;
-    core_version = version;
-    core_issuer = issuer;
-    core_penalty.set_core(&*core);
+    core = &core_track.core();
+    core_penalty.set_core(core);
     ++stats.core_updates;
     replan_requested = true;
     replan_reason = "new core";
@@ -289,8 +287,8 @@ struct Agent::Impl {
       r.detail = "core planning failed";
       return;
     }
-    apply_core(cr.trajectory, 1, id);
-    r.outbox.emplace_back(comm::CoreTrajectoryMsg{id, core_version, to_data(*core)});
+    apply_core(cr.trajectory, core_track.next_version(), id);
+    r.outbox.emplace_back(comm::CoreTrajectoryMsg{id, core_track.version(), to_data(*core)});
   }
 
   void maybe_allocate_speed(double now) {
@@ -301,7 +299,7 @@ struct Agent::Impl {
     formation::SpeedAllocationInput in;
     in.now = now;
     in.trajectory = &*traj;
-    in.core = &*core;
+    in.core = core;
     in.offset = tmpl.offset(id);
     in.v_max_nominal = cfg.max_speed;
     in.v_max_current = v_alloc;
@@ -372,7 +370,6 @@ struct Agent::Impl {
     req.map = map;
     req.neighbours = &neighbours;
     req.max_vel = v_alloc;
-    req.previous = traj ? &*traj : nullptr;
     if (cfg.mode == FormationMode::kVirtualCore && core && cfg.lambda_core > 0)
       req.extra_terms.push_back(opt::WeightedTerm{cfg.lambda_core, &core_penalty});
     if (cfg.mode == FormationMode::kLaplacian && laplacian && cfg.lambda_core > 0)
@@ -447,8 +444,8 @@ StepResult Agent::step(double now) {
 DroneId Agent::id() const noexcept { return impl_->id; }
 const AgentStats& Agent::stats() const noexcept { return impl_->stats; }
 const std::optional<spline::UniformBSpline>& Agent::trajectory() const noexcept { return impl_->traj; }
-const std::optional<spline::UniformBSpline>& Agent::core() const noexcept { return impl_->core; }
-std::uint32_t Agent::core_version() const noexcept { return impl_->core_version; }
+const spline::UniformBSpline* Agent::core() const noexcept { return impl_->core; }
+std::uint32_t Agent::core_version() const noexcept { return impl_->core_track.version(); }
 double Agent::allocated_speed() const noexcept { return impl_->v_alloc; }
 bool Agent::arrived() const noexcept { return impl_->arrived; }
 

@@ -125,8 +125,8 @@ class Agent {
   const AgentStats& stats() const noexcept;
   /// The trajectory being executed (empty before the first plan).
   const std::optional<spline::UniformBSpline>& trajectory() const noexcept;
-  /// The virtual core currently used (empty before it arrives / for baselines).
-  const std::optional<spline::UniformBSpline>& core() const noexcept;
+  /// The virtual core currently used (null before it arrives / for baselines).
+  const spline::UniformBSpline* core() const noexcept;
   std::uint32_t core_version() const noexcept;
   /// The current maximum speed after allocation [m/s].
   double allocated_speed() const noexcept;
