@@ -1,0 +1,180 @@
+// The agent's step API: validation, message handling, and a closed-loop
+// flight of a small swarm in open space through the in-process message path.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "vcore/agent/agent.hpp"
+#include "vcore/map/voxel_grid.hpp"
+
+using namespace vcore;
+using agent::Agent;
+using agent::AgentConfig;
+using agent::FormationMode;
+
+namespace {
+
+AgentConfig line_config(int n, FormationMode mode) {
+  AgentConfig c;
+  c.mode = mode;
+  c.num_drones = n;
+  for (int i = 0; i < n; ++i) {
+    c.starts.push_back(Vec3(0, 2.0 * i - (n - 1), 1));
+    c.goals.push_back(c.starts.back() + Vec3(12, 0, 0));
+  }
+  c.max_speed = 1.5;
+  c.core_speed = 1.0;
+  return c;
+}
+
+map::VoxelGrid free_map() {
+  map::VoxelGridConfig g;
+  g.bounds = Box3(Vec3(-3, -6, 0), Vec3(16, 6, 3));
+  g.resolution = 0.1;
+  g.inflation = 0.3;
+  map::VoxelGrid m(g);
+  m.fill(map::CellState::kFree);
+  return m;
+}
+
+comm::SplineData line_spline(double t0) {
+  comm::SplineData d;
+  d.degree = 3;
+  d.knot_span = 0.5;
+  d.start_time = t0;
+  d.control_points = ControlPoints::Zero(3, 6);
+  for (int i = 0; i < 6; ++i) d.control_points.col(i) = Vec3(i, 0, 1);
+  return d;
+}
+
+}  // namespace
+
+TEST(AgentConfig, RefusesBadFieldsByName) {
+  const auto m = free_map();
+  auto expect_field = [&](AgentConfig c, const std::string& field) {
+    try {
+      Agent a(c, 0, m);
+      FAIL() << "accepted bad " << field;
+    } catch (const ConfigError& e) {
+      EXPECT_EQ(e.field(), field);
+    }
+  };
+  AgentConfig c = line_config(2, FormationMode::kVirtualCore);
+  auto bad = c;
+  bad.max_speed = 0;
+  expect_field(bad, "AgentConfig.max_speed");
+  bad = c;
+  bad.max_acc = -1;
+  expect_field(bad, "AgentConfig.max_acc");
+  bad = c;
+  bad.core_speed = std::nan("");
+  expect_field(bad, "AgentConfig.core_speed");
+  bad = c;
+  bad.radius_margin = 0;  // R would equal xi_max
+  expect_field(bad, "AgentConfig.radius_margin");
+  bad = c;
+  bad.goals.pop_back();
+  expect_field(bad, "AgentConfig.goals");
+  bad = c;
+  bad.starts[1](2) = std::nan("");
+  expect_field(bad, "AgentConfig.starts[1]");
+  EXPECT_THROW(Agent(c, 2, m), ConfigError);  // id out of range
+}
+
+TEST(AgentMessages, RefusesInvalidAndStale) {
+  const auto m = free_map();
+  AgentConfig c = line_config(3, FormationMode::kVirtualCore);
+  Agent a(c, 1, m);
+  // Unknown sender.
+  a.on_message(comm::TrajectoryMsg{7, 1, line_spline(0)}, 0.0);
+  // Non-finite control point.
+  auto nan_spline = line_spline(0);
+  nan_spline.control_points(1, 2) = std::nan("");
+  a.on_message(comm::TrajectoryMsg{0, 1, nan_spline}, 0.0);
+  EXPECT_EQ(a.stats().messages_refused, 2u);
+  EXPECT_EQ(a.stats().messages_accepted, 0u);
+  // A core arrives (version 3), then a stale version 2 and a duplicate: refused.
+  a.on_message(comm::CoreTrajectoryMsg{0, 3, line_spline(0)}, 0.0);
+  ASSERT_NE(a.core(), nullptr);
+  EXPECT_EQ(a.core_version(), 3u);
+  auto other = line_spline(0);
+  other.control_points.row(1).setConstant(5.0);
+  a.on_message(comm::CoreTrajectoryMsg{2, 2, other}, 0.1);
+  a.on_message(comm::CoreTrajectoryMsg{0, 3, other}, 0.2);
+  EXPECT_EQ(a.core_version(), 3u);
+  EXPECT_NEAR(a.core()->position(1.0).y(), 0.0, 1e-12) << "a stale core rolled the core back";
+  EXPECT_EQ(a.stats().core_updates_refused, 2u);
+  // A newer version replaces it.
+  a.on_message(comm::CoreTrajectoryMsg{2, 4, other}, 0.3);
+  EXPECT_EQ(a.core_version(), 4u);
+  EXPECT_NEAR(a.core()->position(1.0).y(), 5.0, 1e-12);
+}
+
+TEST(AgentMessages, FollowerWaitsForCore) {
+  const auto m = free_map();
+  AgentConfig c = line_config(2, FormationMode::kVirtualCore);
+  Agent follower(c, 1, m);
+  follower.on_odometry(State{c.starts[1], Vec3::Zero(), Vec3::Zero()}, 0.0);
+  EXPECT_EQ(follower.step(0.0).status, agent::AgentStatus::kWaitingForCore);
+  Agent leader(c, 0, m);
+  leader.on_odometry(State{c.starts[0], Vec3::Zero(), Vec3::Zero()}, 0.0);
+  const auto r = leader.step(0.0);
+  bool sent_core = false;
+  for (const auto& msg : r.outbox) {
+    if (std::holds_alternative<comm::CoreTrajectoryMsg>(msg)) sent_core = true;
+    follower.on_message(msg, 0.0);
+  }
+  EXPECT_TRUE(sent_core);
+  ASSERT_NE(follower.core(), nullptr);
+  EXPECT_NE(follower.step(0.01).status, agent::AgentStatus::kWaitingForCore);
+}
+
+class AgentFlight : public ::testing::TestWithParam<FormationMode> {};
+
+TEST_P(AgentFlight, SwarmReachesGoalsInOpenSpace) {
+  const FormationMode mode = GetParam();
+  const int n = 3;
+  const auto m = free_map();
+  AgentConfig c = line_config(n, mode);
+  std::vector<Agent> agents;
+  for (int i = 0; i < n; ++i) agents.emplace_back(c, i, m);
+  std::vector<State> st(n);
+  std::vector<std::optional<spline::UniformBSpline>> exec(n);
+  for (int i = 0; i < n; ++i) st[i].position = c.starts[i];
+  std::vector<comm::Message> wire;
+  const double dt = 0.02;
+  double t = 0;
+  double min_pair = 1e9;
+  for (; t < 40.0; t += dt) {
+    std::vector<comm::Message> next_wire;
+    for (int i = 0; i < n; ++i) {
+      for (const auto& msg : wire) agents[i].on_message(msg, t);  // own messages are ignored
+      agents[i].on_odometry(st[i], t);
+      auto r = agents[i].step(t);
+      if (r.trajectory) exec[i] = *r.trajectory;
+      for (auto& msg : r.outbox) next_wire.push_back(std::move(msg));
+    }
+    wire = std::move(next_wire);
+    bool all = true;
+    for (int i = 0; i < n; ++i) {
+      if (exec[i]) {
+        const double te = std::min(t + dt, exec[i]->end_time());
+        st[i] = State{exec[i]->position(te), t + dt < exec[i]->end_time() ? exec[i]->velocity(te) : Vec3::Zero(),
+                      Vec3::Zero()};
+      }
+      all = all && (st[i].position - c.goals[i]).norm() < 0.5;
+    }
+    for (int i = 0; i < n; ++i)
+      for (int j = i + 1; j < n; ++j) min_pair = std::min(min_pair, (st[i].position - st[j].position).norm());
+    if (all) break;
+  }
+  for (int i = 0; i < n; ++i)
+    EXPECT_LT((st[i].position - c.goals[i]).norm(), 0.5) << "drone " << i << " mode " << to_string(mode);
+  EXPECT_GT(min_pair, 0.4);
+  EXPECT_LT(t, 40.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Modes, AgentFlight,
+                         ::testing::Values(FormationMode::kVirtualCore, FormationMode::kNone,
+                                           FormationMode::kLaplacian),
+                         [](const auto& info) { return std::string(to_string(info.param)); });
