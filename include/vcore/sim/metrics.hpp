@@ -1,0 +1,220 @@
+#pragma once
+/// @file metrics.hpp
+/// What one simulated trial measures (evaluation contract, section 3) and
+/// the aggregation over the trials of a run.
+///
+/// The runner fills one TrialRecord per trial (executed motion of every
+/// drone, the reference core, the truth checker's verdict, planner timings);
+/// compute_metrics() turns it into a TrialMetrics (success, traj_length,
+/// traj_time, e_dev of eq. 15, e_dev_centroid, 10 Hz series for plots) and
+/// aggregate() turns the trials of a run into a Summary.
+///
+/// Every method is measured alike: the reference core is the virtual-core
+/// trajectory planned at t = 0 from the centroids of the starts and goals
+/// (eq. 1-2) at core.speed, also for baselines that have no core.
+#include <cstdint>
+#include <iosfwd>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "vcore/core/types.hpp"
+#include "vcore/spline/uniform_bspline.hpp"
+
+namespace vcore::sim {
+
+inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+/// Executed motion of one drone, one sample per simulation step.
+/// Times strictly increasing (repeated times are tolerated and skipped).
+struct DroneSeries {
+  std::vector<double> t;  ///< s, shared simulation clock
+  Vec3List position;      ///< m, same length as t
+  Vec3List velocity;      ///< m/s, same length as t, or empty (then finite differences are used)
+};
+
+/// Why a trial failed (contract section 3). to_string() gives the contract
+/// names: "none", "obstacle_collision", "drone_collision", "out_of_bounds",
+/// "timeout", "planner_error".
+enum class Failure { kNone, kObstacleCollision, kDroneCollision, kOutOfBounds, kTimeout, kPlannerError };
+const char* to_string(Failure f) noexcept;
+std::ostream& operator<<(std::ostream& os, Failure f);
+/// Inverse of to_string; @throws InvalidArgument for an unknown name.
+Failure failure_from_string(const std::string& name);
+
+/// Something to mark in the top-view plot (a collision, leaving the bounds, ...).
+struct TrialEvent {
+  double t = 0.0;                ///< s
+  int drone = -1;                ///< drone index, -1 when not one drone's
+  int other = -1;                ///< the other drone of a drone collision, else -1
+  Vec3 position = Vec3::Zero();  ///< m, where it happened
+  std::string kind;              ///< e.g. "obstacle_collision" (to_string(Failure)) or free text
+};
+
+/// Vertical cylinder standing on z = 0 (plot dump of the true world).
+struct PlotCylinder {
+  Vec2 center = Vec2::Zero();  ///< m, (x, y)
+  double radius = 0.0;         ///< m
+  double height = 0.0;         ///< m
+};
+/// Box rotated about z by yaw_deg (plot dump of the true world).
+struct PlotBox {
+  Vec3 center = Vec3::Zero();  ///< m
+  Vec3 size = Vec3::Zero();    ///< m, full edge lengths before the yaw
+  double yaw_deg = 0.0;        ///< deg, about +z
+};
+/// The true shapes of one trial (after jitter and generators), for plots only.
+struct PlotWorld {
+  Vec3 bounds_min = Vec3::Zero();  ///< m
+  Vec3 bounds_max = Vec3::Zero();  ///< m
+  std::vector<PlotCylinder> cylinders;
+  std::vector<PlotBox> boxes;
+};
+
+/// Everything the runner records about one trial.
+struct TrialRecord {
+  int trial = 0;               ///< k: the trial index of the run
+  std::uint64_t seed = 0;      ///< seed + k, the trial's seed
+  std::string method;          ///< e.g. "vcore", "ego_swarm"
+  double speed = 0.0;          ///< m/s, the core speed of the run (the tables' "speed" column)
+  double start_time = 0.0;     ///< s, t_s: the instant the trial starts (traj_time counts from it)
+
+  std::vector<DroneSeries> drones;  ///< executed motion, one per drone, every sim step
+  Vec3List goals;                   ///< m, one per drone
+  Vec3List formation_offsets;       ///< m, drone i's start minus the reference core's start position
+
+  /// Reference core planned at t_s from the centroids (eq. 1-2) at core.speed.
+  /// Its domain [start_time(), end_time()] is the e_dev sampling window.
+  spline::UniformBSpline reference_core;
+
+  Failure failure = Failure::kNone;  ///< set by the runner (truth checker / planner)
+  double failure_time = kNaN;        ///< s, when the failure happened (NaN when none)
+  std::string failure_detail;        ///< free text, e.g. "drone 2 vs cylinder 17"
+
+  double min_obstacle_clearance = kNaN;    ///< m, from the truth checker (as it defines it)
+  double min_inter_drone_distance = kNaN;  ///< m, from the truth checker
+
+  std::vector<double> replan_ms;    ///< ms wall clock, one per drone replan
+  std::vector<double> solution_ms;  ///< ms, one per large-obstacle solution (critical-path compute)
+  double solution_latency_s = 0.0;  ///< s simulated, message latency on those critical paths, summed
+  int core_replans = 0;             ///< how many times the virtual core trajectory was re-planned
+
+  double time_limit = 120.0;    ///< s of simulated time allowed (from t_s)
+  double goal_tolerance = 0.5;  ///< m, "within 0.5 m of its goal"
+
+  // ---- optional, for plots only ----
+  DroneSeries actual_core;  ///< the virtual core the planners actually used (empty for baselines)
+  std::vector<TrialEvent> events;  ///< collisions etc. to mark
+  PlotWorld world;                 ///< the true shapes
+};
+
+/// How compute_metrics samples.
+struct MetricsConfig {
+  double sample_rate_hz = 10.0;  ///< Hz, eq. 15 samples and plot series (contract: 10 Hz)
+  /// m/s: below this the reference core counts as at rest and u keeps the
+  /// last direction of motion (before the first motion: the first one).
+  double rest_speed = 1e-6;
+  void validate() const;  ///< @throws ConfigError
+};
+
+/// 10 Hz series of one trial for the plots (grid t_n = t_s + n / rate over the whole record).
+struct TrialSeries {
+  std::vector<double> t;           ///< s
+  Vec3List reference_core;         ///< m, reference core position at t (held at its end)
+  std::vector<Vec3List> position;  ///< [drone][n] m (held at the last sample after the record ends)
+  std::vector<std::vector<double>> speed;  ///< [drone][n] m/s
+  std::vector<std::vector<double>> e_dev;  ///< [drone][n] m, |u . (p_des - p)| (eq. 7 at t)
+  std::vector<std::vector<double>> lag;    ///< [drone][n] m, signed u . (p_des - p): > 0 behind
+  double core_end_time = kNaN;             ///< s, where the e_dev window ends
+  Vec3List actual_core;                    ///< m, the record's actual core at t (empty for baselines)
+  std::vector<TrialEvent> events;          ///< copied from the record
+  PlotWorld world;                         ///< copied from the record
+  Vec3List goals;                          ///< copied from the record
+};
+
+/// The figures of one trial (contract section 3).
+struct TrialMetrics {
+  int trial = 0;
+  std::uint64_t seed = 0;
+  std::string method;
+  double speed = 0.0;  ///< m/s
+  int num_drones = 0;
+
+  bool success = false;  ///< all drones within goal_tolerance before time_limit and no failure
+  Failure failure = Failure::kNone;  ///< record's failure, or kTimeout derived here
+  double failure_time = kNaN;
+  std::string failure_detail;
+
+  double traj_length = kNaN;  ///< m, executed path length, mean over drones (whole record)
+  /// s: first instant (from t_s) at which every drone is within goal_tolerance
+  /// of its goal, interpolated between samples; NaN if never.
+  double traj_time = kNaN;
+  std::vector<double> arrival_time;  ///< s from t_s, per drone: first entry into its goal ball (NaN: never)
+  double e_dev = kNaN;               ///< m, eq. 15 against the reference core
+  double e_dev_centroid = kNaN;      ///< m, eq. 15 against the actual centroid (shape only)
+  std::vector<double> e_dev_per_drone;           ///< m, eq. 15's inner mean per drone
+  std::vector<double> e_dev_centroid_per_drone;  ///< m
+  int e_dev_samples = 0;                         ///< M of eq. 15
+
+  double min_obstacle_clearance = kNaN;    ///< m (copied)
+  double min_inter_drone_distance = kNaN;  ///< m (copied)
+  std::vector<double> replan_ms;           ///< ms (copied)
+  std::vector<double> solution_ms;         ///< ms (copied)
+  double solution_latency_s = 0.0;         ///< s (copied)
+  int core_replans = 0;                    ///< (copied)
+
+  TrialSeries series;  ///< 10 Hz plot series
+};
+
+/// Compute the contract's figures of one trial.
+/// e_dev (eq. 15): e_bar = 1/(N M) sum_i sum_n |u(t_n) . (c(t_n) + o_i - p_i(t_n))| with
+/// t_n = t_s + n / rate, n = 0..M-1, the reference core's domain [t_s, t_e]
+/// (t_e included when on the grid), c the reference core, o_i the formation
+/// offset, u = c'(t_n)/|c'(t_n)| (the last nonzero direction while at rest,
+/// the first one before it moves). A drone's position after its record ends is held.
+/// e_dev_centroid: the same u and samples, c replaced by the actual centroid
+/// of the drones and o_i by the offsets minus their mean.
+/// @throws InvalidArgument for an inconsistent record (sizes, empty series, non-finite values).
+TrialMetrics compute_metrics(const TrialRecord& record, const MetricsConfig& config = {});
+
+/// Median / p99 / max of a sample set (nearest-rank p99); NaN when count == 0.
+struct Stats {
+  double median = kNaN;
+  double p99 = kNaN;
+  double max = kNaN;
+  int count = 0;
+};
+/// Median (mean of the two middle values for even counts), p99 (nearest rank: the
+/// ceil(0.99 n)-th smallest) and max. NaN values are ignored.
+Stats stats_of(std::vector<double> values);
+
+/// Aggregates of a run (contract section 3): success_rate over all trials,
+/// every other figure the mean over the successful trials (count given).
+struct Summary {
+  std::string method;
+  double speed = 0.0;          ///< m/s (of the first trial)
+  int trials = 0;              ///< all trials
+  int successful = 0;          ///< trials the means are taken over
+  double success_rate = 0.0;   ///< successful / trials (0 when trials == 0)
+  double traj_length = kNaN;   ///< m, mean over successful
+  double traj_time = kNaN;     ///< s, mean over successful
+  double e_dev = kNaN;         ///< m, mean over successful
+  double e_dev_centroid = kNaN;
+  std::vector<double> e_dev_per_drone;  ///< m, mean over successful (empty if drone counts differ)
+  double min_obstacle_clearance = kNaN;      ///< m, mean over successful
+  double min_inter_drone_distance = kNaN;    ///< m, mean over successful
+  double worst_obstacle_clearance = kNaN;    ///< m, min over ALL trials
+  double worst_inter_drone_distance = kNaN;  ///< m, min over ALL trials
+  double core_replans = kNaN;                ///< mean over successful
+  double solution_latency_s = kNaN;          ///< s, mean over successful
+  Stats replan_ms;    ///< over every replan of the successful trials
+  Stats solution_ms;  ///< over every solution of the successful trials (p99 unused)
+  /// Failure counts by reason, in enum order, only reasons that occurred.
+  std::vector<std::pair<Failure, int>> failures;
+};
+
+/// Aggregate a run. Order-independent: trials are sorted by index first, so
+/// the result does not depend on the order the runner finished them in.
+Summary aggregate(const std::vector<TrialMetrics>& trials);
+
+}  // namespace vcore::sim
