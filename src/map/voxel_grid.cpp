@@ -268,10 +268,14 @@ RayHit VoxelGrid::raycast(const Vec3& from, const Vec3& to, bool unknown_is_free
     return r;
   }
   if (!unknown_is_free && clip.t1 < 1.0) {
-    // Leaves the map before `to`: the first outside point is unknown.
+    // Leaves the map before `to`: the cell just outside (same lattice) is unknown.
+    const Vec3 d = to - from;
+    const Vec3 q = from + clip.t1 * d + d.normalized() * (1e-6 * config_.resolution);
+    const Vec3 lo = config_.bounds.min();
     r.hit = true;
     r.state = CellState::kUnknown;
-    r.point = from + clip.t1 * (to - from);
+    for (int a = 0; a < 3; ++a)
+      r.point[a] = lo[a] + (std::floor((q[a] - lo[a]) * inv_resolution_) + 0.5) * config_.resolution;
     r.distance = (r.point - from).norm();
   }
   return r;

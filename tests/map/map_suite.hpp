@@ -12,7 +12,7 @@
 
 #include "vcore/map/occupancy_map.hpp"
 
-namespace vcore::map::testing {
+namespace vcore::map::maptest {
 
 /// A scene both maps can express: cells aligned with multiples of the
 /// resolution, a known-free box, occupied cells, unknown everywhere else.
@@ -222,4 +222,4 @@ REGISTER_TYPED_TEST_SUITE_P(MapLaws, ReportsResolutionAndInflation, RawStateMatc
                             RaycastHitsFirstOccupiedCell, RaycastAgreesWithDenseSampling,
                             UnknownStopsRayUnlessUnknownIsFree);
 
-}  // namespace vcore::map::testing
+}  // namespace vcore::map::maptest

@@ -12,7 +12,7 @@
 using namespace vcore;
 using namespace vcore::map;
 
-namespace vcore::map::testing {
+namespace vcore::map::maptest {
 template <>
 struct MapFactory<VoxelGrid> {
   static std::unique_ptr<OccupancyMap> make(const Scene& s) {
@@ -30,7 +30,7 @@ struct MapFactory<VoxelGrid> {
   }
 };
 INSTANTIATE_TYPED_TEST_SUITE_P(VoxelGrid, MapLaws, ::testing::Types<VoxelGrid>);
-}  // namespace vcore::map::testing
+}  // namespace vcore::map::maptest
 
 namespace {
 

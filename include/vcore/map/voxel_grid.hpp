@@ -28,6 +28,11 @@ class VoxelGrid final : public OccupancyMap {
   CellState raw_state(const Vec3& p) const override;
   double resolution() const override { return config_.resolution; }
   Box3 bounds() const override { return config_.bounds; }
+  /// 3-D DDA (Amanatides-Woo). The hit point is the centre of the first
+  /// non-free (inflated) cell, the cells of `from` and `to` included. A ray
+  /// that starts outside bounds() hits kUnknown at `from` (distance 0) unless
+  /// `unknown_is_free`; one that leaves bounds() hits the kUnknown cell just
+  /// outside (on the grid's lattice).
   RayHit raycast(const Vec3& from, const Vec3& to, bool unknown_is_free = false) const override;
   double inflation() const override { return config_.inflation; }
 
