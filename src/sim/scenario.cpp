@@ -330,7 +330,7 @@ Scenario parse_root(const YAML::Node& root, const std::string& file_name) {
 
   // world -------------------------------------------------------------------
   auto world = Parser::child(root, "world");
-  if (!world) P.fail(P.key_line("world"), "world", "missing required field 'world'");
+  if (!world) P.fail(Parser::line_of(root), "world", "missing required field 'world'");
   P.check_map(*world, P.key_line("world"), "world", {"bounds", "obstacles", "generators"});
   auto bounds = Parser::child(*world, "bounds");
   if (!bounds) P.fail(P.key_line("world"), "world.bounds", "missing required field 'bounds'");
@@ -356,7 +356,7 @@ Scenario parse_root(const YAML::Node& root, const std::string& file_name) {
 
   // swarm -------------------------------------------------------------------
   auto swarm = Parser::child(root, "swarm");
-  if (!swarm) P.fail(P.key_line("swarm"), "swarm", "missing required field 'swarm'");
+  if (!swarm) P.fail(Parser::line_of(root), "swarm", "missing required field 'swarm'");
   P.check_map(*swarm, P.key_line("swarm"), "swarm",
               {"start", "goal_offset", "goals", "max_speed", "max_acc", "body_radius"});
   auto start = Parser::child(*swarm, "start");
