@@ -1,1 +1,1 @@
-target_sources(vcore PRIVATE messages.cpp validate.cpp)
+target_sources(vcore PRIVATE messages.cpp validate.cpp codec.cpp)
