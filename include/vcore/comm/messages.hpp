@@ -63,6 +63,10 @@ struct BoundaryResolvedMsg {
   Vec3 boundary_point = Vec3::Zero();  ///< p_b
   Vec3 core_guide_point = Vec3::Zero(); ///< g_c
   std::uint32_t core_version = 0;      ///< version of the new core trajectory
+  /// Shared-clock time of this broadcast [s] (>= initiation_time; 0 = not
+  /// set, read as initiation_time). The search FSM uses it to tell a
+  /// competing search (initiated before this resolution) from a successor.
+  double resolution_time = 0.0;
 };
 
 /// A drone's own state, for monitors and ground stations.

@@ -1,0 +1,1 @@
+vcore_add_test(test_search SOURCES test_boundary_search.cpp)
