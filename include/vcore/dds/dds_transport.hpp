@@ -14,7 +14,13 @@
 /// | core       | rt/vcore/core          | vcore_msgs::msg::dds_::CoreTrajectory_      | reliable, transient-local, keep-last 1 per drone |
 /// | activation | rt/vcore/activation    | vcore_msgs::msg::dds_::Activation_          | reliable, volatile, keep-last 64 per drone |
 /// | resolved   | rt/vcore/resolved      | vcore_msgs::msg::dds_::BoundaryResolved_    | reliable, volatile, keep-last 64 per drone |
-/// | state      | rt/vcore/state         | vcore_msgs::msg::dds_::State_               | best-effort, volatile, keep-last 1 per drone |
+/// | state      | rt/vcore/state         | vcore_msgs::msg::dds_::State_               | reliable, volatile, keep-last 1 per drone |
+///
+/// Why reliable everywhere: with keep-last 1 a newer sample replaces an
+/// unacknowledged one in the writer, so reliability adds repair of the latest
+/// value only, never a backlog of stale ones; and a reliable writer matches
+/// both reliable and best-effort readers. Writers of every kind are
+/// compatible with ROS 2's default subscription QoS (reliable, volatile).
 ///
 /// Every received sample is converted, filtered (own samples, activations
 /// addressed to another drone) and validated with comm::validate(); refused
@@ -75,8 +81,12 @@ struct DdsConfig {
   TopicQos activation{true, false, 64};
   /// Boundary-resolved broadcasts: as activation.
   TopicQos resolved{true, false, 64};
-  /// Telemetry: latest state wins (ROS 2 sensor-data profile).
-  TopicQos state{false, false, 1};
+  /// Telemetry: latest state wins. Reliable keep-last 1 never resends a
+  /// superseded state, and a reliable writer also serves best-effort readers
+  /// (ROS 2 sensor-data QoS) while a best-effort writer would match no
+  /// reliable reader (ROS 2 default QoS). Set reliable = false on a radio
+  /// where acknowledgements cost too much.
+  TopicQos state{true, false, 1};
   /// Samples taken from one reader per dds_take call (1 .. 256).
   int take_batch = 32;
 };
