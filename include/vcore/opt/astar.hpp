@@ -17,6 +17,9 @@ struct AStarConfig {
   double margin = 3.0;         ///< box around start and goal searched [m], >= 0
   int max_expansions = 40000;  ///< node expansions before giving up, >= 1
   bool unknown_is_free = true; ///< treat unknown cells as free (EGO-Swarm: yes)
+  /// Weight on the Euclidean heuristic, >= 1 (1: optimal paths; larger:
+  /// greedier, far fewer expansions; the anchors only need the topology).
+  double heuristic_weight = 1.5;
   void validate() const;
 };
 

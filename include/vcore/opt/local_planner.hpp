@@ -67,8 +67,9 @@ struct PlanRequest {
   /// Optional guide points the initial guess passes through in order
   /// (ALAS guide g_i, section III-C) [m].
   Vec3List via_points;
-  /// Optional previous trajectory: when it covers start_time, the initial
-  /// guess follows it up to its end before heading to the goal (as [14]).
+  /// Optional previous trajectory (not owned): when it covers start_time and
+  /// no via_points are given, the initial guess follows it (sampled every
+  /// knot span) to its end and then goes straight to the goal, as [14] does.
   const spline::UniformBSpline* previous = nullptr;
 };
 

@@ -1,0 +1,192 @@
+#include "vcore/opt/astar.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <ostream>
+
+#include "vcore/core/error.hpp"
+
+namespace vcore::opt {
+
+const char* to_string(AStarStatus s) noexcept {
+  switch (s) {
+    case AStarStatus::kFound: return "found";
+    case AStarStatus::kStartBlocked: return "start_blocked";
+    case AStarStatus::kGoalBlocked: return "goal_blocked";
+    case AStarStatus::kNoPath: return "no_path";
+    case AStarStatus::kLimitReached: return "limit_reached";
+  }
+  return "?";
+}
+std::ostream& operator<<(std::ostream& os, AStarStatus s) { return os << to_string(s); }
+
+void AStarConfig::validate() const {
+  require(std::isfinite(resolution) && resolution > 0.0, "AStarConfig.resolution", resolution,
+          "must be finite and > 0");
+  require(std::isfinite(margin) && margin >= 0.0, "AStarConfig.margin", margin, "must be finite and >= 0");
+  require(std::isfinite(heuristic_weight) && heuristic_weight >= 1.0, "AStarConfig.heuristic_weight",
+          heuristic_weight, "must be finite and >= 1");
+  require(max_expansions >= 1, "AStarConfig.max_expansions", max_expansions, "must be >= 1");
+}
+
+AStar::AStar(const AStarConfig& config) : config_(config) { config_.validate(); }
+
+namespace {
+constexpr std::int64_t kMaxCells = 4'000'000;  // ~ 60 MB of buffers at most
+}
+
+bool AStar::blocked(const map::OccupancyMap& map, int x, int y, int z) {
+  const std::size_t idx = static_cast<std::size_t>(x + dims_.x() * (y + dims_.y() * z));
+  if (stamp_[idx] != generation_) {
+    stamp_[idx] = generation_;
+    g_[idx] = std::numeric_limits<float>::infinity();
+    parent_[idx] = -1;
+    closed_[idx] = 0;
+    state_[idx] = 0;
+  }
+  if (state_[idx] == 0) {
+    const Vec3 c = origin_ + (Eigen::Vector3d(x, y, z) + Vec3::Constant(0.5)) * config_.resolution;
+    const map::CellState s = map.state(c);
+    const bool b = s == map::CellState::kOccupied || (s == map::CellState::kUnknown && !config_.unknown_is_free);
+    state_[idx] = b ? 2 : 1;
+  }
+  return state_[idx] == 2;
+}
+
+AStarStatus AStar::search(const map::OccupancyMap& map, const Vec3& start, const Vec3& goal, Vec3List& path) {
+  path.clear();
+  expansions_ = 0;
+  if (!start.allFinite() || !goal.allFinite()) return AStarStatus::kNoPath;
+  const double res = config_.resolution;
+  // Search box: around start and goal, inside the map.
+  Box3 box(start.cwiseMin(goal) - Vec3::Constant(config_.margin), start.cwiseMax(goal) + Vec3::Constant(config_.margin));
+  const Box3 mb = map.bounds();
+  box = box.intersection(mb);
+  if (box.isEmpty()) return AStarStatus::kStartBlocked;
+  Eigen::Vector3i dims = ((box.max() - box.min()) / res).array().ceil().cast<int>().max(1);
+  if (static_cast<std::int64_t>(dims.x()) * dims.y() * dims.z() > kMaxCells) {
+    // Too big: keep it around the segment, thinner margin.
+    const double m2 = std::max(res * 4, config_.margin * 0.5);
+    box = Box3(start.cwiseMin(goal) - Vec3::Constant(m2), start.cwiseMax(goal) + Vec3::Constant(m2)).intersection(mb);
+    dims = ((box.max() - box.min()) / res).array().ceil().cast<int>().max(1);
+    if (static_cast<std::int64_t>(dims.x()) * dims.y() * dims.z() > kMaxCells) return AStarStatus::kLimitReached;
+  }
+  origin_ = box.min();
+  const std::size_t total = static_cast<std::size_t>(dims.x()) * dims.y() * dims.z();
+  if (dims != dims_ || stamp_.size() < total) {
+    if (stamp_.size() < total) {
+      g_.resize(total);
+      parent_.resize(total);
+      stamp_.assign(total, 0u);
+      state_.resize(total);
+      closed_.resize(total);
+      generation_ = 0;
+    }
+    dims_ = dims;
+    // Indexing changed: invalidate everything.
+    ++generation_;
+  }
+  ++generation_;
+  if (generation_ == 0) {  // wrapped
+    std::fill(stamp_.begin(), stamp_.end(), 0u);
+    generation_ = 1;
+  }
+
+  auto cell_of = [&](const Vec3& p) -> Eigen::Vector3i {
+    Eigen::Vector3i c = ((p - origin_) / res).array().floor().cast<int>();
+    return c.cwiseMax(0).cwiseMin(dims_ - Eigen::Vector3i::Ones());
+  };
+  auto index = [&](const Eigen::Vector3i& c) { return c.x() + dims_.x() * (c.y() + dims_.y() * c.z()); };
+  auto free_near = [&](Eigen::Vector3i c, Eigen::Vector3i& out) {
+    if (!blocked(map, c.x(), c.y(), c.z())) {
+      out = c;
+      return true;
+    }
+    double best = std::numeric_limits<double>::infinity();
+    bool found = false;
+    for (int r = 1; r <= 2 && !found; ++r)
+      for (int dz = -r; dz <= r; ++dz)
+        for (int dy = -r; dy <= r; ++dy)
+          for (int dx = -r; dx <= r; ++dx) {
+            const Eigen::Vector3i n = c + Eigen::Vector3i(dx, dy, dz);
+            if ((n.array() < 0).any() || (n.array() >= dims_.array()).any()) continue;
+            if (blocked(map, n.x(), n.y(), n.z())) continue;
+            const double d = Eigen::Vector3d(dx, dy, dz).squaredNorm();
+            if (d < best) {
+              best = d;
+              out = n;
+              found = true;
+            }
+          }
+    return found;
+  };
+  Eigen::Vector3i sc, gc;
+  if (!free_near(cell_of(start), sc)) return AStarStatus::kStartBlocked;
+  if (!free_near(cell_of(goal), gc)) return AStarStatus::kGoalBlocked;
+  const int s_idx = index(sc), g_idx = index(gc);
+
+  const double hw = config_.heuristic_weight * 1.0001;
+  auto h = [&](const Eigen::Vector3i& c) {
+    return static_cast<float>(hw * res * (c - gc).cast<double>().norm());
+  };
+  static const float kStep[4] = {0.0f, 1.0f, static_cast<float>(std::sqrt(2.0)), static_cast<float>(std::sqrt(3.0))};
+  heap_.clear();
+  g_[static_cast<std::size_t>(s_idx)] = 0.0f;
+  heap_.emplace_back(h(sc), s_idx);
+  const auto cmp = std::greater<std::pair<float, int>>();
+  const int nx = dims_.x(), nxy = dims_.x() * dims_.y();
+  bool found = false;
+  while (!heap_.empty()) {
+    std::pop_heap(heap_.begin(), heap_.end(), cmp);
+    const int cur = heap_.back().second;
+    heap_.pop_back();
+    const std::size_t ucur = static_cast<std::size_t>(cur);
+    if (closed_[ucur]) continue;
+    closed_[ucur] = 1;
+    if (cur == g_idx) {
+      found = true;
+      break;
+    }
+    if (++expansions_ > config_.max_expansions) return AStarStatus::kLimitReached;
+    const int cz = cur / nxy, cy = (cur - cz * nxy) / nx, cx = cur - cz * nxy - cy * nx;
+    const float gcur = g_[ucur];
+    for (int dz = -1; dz <= 1; ++dz) {
+      const int z = cz + dz;
+      if (z < 0 || z >= dims_.z()) continue;
+      for (int dy = -1; dy <= 1; ++dy) {
+        const int y = cy + dy;
+        if (y < 0 || y >= dims_.y()) continue;
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int x = cx + dx;
+          if (x < 0 || x >= nx || (dx == 0 && dy == 0 && dz == 0)) continue;
+          if (blocked(map, x, y, z)) continue;
+          const int ni = x + nx * (y + dims_.y() * z);
+          const std::size_t un = static_cast<std::size_t>(ni);
+          if (closed_[un]) continue;
+          const float ng = gcur + static_cast<float>(res) * kStep[std::abs(dx) + std::abs(dy) + std::abs(dz)];
+          if (ng < g_[un]) {
+            g_[un] = ng;
+            parent_[un] = cur;
+            heap_.emplace_back(ng + h(Eigen::Vector3i(x, y, z)), ni);
+            std::push_heap(heap_.begin(), heap_.end(), cmp);
+          }
+        }
+      }
+    }
+  }
+  if (!found) return AStarStatus::kNoPath;
+  for (int c = g_idx; c != -1; c = parent_[static_cast<std::size_t>(c)]) {
+    const int cz = c / nxy, cy = (c - cz * nxy) / nx, cx = c - cz * nxy - cy * nx;
+    path.push_back(origin_ + (Eigen::Vector3d(cx, cy, cz) + Vec3::Constant(0.5)) * res);
+    if (c == s_idx) break;
+  }
+  std::reverse(path.begin(), path.end());
+  path.front() = start;
+  if (path.size() == 1) path.push_back(goal);
+  else path.back() = goal;
+  return AStarStatus::kFound;
+}
+
+}  // namespace vcore::opt

@@ -1,0 +1,46 @@
+// Proof on one drone (issue 2): 30 seeded E3 forests, map fully known
+// (VoxelGrid, inflation 0.3 = body 0.2 + 0.1 margin), one drone from
+// (0, 0, 1) to (36, 0, 1) at 2 m/s, a_max 3, horizon 7.5 m, replanning every
+// 1 s (or on a collision of the current trajectory), executing perfectly.
+// Every executed piece is checked densely against the TRUE cylinders.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+#include "forest.hpp"
+#include "vcore/opt.hpp"
+
+using namespace vcore;
+using namespace vcore::opt;
+
+namespace {
+class ForestFlight : public ::testing::TestWithParam<unsigned> {};
+}  // namespace
+
+TEST_P(ForestFlight, ReachesTheGoalCollisionFreeWithinLimits) {
+  const unsigned seed = GetParam();
+  test::FlightConfig fc;
+  const auto trunks = test::make_forest(seed, {fc.start, fc.goal});
+  ASSERT_GE(trunks.size(), 60u) << "seed " << seed;
+  map::VoxelGrid grid(test::forest_grid_config());
+  test::fill_grid(grid, trunks);
+  LocalPlanner planner;  // paper defaults: 2 m/s, 3 m/s^2, horizon 7.5 m
+  const test::FlightOutcome o = test::fly(trunks, grid, planner, fc);
+  std::vector<double> ms = o.plan_ms;
+  std::sort(ms.begin(), ms.end());
+  const std::string info = "seed " + std::to_string(seed) + ": " + o.problem + " | plans " +
+                           std::to_string(o.plans) + " failed " + std::to_string(o.failed_plans) + " approx " +
+                           std::to_string(o.approximate_plans) + " min clearance " +
+                           std::to_string(o.min_clearance) + " time " + std::to_string(o.time);
+  EXPECT_TRUE(o.reached) << info;
+  EXPECT_FALSE(o.collided) << info;
+  EXPECT_FALSE(o.ran_off) << info;
+  EXPECT_GT(o.min_clearance, fc.body_radius) << info;
+  EXPECT_LE(o.max_vel, 2.0 * 1.05) << info;
+  EXPECT_LE(o.max_acc, 3.0 * 1.05) << info;
+  RecordProperty("plans", o.plans);
+  RecordProperty("flight_time_s", std::to_string(o.time));
+  RecordProperty("median_plan_ms", ms.empty() ? "0" : std::to_string(ms[ms.size() / 2]));
+}
+
+INSTANTIATE_TEST_SUITE_P(Seeds, ForestFlight, ::testing::Range(1u, 31u));

@@ -1,0 +1,206 @@
+// Behaviour of the local planner on analytic maps: free flight, a trunk on
+// the straight line, reciprocal avoidance, time re-allocation, and bad
+// configuration / requests (field named, status returned).
+#include <gtest/gtest.h>
+
+#include "forest.hpp"
+#include "vcore/opt.hpp"
+
+using namespace vcore;
+using namespace vcore::opt;
+using vcore::opt::test::CylinderMap;
+
+namespace {
+
+const Box3 kBounds(Vec3(-5, -15, 0), Vec3(45, 15, 3));
+
+PlanRequest request(const map::OccupancyMap& map, Vec3 from, Vec3 to) {
+  PlanRequest r;
+  r.start_time = 10.0;
+  r.start.position = from;
+  r.local_goal = to;
+  r.map = &map;
+  return r;
+}
+
+double min_clearance(const spline::UniformBSpline& s, const CylinderMap& m) {
+  double best = 1e9;
+  for (double t = s.start_time(); t <= s.end_time(); t += 0.005) {
+    const Vec3 x = s.position(t);
+    for (const auto& c : m.cylinders()) best = std::min(best, std::hypot(x.x() - c.x, x.y() - c.y) - c.radius);
+  }
+  return best;
+}
+
+}  // namespace
+
+TEST(LocalPlanner, FreeFlightReachesTheGoalWithinLimits) {
+  CylinderMap map({}, kBounds, 0.3);
+  LocalPlanner planner;
+  const PlanResult r = planner.plan(request(map, Vec3(0, 0, 1), Vec3(5, 1, 1)));
+  ASSERT_EQ(r.status, PlanStatus::kSafe) << r.reason << ": " << r.detail;
+  const auto& s = r.trajectory;
+  EXPECT_DOUBLE_EQ(s.start_time(), 10.0);
+  EXPECT_LT((s.position(s.start_time()) - Vec3(0, 0, 1)).norm(), 1e-9);
+  EXPECT_LT(s.velocity(s.start_time()).norm(), 1e-9);
+  EXPECT_LT((s.position(s.end_time()) - Vec3(5, 1, 1)).norm(), 0.1);
+  EXPECT_LT(s.velocity(s.end_time()).norm(), 0.2);
+  EXPECT_LE(s.max_control_velocity(), 2.0 * 1.05);
+  EXPECT_LE(s.max_control_acceleration(), 3.0 * 1.05);
+  EXPECT_GT(r.iterations, 0);
+  EXPECT_FALSE(r.costs.empty());
+}
+
+TEST(LocalPlanner, HorizonClipsTheGoal) {
+  CylinderMap map({}, kBounds, 0.3);
+  LocalPlanner planner;
+  const PlanResult r = planner.plan(request(map, Vec3(0, 0, 1), Vec3(30, 0, 1)));
+  ASSERT_NE(r.status, PlanStatus::kFailed) << r.detail;
+  EXPECT_NEAR(r.local_goal.x(), 7.5, 1e-9);
+  EXPECT_NEAR(r.trajectory.position(r.trajectory.end_time()).x(), 7.5, 0.2);
+}
+
+TEST(LocalPlanner, StartStateIsKeptExactly) {
+  CylinderMap map({}, kBounds, 0.3);
+  LocalPlanner planner;
+  PlanRequest q = request(map, Vec3(0, 0, 1), Vec3(8, 2, 1.5));
+  q.start.velocity = Vec3(1.2, -0.4, 0.1);
+  q.start.acceleration = Vec3(0.5, 1.0, -0.2);
+  const PlanResult r = planner.plan(q);
+  ASSERT_NE(r.status, PlanStatus::kFailed) << r.detail;
+  const auto& s = r.trajectory;
+  EXPECT_LT((s.velocity(s.start_time()) - q.start.velocity).norm(), 1e-9);
+  EXPECT_LT((s.acceleration(s.start_time()) - q.start.acceleration).norm(), 1e-9);
+}
+
+TEST(LocalPlanner, AvoidsATrunkOnTheStraightLine) {
+  for (double offset : {0.0, 0.1, -0.15}) {
+    CylinderMap map({{3.0, offset, 0.4}}, kBounds, 0.3);
+    LocalPlanner planner;
+    const PlanResult r = planner.plan(request(map, Vec3(0, 0, 1), Vec3(6, 0, 1)));
+    ASSERT_EQ(r.status, PlanStatus::kSafe) << "offset " << offset << " " << r.reason << ": " << r.detail;
+    EXPECT_GT(min_clearance(r.trajectory, map), 0.3) << "offset " << offset;
+    EXPECT_GT(r.front_end_ms, 0.0);
+  }
+}
+
+TEST(LocalPlanner, KeepsClearOfANeighbour) {
+  CylinderMap map({}, kBounds, 0.3);
+  // The neighbour flies the mirror path: head-on along y = 0.
+  ControlPoints qn(3, 12);
+  for (int i = 0; i < 12; ++i) qn.col(i) = Vec3(6.0 - 0.55 * (i - 1), 0.05, 1.0);
+  std::vector<Neighbour> nb{{1, spline::UniformBSpline(qn, 3, 0.3, 10.0)}};
+  LocalPlanner planner;
+  PlanRequest q = request(map, Vec3(0, 0, 1), Vec3(6, 0, 1));
+  q.neighbours = &nb;
+  const PlanResult r = planner.plan(q);
+  ASSERT_NE(r.status, PlanStatus::kFailed) << r.detail;
+  const auto& s = r.trajectory;
+  double dmin = 1e9;
+  for (double t = s.start_time(); t < s.start_time() + 0.66 * s.duration(); t += 0.01) {
+    const Vec3 d = s.position(t) - nb[0].trajectory.position(t);
+    dmin = std::min(dmin, std::hypot(d.x(), d.y()));
+  }
+  EXPECT_GT(dmin, 0.6);
+}
+
+TEST(LocalPlanner, TimeReallocationStretchesAnInfeasibleResult) {
+  CylinderMap map({}, kBounds, 0.3);
+  LocalPlanner planner;
+  // Flying away from a near goal: the guess's timing cannot turn round
+  // within a_max, so the first result is too aggressive.
+  PlanRequest q = request(map, Vec3(0, 0, 1), Vec3(4, 0, 1));
+  q.start.velocity = Vec3(-1.5, 0, 0);
+  const double dt0 = 1.5 * 0.4 / 2.0;
+  const PlanResult r = planner.plan(q);
+  ASSERT_NE(r.status, PlanStatus::kFailed) << r.detail;
+  EXPECT_TRUE(r.time_reallocated);
+  EXPECT_GT(r.knot_span, dt0);
+  EXPECT_LE(r.trajectory.max_control_velocity(), 2.0 * 1.05);
+  EXPECT_LE(r.trajectory.max_control_acceleration(), 3.0 * 1.05);
+}
+
+TEST(LocalPlanner, BadRequestsAreStatuses) {
+  CylinderMap map({{3.0, 0.0, 0.4}}, kBounds, 0.3);
+  LocalPlanner planner;
+  PlanRequest q = request(map, Vec3(3.0, 0.1, 1), Vec3(6, 0, 1));
+  EXPECT_EQ(planner.plan(q).reason, PlanFailure::kStartInObstacle);
+  q = request(map, Vec3(0, 0, 1), Vec3(60, 0, 1));
+  EXPECT_EQ(planner.plan(q).reason, PlanFailure::kGoalOutsideMap);
+  q = request(map, Vec3(0, 0, 1), Vec3(6, 0, 1));
+  q.start.velocity.x() = std::nan("");
+  PlanResult r = planner.plan(q);
+  EXPECT_EQ(r.status, PlanStatus::kFailed);
+  EXPECT_EQ(r.reason, PlanFailure::kInvalidRequest);
+  EXPECT_NE(r.detail.find("PlanRequest.start"), std::string::npos) << r.detail;
+  q = request(map, Vec3(0, 0, 1), Vec3(6, 0, 1));
+  q.map = nullptr;
+  EXPECT_EQ(planner.plan(q).reason, PlanFailure::kInvalidRequest);
+  q = request(map, Vec3(0, 0, 1), Vec3(6, 0, 1));
+  q.max_vel = -1.0;
+  EXPECT_EQ(planner.plan(q).reason, PlanFailure::kInvalidRequest);
+  q = request(map, Vec3(0, 0, 1), Vec3(3.0, 0.0, 1));  // goal inside the trunk
+  EXPECT_EQ(planner.plan(q).reason, PlanFailure::kGoalInObstacle);
+}
+
+TEST(PlannerConfig, InvalidFieldsAreNamed) {
+  auto field_of = [](PlannerConfig c) {
+    try {
+      LocalPlanner p(c);
+    } catch (const ConfigError& e) {
+      return e.field();
+    }
+    return std::string();
+  };
+  PlannerConfig c;
+  EXPECT_EQ(field_of(c), "");
+  c.max_vel = 0.0;
+  EXPECT_EQ(field_of(c), "PlannerConfig.max_vel");
+  c = {};
+  c.max_acc = -1.0;
+  EXPECT_EQ(field_of(c), "PlannerConfig.max_acc");
+  c = {};
+  c.degree = 0;
+  EXPECT_EQ(field_of(c), "PlannerConfig.degree");
+  c = {};
+  c.control_point_spacing = 0.0;  // zero knot span
+  EXPECT_EQ(field_of(c), "PlannerConfig.control_point_spacing");
+  c = {};
+  c.lambda_c = std::nan("");
+  EXPECT_EQ(field_of(c), "PlannerConfig.lambda_c");
+  c = {};
+  c.solver.memory = 0;
+  EXPECT_EQ(field_of(c), "SolverConfig.memory");
+  c = {};
+  c.astar.resolution = 0.0;
+  EXPECT_EQ(field_of(c), "AStarConfig.resolution");
+}
+
+TEST(FirstCollision, FindsTheFirstOccupiedTime) {
+  CylinderMap map({{3.0, 0.0, 0.4}}, kBounds, 0.0);
+  ControlPoints q(3, 8);
+  for (int i = 0; i < 8; ++i) q.col(i) = Vec3(i - 1.0, 0, 1);  // 1 m per second, straight through
+  spline::UniformBSpline s(q, 3, 1.0, 0.0);
+  const auto t = first_collision(s, map, 0.0, s.end_time(), 0.01);
+  ASSERT_TRUE(t.has_value());
+  EXPECT_NEAR(s.position(*t).x(), 2.6, 0.02);
+  EXPECT_FALSE(first_collision(s, map, 0.0, 1.0, 0.01).has_value());
+}
+
+TEST(AStar, FindsAPathAroundAWall) {
+  std::vector<test::Cylinder> wall;
+  for (double y = -2; y <= 2; y += 0.2) wall.push_back({2.0, y, 0.15});
+  CylinderMap map(wall, Box3(Vec3(-2, -6, 0), Vec3(6, 6, 2)), 0.2);
+  AStar astar;
+  Vec3List path;
+  ASSERT_EQ(astar.search(map, Vec3(0, 0, 1), Vec3(4, 0, 1), path), AStarStatus::kFound);
+  EXPECT_EQ(path.front(), Vec3(0, 0, 1));
+  EXPECT_EQ(path.back(), Vec3(4, 0, 1));
+  for (const Vec3& x : path) EXPECT_FALSE(map.is_occupied(x)) << x.transpose();
+  for (std::size_t i = 1; i < path.size(); ++i) EXPECT_LT((path[i] - path[i - 1]).norm(), 0.3);
+  // Fully blocked in the box: no path.
+  AStarConfig tight;
+  tight.margin = 0.5;
+  AStar small(tight);
+  EXPECT_NE(small.search(map, Vec3(0, 0, 1), Vec3(4, 0, 1), path), AStarStatus::kFound);
+}
