@@ -81,13 +81,10 @@ std::string fmt(double x, int decimals) {
   return buf;
 }
 
-/// Speed printed with at most two decimals and no trailing zeros (1, 1.5, 0.75).
+/// Speed printed like the paper's tables: one decimal, two when needed (1.0, 1.5, 0.75).
 std::string fmt_speed(double v) {
   std::string s = fmt(v, 2);
-  if (s.find('.') != std::string::npos) {
-    while (!s.empty() && s.back() == '0') s.pop_back();
-    if (!s.empty() && s.back() == '.') s.pop_back();
-  }
+  if (s.size() > 3 && s.back() == '0' && s[s.size() - 3] == '.') s.pop_back();
   return s;
 }
 

@@ -12,6 +12,8 @@
 #include <random>
 #include <unistd.h>
 
+#include <cstdlib>
+
 #include "vcore/core/error.hpp"
 #include "vcore/sim/metrics.hpp"
 #include "vcore/sim/results.hpp"
@@ -479,3 +481,45 @@ TEST(Results, SummaryTableHasThePapersColumns) {
   EXPECT_NE(md.find("| method |"), std::string::npos) << md;
   EXPECT_NE(md.find("obstacle_collision 1"), std::string::npos) << md;
 }
+
+TEST(Results, SpeedColumnLikeThePaper) {
+  std::vector<vs::SummaryRow> rows;
+  for (double v : {1.0, 0.75, 2.0}) {
+    vs::Summary s;
+    s.method = "vcore";
+    s.speed = v;
+    rows.push_back({"x", s});
+  }
+  const std::string t = vs::format_summary_table(rows);
+  EXPECT_NE(t.find(" 1.0 "), std::string::npos) << t;
+  EXPECT_NE(t.find(" 0.75 "), std::string::npos) << t;
+  EXPECT_NE(t.find(" 2.0 "), std::string::npos) << t;
+}
+
+#ifdef VCORE_SOURCE_DIR
+// The plotting step end to end on written results (skipped without matplotlib).
+TEST(Results, PlotScriptWritesTheFigures) {
+  if (std::system("/usr/bin/python3 -c 'import matplotlib' >/dev/null 2>&1") != 0)
+    GTEST_SKIP() << "no /usr/bin/python3 with matplotlib";
+  vs::TrialRecord r0 = two_drone_line();
+  r0.trial = 0;
+  r0.world.bounds_min = Vec3(-5, -5, 0);
+  r0.world.bounds_max = Vec3(15, 5, 3);
+  r0.world.cylinders.push_back({vcore::Vec2(5, 3), 0.4, 3});
+  r0.world.boxes.push_back({Vec3(8, -3, 1.5), Vec3(0.5, 2, 3), 30});
+  r0.actual_core = r0.drones[1];
+  r0.events.push_back({3.0, 0, -1, Vec3(2.5, -1, 1), "obstacle_collision"});
+  const std::vector<vs::TrialMetrics> trials = {vs::compute_metrics(r0)};
+  const vs::RunInfo run{"plot-test", "test", "v0", 1, 42, 1.0};
+  const auto dir = std::filesystem::temp_directory_path() / ("vcore_test_plot_" + std::to_string(::getpid()));
+  vs::write_results(dir.string(), run, vs::aggregate(trials), trials);
+  const std::string cmd = std::string("/usr/bin/python3 '") + VCORE_SOURCE_DIR + "/scripts/plot_results.py' '" +
+                          dir.string() + "'";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  for (const char* f : {"topview.png", "edev.png", "speed.png"}) {
+    ASSERT_TRUE(std::filesystem::exists(dir / f)) << f;
+    EXPECT_GT(std::filesystem::file_size(dir / f), 1000u) << f;
+  }
+  std::filesystem::remove_all(dir);
+}
+#endif
