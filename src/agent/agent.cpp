@@ -13,7 +13,10 @@
 #include "vcore/formation/formation_template.hpp"
 #include "vcore/formation/laplacian_cost.hpp"
 #include "vcore/formation/speed_allocation.hpp"
+#include "vcore/assign/alas.hpp"
+#include "vcore/obstacle/detector.hpp"
 #include "vcore/opt/local_planner.hpp"
+#include "vcore/search/boundary_search.hpp"
 #include "vcore/spline/fit.hpp"
 
 namespace vcore::agent {
@@ -130,6 +133,18 @@ struct Agent::Impl {
   bool arrived = false;
   AgentStats stats;
 
+  // Section III: large obstacles.
+  obstacle::LargeObstacleDetector detector;
+  search::BoundarySearch fsm;
+  double last_detect = -std::numeric_limits<double>::infinity();
+  double detect_period = 0.25;   // s
+  double search_cooldown_until = -std::numeric_limits<double>::infinity();
+  std::optional<search::SearchAction> pending_resolution;  // waits for its core version
+  std::optional<Vec3> guide;     // g_i (eq. 14)
+  Vec3 guide_direction = Vec3::UnitX();
+  double guide_until = 0.0;
+  std::uint32_t planned_core_version = 0;  // core version of the last replan
+
   Impl(const AgentConfig& c, DroneId i, const map::OccupancyMap& m)
       : cfg(c),
         id(i),
@@ -137,7 +152,9 @@ struct Agent::Impl {
         tmpl(c.starts, c.goals, formation::FormationConfig{c.radius_margin, std::nullopt}),
         planner(make_planner_config(c)),
         core_penalty(formation::CorePenaltyConfig{tmpl.radius(), false}),
-        v_alloc(c.max_speed) {
+        v_alloc(c.max_speed),
+        detector(make_detector_config(c)),
+        fsm(i, make_search_config(tmpl.radius())) {
     if (c.mode == FormationMode::kLaplacian && c.num_drones >= 2)
       laplacian.emplace(tmpl.offsets(), id);
     alloc_cfg.tau = c.deviation_tau;
@@ -150,6 +167,20 @@ struct Agent::Impl {
     comm::check_limits(limits);
     others.resize(c.num_drones);
     odom.position = c.starts[id];
+  }
+
+  static obstacle::DetectorConfig make_detector_config(const AgentConfig& c) {
+    obstacle::DetectorConfig d;
+    d.large_threshold = c.large_obstacle_delta;
+    d.validate();
+    return d;
+  }
+
+  static search::BoundarySearchConfig make_search_config(double radius) {
+    search::BoundarySearchConfig b;
+    b.core_guide_distance = radius;  // l_c = R (section III-C)
+    b.validate();
+    return b;
   }
 
   static opt::PlannerConfig make_planner_config(const AgentConfig& c) {
@@ -189,6 +220,13 @@ struct Agent::Impl {
     return true;
   }
 
+  // Search messages are handled in step() (they may trigger map work).
+  std::vector<comm::Message> inbox_search;
+
+  bool large_obstacles_on() const {
+    return cfg.mode == FormationMode::kVirtualCore && cfg.large_obstacle_handling;
+  }
+
   void on_message(const comm::Message& msg, double /*now*/) {
     if (msg_stats.check(msg, limits) != comm::Rejection::kNone || comm::sender_of(msg) == id) {
       ++stats.messages_refused;
@@ -201,6 +239,10 @@ struct Agent::Impl {
         if (laplacian) laplacian->set_trajectory(t->sender, &*others[t->sender]);
       } else if (const auto* c = std::get_if<comm::CoreTrajectoryMsg>(&msg)) {
         if (cfg.mode == FormationMode::kVirtualCore) apply_core(from_data(c->spline), c->version, c->sender);
+      } else if (const auto* a = std::get_if<comm::ActivationMsg>(&msg)) {
+        if (large_obstacles_on()) inbox_search.emplace_back(*a);
+      } else if (const auto* b = std::get_if<comm::BoundaryResolvedMsg>(&msg)) {
+        if (large_obstacles_on()) inbox_search.emplace_back(*b);
       }
       ++stats.messages_accepted;
     } catch (const Error&) {
@@ -227,6 +269,11 @@ struct Agent::Impl {
     gv.setZero();
     if ((final_goal - s.position).norm() <= horizon) {
       g = final_goal;
+      return;
+    }
+    if (guide) {
+      g = *guide;
+      gv = guide_direction * std::min(v_alloc, cfg.core_speed);
       return;
     }
     if (cfg.mode == FormationMode::kVirtualCore && core) {
@@ -323,6 +370,154 @@ struct Agent::Impl {
     }
   }
 
+  // ---------------------------------------------------------------- section III
+  search::PeerPositions peer_positions(double now) const {
+    search::PeerPositions peers;
+    for (int j = 0; j < cfg.num_drones; ++j)
+      if (j != id && others[j]) peers.emplace_back(j, others[j]->position(now));
+    return peers;
+  }
+
+  /// Time on `c` nearest to point g (sampled at 0.05 s).
+  static double time_nearest(const spline::UniformBSpline& c, const Vec3& g) {
+    double best_t = c.start_time(), best_d = std::numeric_limits<double>::infinity();
+    for (double t = c.start_time(); t <= c.end_time(); t += 0.05) {
+      const double d = (c.position(t) - g).squaredNorm();
+      if (d < best_d) best_d = d, best_t = t;
+    }
+    return best_t;
+  }
+
+  /// Re-plan the core from its state at `now` through g_c to its goal
+  /// (section III-C); `speed_factor` < 1 slows the swarm (unresolved case).
+  bool replan_core_through(const Vec3& g_c, double now, double speed_factor, StepResult& r) {
+    const double t0 = now_ms();
+    formation::CoreRequest req;
+    const double t = std::clamp(now, core->start_time(), core->end_time());
+    req.start = core->position(t);
+    req.start_velocity = core->velocity(t);
+    req.start_acceleration = core->acceleration(t);
+    req.goal = tmpl.core_goal();
+    req.via = {g_c};
+    req.start_time = now;
+    formation::CoreConfig cc = core_cfg;
+    cc.speed = core_cfg.speed * speed_factor;
+    const formation::CorePlanResult cr = formation::plan_core(req, cc);
+    const double ms = now_ms() - t0;
+    r.timings.core_ms += ms;
+    r.timings.search_ms += ms;
+    if (cr.trajectory.empty()) return false;
+    const std::uint32_t v = core_track.next_version();
+    if (!apply_core(cr.trajectory, v, id)) return false;
+    r.outbox.emplace_back(comm::CoreTrajectoryMsg{id, v, to_data(*core)});
+    r.core_replanned = true;
+    ++stats.core_replans;
+    return true;
+  }
+
+  /// ALAS guide point g_i around g_c (eq. 11-14) on the current core.
+  void set_guide(const Vec3& g_c, double now, StepResult& r) {
+    const double t0 = now_ms();
+    const double t_c = time_nearest(*core, g_c);
+    const Vec3 centre = core->position(t_c);
+    Vec3List positions, slots;
+    for (int j = 0; j < cfg.num_drones; ++j) {
+      slots.push_back(centre + tmpl.offset(j));
+      if (j == id) positions.push_back(odom.position);
+      else if (others[j]) positions.push_back(others[j]->position(now));
+      else positions.push_back(tmpl.starts()[j] + (odom.position - tmpl.starts()[id]));
+    }
+    assign::AlasConfig ac;
+    ac.s_max = 1.0;              // never spread wider than the formation
+    ac.min_separation = 1.0;     // m between guide points
+    const assign::AlasResult res = assign::alas(positions, slots, ac);
+    // Keep the guide formation centred on the core at g_c: g_i = c + s * offset_phi(i).
+    const int slot = res.assignment.empty() ? id : res.assignment[id];
+    guide = centre + res.scale * tmpl.offset(slot);
+    Vec3 dir = core->velocity(t_c);
+    if (dir.norm() < 1e-6) dir = (tmpl.core_goal() - centre);
+    guide_direction = dir.norm() > 1e-9 ? Vec3(dir.normalized()) : Vec3::UnitX();
+    guide_until = t_c + 3.0;
+    replan_requested = true;
+    replan_reason = "guide point";
+    r.timings.search_ms += now_ms() - t0;
+  }
+
+  void process(const search::SearchOutput& out, double now, const State& s, StepResult& r, int depth = 0) {
+    for (const auto& a : out.activations) r.outbox.emplace_back(a);
+    if (out.broadcast) r.outbox.emplace_back(*out.broadcast);
+    const search::SearchAction& a = out.action;
+    switch (a.kind) {
+      case search::ActionKind::kNone: break;
+      case search::ActionKind::kSearchLocal: {
+        const double t0 = now_ms();
+        const obstacle::BoundaryPointResult bp = detector.find_boundary_point(*map, a.endpoint, a.direction);
+        search::LocalSearchResult lr;
+        lr.found = bp.found;
+        lr.boundary_point = bp.boundary_point;
+        lr.principal_direction = bp.principal_direction;
+        lr.endpoint = bp.endpoint;
+        lr.has_endpoint = bp.obstacle_seen;
+        r.timings.search_ms += now_ms() - t0;
+        if (depth < 4) process(fsm.on_local_result(now, lr, s.position, peer_positions(now)), now, s, r, depth + 1);
+        break;
+      }
+      case search::ActionKind::kReplanCore: {
+        if (replan_core_through(a.core_guide_point, now, 1.0, r)) {
+          if (depth < 4) process(fsm.on_core_replanned(now, core_track.version()), now, s, r, depth + 1);
+          set_guide(a.core_guide_point, now, r);
+        }
+        search_cooldown_until = now + 1.0;
+        break;
+      }
+      case search::ActionKind::kApplyResolution:
+        pending_resolution = a;
+        search_cooldown_until = now + 1.0;
+        break;
+      case search::ActionKind::kUseFarthestEndpoint: {
+        // Nobody found the end: aim past the farthest endpoint, and slow the
+        // swarm down by slowing its core (speed allocation follows).
+        const Vec3 away = a.endpoint - a.collision_point;
+        const Vec3 g_c = a.endpoint + tmpl.radius() * (away.norm() > 1e-9 ? Vec3(away.normalized()) : Vec3::Zero());
+        if (replan_core_through(g_c, now, 0.6, r)) set_guide(g_c, now, r);
+        search_cooldown_until = now + 1.0;
+        break;
+      }
+    }
+  }
+
+  void handle_large_obstacles(double now, const State& s, StepResult& r) {
+    const search::PeerPositions peers = peer_positions(now);
+    for (const auto& m : inbox_search) {
+      if (const auto* a = std::get_if<comm::ActivationMsg>(&m)) process(fsm.on_activation(*a, now), now, s, r);
+      else if (const auto* b = std::get_if<comm::BoundaryResolvedMsg>(&m)) process(fsm.on_resolved(*b, now), now, s, r);
+    }
+    inbox_search.clear();
+    process(fsm.tick(now, s.position, peers), now, s, r);
+    if (pending_resolution && core_track.version() >= pending_resolution->core_version) {
+      set_guide(pending_resolution->core_guide_point, now, r);
+      pending_resolution.reset();
+    }
+    if (fsm.state() != search::SearchState::kWaiting || now < search_cooldown_until) return;
+    if (now - last_detect < detect_period) return;
+    last_detect = now;
+    const obstacle::DetectionResult det = detector.detect(*map, *core, now);
+    r.timings.detection_ms += det.compute_time_ms;
+    if (det.status != obstacle::DetectionStatus::kLargeObstacle) return;
+    search::LargeObstacleReport rep;
+    rep.collision_point = det.collision_point;
+    rep.endpoint1 = det.obstacle.endpoint1;
+    rep.endpoint2 = det.obstacle.endpoint2;
+    rep.principal_direction = det.obstacle.principal_direction;
+    const search::SearchOutput out = fsm.initiate(now, rep, s.position, peers);
+    if (out.event == search::SearchEvent::kInitiated) {
+      r.large_obstacle_declared = true;
+      r.timings.search_ms += det.compute_time_ms;
+      ++stats.large_obstacles;
+    }
+    process(out, now, s, r);
+  }
+
   StepResult step(double now) {
     StepResult r;
     const double t_start = now_ms();
@@ -345,6 +540,8 @@ struct Agent::Impl {
       r.status = AgentStatus::kArrived;
       return r;
     }
+    if (large_obstacles_on()) handle_large_obstacles(now, s, r);
+    if (guide && (now > guide_until || (s.position - *guide).dot(guide_direction) > -0.5)) guide.reset();
     safety_check(now);
     maybe_allocate_speed(now);
     if (!traj || now - last_replan >= cfg.replan_period) {
@@ -388,6 +585,10 @@ struct Agent::Impl {
       r.status = pr.status == opt::PlanStatus::kSafe ? AgentStatus::kPlanned : AgentStatus::kApproximate;
       r.outbox.emplace_back(comm::TrajectoryMsg{id, ++seq, to_data(*traj)});
       r.detail = replan_reason;
+      if (core && core_track.version() != planned_core_version) {
+        r.replanned_on_new_core = true;
+        planned_core_version = core_track.version();
+      }
       return;
     }
     ++stats.plan_failures;

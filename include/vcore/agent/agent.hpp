@@ -81,7 +81,11 @@ std::ostream& operator<<(std::ostream& os, AgentStatus s);
 struct StepTimings {
   double plan_ms = 0;        ///< local replan (front end + optimization), 0 when none
   double core_ms = 0;        ///< core (re-)planning
-  double detection_ms = 0;   ///< large-obstacle detection
+  double detection_ms = 0;   ///< large-obstacle detection (Alg. 1)
+  /// Large-obstacle work on the critical path of a solution: detection that
+  /// declared an obstacle, the local boundary search, the core re-plan and
+  /// the ALAS guide point (section III).
+  double search_ms = 0;
   double total_ms = 0;
 };
 
@@ -92,6 +96,10 @@ struct StepResult {
   StepTimings timings;
   bool replanned = false;        ///< a local replan ran this step (timings.plan_ms valid)
   bool core_replanned = false;   ///< this drone re-planned the core
+  bool large_obstacle_declared = false;  ///< this drone initiated a boundary search
+  /// This step's replan is the first one on a core version (the end of a
+  /// large-obstacle solution for this drone when it follows a core re-plan).
+  bool replanned_on_new_core = false;
   std::string detail;            ///< why (for logs)
 };
 
