@@ -14,14 +14,12 @@
 /// The tree is shared; when the caller modifies it, call refresh() before the
 /// next query (bounds are cached, inner nodes must be up to date).
 /// Not thread-safe against concurrent modification of the tree.
+#include <octomap/OcTree.h>
+
 #include <memory>
 #include <string>
 
 #include "vcore/map/occupancy_map.hpp"
-
-namespace octomap {
-class OcTree;
-}
 
 namespace vcore::map {
 
