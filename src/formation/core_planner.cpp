@@ -17,11 +17,20 @@ const char* to_string(CorePlanStatus s) noexcept {
     case CorePlanStatus::kRefined: return "refined";
     case CorePlanStatus::kFitOnly: return "fit_only";
     case CorePlanStatus::kRefineFailed: return "refine_failed";
+    case CorePlanStatus::kRefineRejected: return "refine_rejected";
   }
   return "?";
 }
 
 std::ostream& operator<<(std::ostream& os, CorePlanStatus s) { return os << to_string(s); }
+
+const char* to_string(CoreGuess g) noexcept {
+  switch (g) {
+    case CoreGuess::kControlPolygon: return "control_polygon";
+    case CoreGuess::kFitWaypoints: return "fit_waypoints";
+  }
+  return "?";
+}
 
 void CoreConfig::validate() const {
   require(std::isfinite(speed) && speed > 0.0, "CoreConfig.speed", speed, "must be finite and > 0");
@@ -177,34 +186,74 @@ CorePlanResult plan_core(const CoreRequest& req, const CoreConfig& c) {
   const Vec3 a0 = req.start_acceleration.value_or(Vec3::Zero());
   const bool start_at_rest = v0.isZero(0.0) && a0.isZero(0.0);
 
-  // (1) trapezoidal guess sampled at the knots.
+  // (1) trapezoidal guess. With a start at rest the profile is delayed by
+  // D = (p - 1) / 2 knot spans so that the first p control points (at
+  // Greville times <= D dt) all sit at the start; it is done D spans before
+  // the end so that the last p sit at the goal.
   const double v0_along = std::max(0.0, v0.dot(line.first_direction()));
   const Profile prof(line.length(), v0_along, c.speed, c.guess_acc_fraction * c.max_acc);
   res.guess_duration = prof.T;
   const double dt_nominal = c.control_point_spacing / c.speed;
+  const double D = 0.5 * (p - 1);
+  const double dwell_spans = start_at_rest ? 2.0 * D : D;
   int K = 2 * p;
   double dt = dt_nominal;
   if (prof.T > 0.0) {
-    K = std::max(2 * p, static_cast<int>(std::ceil(prof.T / dt_nominal - 1e-9)));
-    dt = prof.T / K;
+    K = std::max(2 * p, static_cast<int>(std::ceil(prof.T / dt_nominal + dwell_spans - 1e-9)));
+    dt = prof.T / (K - dwell_spans);
   }
-  Vec3List wps(static_cast<std::size_t>(K) + 1);
-  for (int k = 0; k <= K; ++k) wps[static_cast<std::size_t>(k)] = line.at(prof.at(k * dt));
-  spline::FitConfig fc;
-  fc.degree = p;
-  fc.knot_span = dt;
-  fc.start_time = req.start_time;
-  fc.start_velocity = v0;
-  fc.start_acceleration = a0;
-  fc.end_velocity = Vec3::Zero();
-  fc.end_acceleration = Vec3::Zero();
-  ControlPoints q = spline::fit_waypoints(wps, fc).control_points();
+  const double delay = start_at_rest ? D * dt : 0.0;
+  ControlPoints q;
+  if (c.guess == CoreGuess::kFitWaypoints) {
+    Vec3List wps(static_cast<std::size_t>(K) + 1);
+    for (int k = 0; k <= K; ++k) wps[static_cast<std::size_t>(k)] = line.at(prof.at(k * dt - delay));
+    spline::FitConfig fc;
+    fc.degree = p;
+    fc.knot_span = dt;
+    fc.start_time = req.start_time;
+    fc.start_velocity = v0;
+    fc.start_acceleration = a0;
+    fc.end_velocity = Vec3::Zero();
+    fc.end_acceleration = Vec3::Zero();
+    q = spline::fit_waypoints(wps, fc).control_points();
+  } else {
+    // Control point i sits on the profile at its Greville time (the
+    // control-point time): consecutive points are at most speed * dt apart
+    // along the polyline, so the speed bound holds by construction on
+    // straight legs (corners can still raise the acceleration bound).
+    q.resize(3, K + p);
+    for (int i = 0; i < K + p; ++i) q.col(i) = line.at(prof.at((i - D) * dt - delay));
+  }
 
   // (2) exact boundary blocks.
   impose_start(q, p, dt, req.start, v0, a0);
   impose_goal(q, p, req.goal);
 
-  // (3) eq. 3 refinement with the 2p boundary points fixed.
+  // (4) as a function: stretch dt until the speed / acceleration bounds hold.
+  const double v_lim = c.speed * (1.0 + c.speed_tolerance);
+  const double a_lim = c.max_acc * (1.0 + c.speed_tolerance);
+  const auto guarantee = [&](ControlPoints& qq, double& dtt, bool& exact) {
+    exact = true;
+    for (int iter = 0; iter < 6; ++iter) {
+      const double vb = speed_bound(qq, dtt), ab = acc_bound(qq, dtt);
+      if (vb <= v_lim && ab <= a_lim) return;
+      dtt *= std::max({1.0, vb / c.speed, std::sqrt(ab / c.max_acc)}) * (1.0 + 1e-9);
+      if (!start_at_rest) impose_start(qq, p, dtt, req.start, v0, a0);  // keep the start state exact
+    }
+    // The re-solved start block may still exceed: final stretch, no re-solve.
+    const double vb = speed_bound(qq, dtt), ab = acc_bound(qq, dtt);
+    if (vb > v_lim || ab > a_lim) {
+      dtt *= std::max({1.0, vb / c.speed, std::sqrt(ab / c.max_acc)}) * (1.0 + 1e-9);
+      if (!start_at_rest) exact = false;
+    }
+  };
+  const double dt_guess = dt;
+  ControlPoints q_guess = q;
+  double dt_final = dt;
+  guarantee(q_guess, dt_final, res.start_state_exact);
+
+  // (3) eq. 3 refinement with the 2p boundary points fixed; kept only when
+  // it does not make the core slower after step 4.
   res.status = CorePlanStatus::kFitOnly;
   if (c.refine && q.cols() > 2 * p) {
     opt::SmoothnessCost smooth(3);
@@ -220,36 +269,21 @@ CorePlanResult plan_core(const CoreRequest& req, const CoreConfig& c) {
     if (res.solve.status == opt::SolveStatus::kFailed || !refined.allFinite()) {
       res.status = CorePlanStatus::kRefineFailed;
     } else {
-      q = std::move(refined);
-      res.status = CorePlanStatus::kRefined;
-    }
-  }
-
-  // (4) speed / acceleration guarantee by stretching the knot span.
-  const double v_lim = c.speed * (1.0 + c.speed_tolerance);
-  const double a_lim = c.max_acc * (1.0 + c.speed_tolerance);
-  const double dt_guess = dt;
-  for (int iter = 0; iter < 6; ++iter) {
-    const double vb = speed_bound(q, dt), ab = acc_bound(q, dt);
-    if (vb <= v_lim && ab <= a_lim) break;
-    const double f = std::max({1.0, vb / c.speed, std::sqrt(ab / c.max_acc)});
-    dt *= f * (1.0 + 1e-9);
-    if (!start_at_rest) {
-      if (iter < 5) {
-        impose_start(q, p, dt, req.start, v0, a0);  // keep the start state exact for the new dt
+      double dt_refined = dt;
+      bool exact = true;
+      guarantee(refined, dt_refined, exact);
+      if (dt_refined <= dt_final * (1.0 + 1e-6)) {
+        q_guess = std::move(refined);
+        dt_final = dt_refined;
+        res.start_state_exact = exact;
+        res.status = CorePlanStatus::kRefined;
       } else {
-        res.start_state_exact = false;  // last resort: keep the points, the start slows by f
+        res.status = CorePlanStatus::kRefineRejected;
       }
     }
   }
-  // A start block re-solved on the last pass may still exceed: final stretch, no re-solve.
-  {
-    const double vb = speed_bound(q, dt), ab = acc_bound(q, dt);
-    if (vb > v_lim || ab > a_lim) {
-      dt *= std::max({1.0, vb / c.speed, std::sqrt(ab / c.max_acc)}) * (1.0 + 1e-9);
-      if (!start_at_rest) res.start_state_exact = false;
-    }
-  }
+  q = std::move(q_guess);
+  dt = dt_final;
   res.time_scale = dt / dt_guess;
   res.max_speed_bound = speed_bound(q, dt);
   res.max_acc_bound = acc_bound(q, dt);

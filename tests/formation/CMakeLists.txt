@@ -1,2 +1,3 @@
 vcore_add_test(test_formation_costs SOURCES test_formation_costs.cpp)
 vcore_add_test(test_speed_allocation SOURCES test_speed_allocation.cpp)
+vcore_add_test(test_formation_core SOURCES test_formation_core.cpp)

@@ -10,13 +10,26 @@
 /// Method. (1) Initial guess: the polyline start -> vias -> goal flown with a
 /// trapezoidal speed profile (cruise at `speed`, accelerate and brake at
 /// guess_acc_fraction * max_acc, starting from the start speed along the
-/// first leg), sampled every knot span dt = control_point_spacing / speed and
-/// fitted by spline::fit_waypoints. (2) Boundary: the first p control points
+/// first leg), knot span dt ~ control_point_spacing / speed (shortened so an
+/// integer number of spans fits). By default (CoreGuess::kControlPolygon)
+/// control point i is the profile's point at its control-point (Greville)
+/// time, which reproduces straight cruise exactly and bounds the control
+/// polygon's speed and acceleration by the profile's; CoreGuess::kFitWaypoints
+/// fits the profile sampled at the knots with spline::fit_waypoints instead
+/// (it overshoots near a start at rest: measured 1.1-1.6x longer cores after
+/// step 4). A start at rest holds the profile (p-1)/2 spans so the first p
+/// control points sit at the start; the profile ends (p-1)/2 spans early so
+/// the last p sit at the goal. (2) Boundary: the first p control points
 /// are solved exactly from the start state (position, velocity,
 /// acceleration; higher derivatives zero; at rest when not given), the last p
 /// all equal the goal, so the core ends exactly at rest at the goal.
 /// (3) Refinement: lambda_s J_s + lambda_d J_d by opt::Optimizer with those
 /// 2p control points fixed (FeasibilityLimits {speed, max_acc, max_jerk}).
+/// With a fixed duration J_s (jerk) trades the short ramps for speed
+/// overshoot that the soft J_d (lambda_d = 0.1) does not hold back, so the
+/// refined curve is kept only when after step 4 it is not slower than the
+/// guess (kRefined), else the guess is returned (kRefineRejected). On
+/// straight legs the guess wins; the refinement pays off at via corners.
 /// (4) Guarantee: the speed norm is bounded by the largest control-polygon
 /// velocity max_i |Q_{i+1} - Q_i| / dt (convex hull); when that bound
 /// exceeds speed (1 + speed_tolerance), or the acceleration bound exceeds
@@ -36,6 +49,18 @@
 
 namespace vcore::formation {
 
+/// How the initial guess is turned into control points.
+enum class CoreGuess {
+  /// Control point i = the profile's point at its control-point time (the
+  /// Greville abscissa): exact on straight cruise, speed and acceleration of
+  /// the control polygon bounded by the profile's. Default.
+  kControlPolygon,
+  /// spline::fit_waypoints of the profile sampled at the knots (least
+  /// squares; overshoots near a start at rest, which step 4 then pays for).
+  kFitWaypoints,
+};
+const char* to_string(CoreGuess g) noexcept;
+
 struct CoreConfig {
   double speed = 1.0;     ///< core cruise speed v_c [m/s] (E1/E2: 1.0; E3: the drone speed), > 0
   double max_acc = 3.0;   ///< core acceleration limit [m/s^2] (experiments.md a_max), > 0
@@ -51,7 +76,8 @@ struct CoreConfig {
   double guess_acc_fraction = 0.5;
   /// The core never exceeds speed (1 + tol) nor max_acc (1 + tol), >= 0.
   double speed_tolerance = 0.02;
-  bool refine = true;     ///< run the eq. 3 refinement (false: the fit only)
+  CoreGuess guess = CoreGuess::kControlPolygon;  ///< initial-guess construction
+  bool refine = true;     ///< run the eq. 3 refinement (false: the guess only)
   opt::SolverConfig solver;  ///< refinement solver settings
 
   /// @throws ConfigError naming the field and value.
@@ -68,9 +94,12 @@ struct CoreRequest {
 };
 
 enum class CorePlanStatus {
-  kRefined,        ///< fit + eq. 3 refinement converged or approximate
-  kFitOnly,        ///< refinement disabled (CoreConfig::refine = false)
-  kRefineFailed,   ///< the optimizer failed; the fitted guess is returned
+  kRefined,        ///< guess + eq. 3 refinement (converged or approximate) is returned
+  kFitOnly,        ///< refinement disabled (CoreConfig::refine = false): the guess
+  kRefineFailed,   ///< the optimizer failed; the guess is returned
+  /// The refined curve would need a larger stretch in step 4 (a slower
+  /// core) than the guess; the guess is returned.
+  kRefineRejected,
 };
 const char* to_string(CorePlanStatus s) noexcept;
 std::ostream& operator<<(std::ostream& os, CorePlanStatus s);
