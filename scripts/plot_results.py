@@ -2,6 +2,7 @@
 """Figures of one vcore-sim trial.
 
     plot_results.py DIR [--trial K] [--out OUTDIR]
+    plot_results.py --table DIR [DIR ...]    (markdown table of several runs, no matplotlib needed)
 
 Reads DIR/results.json and DIR/series.json (written by vcore-sim --out DIR)
 and writes, for trial K (default: the first trial in series.json):
@@ -153,12 +154,62 @@ def _time_plot(plt, results, trial, key, ylabel, path, note):
     plt.close(fig)
 
 
+def _fmt(x, nd=2):
+    return "-" if x is None else "%.*f" % (nd, x)
+
+
+def _fmt_speed(v):
+    """Like the paper's tables: 1.0, 1.5, 0.75."""
+    if v is None:
+        return "-"
+    t = "%.2f" % v
+    return t[:-1] if t.endswith("0") else t
+
+
+def print_table(dirs):
+    """One markdown row per run directory, columns of the paper's Table I/II."""
+    rows = []
+    solution = False
+    for d in dirs:
+        with open(os.path.join(d, "results.json")) as f:
+            r = json.load(f)
+        s = r.get("summary", {})
+        sol = (s.get("solution_ms") or {}).get("median")
+        solution = solution or sol is not None
+        rows.append((r, s, sol))
+    head = ["scenario", "method", "speed (m/s)", "traj len (m)", "success (%)", "e_dev (m)", "traj time (s)"]
+    if solution:
+        head.append("solution (ms)")
+    head.append("n")
+    print("| " + " | ".join(head) + " |")
+    print("|" + "|".join(" --- " if h in ("scenario", "method") else " ---: " for h in head) + "|")
+    for r, s, sol in rows:
+        cells = [str(r.get("scenario")), str(r.get("method")), _fmt_speed(r.get("speed")), _fmt(s.get("traj_length")),
+                 _fmt(100.0 * s.get("success_rate", 0.0)), _fmt(s.get("e_dev")), _fmt(s.get("traj_time"))]
+        if solution:
+            cells.append(_fmt(sol))
+        cells.append("%s/%s" % (s.get("successful_trials", "?"), r.get("trials", "?")))
+        print("| " + " | ".join(cells) + " |")
+    return 0
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("dir", help="the --out directory of vcore-sim run")
+    ap.add_argument("dir", nargs="+", help="the --out directory of vcore-sim run (several with --table)")
     ap.add_argument("--trial", type=int, default=None, help="trial index (default: the first in series.json)")
     ap.add_argument("--out", default=None, help="where the PNGs go (default: DIR)")
+    ap.add_argument("--table", action="store_true", help="print a markdown table of the runs in DIR...")
     args = ap.parse_args(argv)
+    if args.table:
+        try:
+            return print_table(args.dir)
+        except (OSError, ValueError) as e:
+            sys.stderr.write("plot_results.py: %s\n" % e)
+            return 1
+    if len(args.dir) != 1:
+        sys.stderr.write("plot_results.py: one DIR to plot (several only with --table)\n")
+        return 1
+    args.dir = args.dir[0]
     plt, patches = _import_matplotlib()
 
     try:

@@ -171,7 +171,8 @@ struct TrialMetrics {
 /// t_n = t_s + n / rate, n = 0..M-1, the reference core's domain [t_s, t_e]
 /// (t_e included when on the grid), c the reference core, o_i the formation
 /// offset, u = c'(t_n)/|c'(t_n)| (the last nonzero direction while at rest,
-/// the first one before it moves). A drone's position after its record ends is held.
+/// the first one before it moves; a core that never moves: the full distance |p_des - p|).
+/// A drone's position after its record ends is held (it rests where it stopped).
 /// e_dev_centroid: the same u and samples, c replaced by the actual centroid
 /// of the drones and o_i by the offsets minus their mean.
 /// @throws InvalidArgument for an inconsistent record (sizes, empty series, non-finite values).
