@@ -1,0 +1,1 @@
+vcore_add_test(test_obstacle SOURCES test_detector.cpp)
