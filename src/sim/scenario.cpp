@@ -414,7 +414,7 @@ Scenario parse_root(const YAML::Node& root, const std::string& file_name) {
 
   // sensor ------------------------------------------------------------------
   if (auto sensor = Parser::child(root, "sensor")) {
-    P.check_map(*sensor, P.key_line("sensor"), "sensor", {"fov_deg", "range", "rate_hz"});
+    P.check_map(*sensor, P.key_line("sensor"), "sensor", {"fov_deg", "range", "rate_hz", "ray_spacing_cells"});
     if (auto fov = Parser::child(*sensor, "fov_deg")) {
       const Vec2 f = as2(P.to_vec(*fov, P.key_line("sensor.fov_deg"), "sensor.fov_deg", 2));
       s.sensor.fov_h_deg = f[0];
@@ -429,6 +429,9 @@ Scenario parse_root(const YAML::Node& root, const std::string& file_name) {
     P.check(s.sensor.range > 0, "sensor.range", "range " + num(s.sensor.range) + " must be > 0");
     P.opt_double(*sensor, "sensor", "rate_hz", s.sensor.rate_hz);
     P.check(s.sensor.rate_hz > 0, "sensor.rate_hz", "rate_hz " + num(s.sensor.rate_hz) + " must be > 0");
+    P.opt_double(*sensor, "sensor", "ray_spacing_cells", s.sensor.ray_spacing_cells);
+    P.check(s.sensor.ray_spacing_cells >= 0.25 && s.sensor.ray_spacing_cells <= 50, "sensor.ray_spacing_cells",
+            "ray_spacing_cells " + num(s.sensor.ray_spacing_cells) + " must be in [0.25, 50]");
   }
 
   // comms -------------------------------------------------------------------

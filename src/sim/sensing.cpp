@@ -10,6 +10,7 @@ namespace vcore::sim {
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kDeg = M_PI / 180.0;
+constexpr int kLevels = 3;  ///< near-field thinning levels
 }  // namespace
 
 DepthCameraConfig DepthCameraConfig::from(const SensorSpec& s, double map_resolution) {
@@ -19,6 +20,7 @@ DepthCameraConfig DepthCameraConfig::from(const SensorSpec& s, double map_resolu
   c.range = s.range;
   c.rate_hz = s.rate_hz;
   c.resolution = map_resolution;
+  c.ray_spacing_cells = s.ray_spacing_cells;
   return c;
 }
 
@@ -57,6 +59,13 @@ DepthCamera::DepthCamera(const DepthCameraConfig& config) : config_(config) {
       const double e = -beta + 2 * beta * i / (nr - 1);
       sin_el_.push_back(std::sin(e));
       cos_el_.push_back(std::cos(e));
+      // Near-field thinning: the ray's level is the number of times 2 divides
+      // both its column and its row index (capped); a level-l ray starts at
+      // range / 2^(l+1), the coarsest level at the camera.
+      int level = 0;
+      if (config_.near_thinning)
+        while (level < kLevels && ((j | i) & ((2 << level) - 1)) == 0) ++level;
+      start_.push_back(level == kLevels ? 0.0 : config_.range / double(2 << level));
     }
   }
   ray_count_ = static_cast<int>(sin_el_.size());
@@ -155,11 +164,15 @@ SenseResult DepthCamera::sense(const World& world, const Vec3& p, double yaw, ma
         if (ta <= tb && ta < best) best = ta;
       }
       ++out.rays;
+      const double s0 = start_[r];
       if (best <= t_limit) {
         ++out.hits;
-        map.insert_ray(p, p + best * dir, true);
-      } else {
-        map.insert_ray(p, p + t_limit * dir, false);
+        if (best > s0)
+          map.insert_ray(s0 > 0 ? Vec3(p + s0 * dir) : p, p + best * dir, true);
+        else
+          map.set_occupied(p + best * dir);  // free space here is cleared by coarser rays
+      } else if (t_limit > s0) {
+        map.insert_ray(s0 > 0 ? Vec3(p + s0 * dir) : p, p + t_limit * dir, false);
       }
     }
   }

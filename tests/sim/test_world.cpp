@@ -273,6 +273,34 @@ TEST(Sensing, OccupiedCellsLieOnSurfacesAndFreeCellsOutsideObstacles) {
             true);
 }
 
+TEST(Sensing, DefaultCameraHitsTheThinnestTrunkAtFullRangeAnywhereInView) {
+  // Law behind the default ray spacing: a 0.25 m trunk whose near surface is
+  // 4.7 m away is hit by several rays at any azimuth in the field of view.
+  DepthCamera cam(DepthCameraConfig{});
+  for (double az = -0.7; az <= 0.7; az += 0.0173) {
+    World w(Box3(Vec3(-10, -10, 0), Vec3(10, 10, 3)));
+    w.add(Cylinder{Vec2(4.95 * std::cos(az), 4.95 * std::sin(az)), 0.25, 3.0});
+    map::VoxelGrid grid = make_grid(w.bounds());
+    const SenseResult r = cam.sense(w, Vec3(0, 0, 1), 0.0, grid);
+    EXPECT_GE(r.hits, 4) << "azimuth " << az;
+    EXPECT_GE(grid.count(map::CellState::kOccupied), 2) << "azimuth " << az;
+  }
+}
+
+TEST(Sensing, NearThinningMarksTheSameObstacleCells) {
+  World w(Box3(Vec3(-2, -5, 0), Vec3(8, 5, 3)));
+  w.add(Cylinder{Vec2(1.2, 0.3), 0.3, 3.0});   // near: inside the thinned zone
+  w.add(Box{Vec3(4, -1, 1.5), Vec3(0.4, 2, 3), 0.2});
+  DepthCameraConfig thin, full;
+  full.near_thinning = false;
+  map::VoxelGrid a = make_grid(w.bounds()), b = make_grid(w.bounds());
+  DepthCamera(thin).sense(w, Vec3(0, 0, 1), 0.0, a);
+  DepthCamera(full).sense(w, Vec3(0, 0, 1), 0.0, b);
+  EXPECT_EQ(a.count(map::CellState::kOccupied), b.count(map::CellState::kOccupied));
+  // Thinning skips only redundant near cells: nearly the same free volume.
+  EXPECT_GT(a.count(map::CellState::kFree), 0.9 * b.count(map::CellState::kFree));
+}
+
 // --- truth ----------------------------------------------------------------------
 
 TEST(Truth, ClippingATrunkFailsAndAClearPathPasses) {

@@ -109,6 +109,9 @@ struct SensorSpec {
   double fov_v_deg = 58.0;  ///< fov_deg[1], vertical, in (0, 180) [deg]
   double range = 5.0;       ///< max depth [m], > 0
   double rate_hz = 15.0;    ///< frames per second, > 0
+  /// (extension) angular ray spacing of the simulated camera in map cells at
+  /// full range, > 0 (see sensing.hpp for the default's reasoning).
+  double ray_spacing_cells = 3.0;
 };
 
 /// `comms`: the in-process bus.

@@ -9,13 +9,16 @@
 /// [-beta(alpha), beta(alpha)] with tan(beta(alpha)) = tan(fov_v/2) cos(alpha),
 /// which is exactly the frustum of a pinhole camera of that field of view.
 /// The angular step defaults to `ray_spacing_cells` map cells at full range
-/// (default 2 cells: 0.04 rad = 2.3 deg for 0.1 m cells and 5 m range, about
-/// 1.0e3 rays a frame). Reasoning for 2 rather than 1 cell: the drone moves
-/// 0.07 to 0.13 m per frame at 1 to 2 m/s, so the lattice of far ray ends
-/// shifts by about a cell between frames and gaps fill within a few frames,
-/// while the nearer range (where the planner acts) is covered more densely than
-/// one ray per cell anyway; the thinnest obstacle of the experiments (a 0.25 m
-/// trunk radius, 0.5 m across) is hit by >= 2 rays per row at full range.
+/// (default 3 cells: 0.06 rad = 3.4 deg for 0.1 m cells and 5 m range, about
+/// 450 rays a frame; scenario key sensor.ray_spacing_cells). Reasoning for 3
+/// rather than 1 cell: cost (bench_sim: one frame costs about 0.18 ms CPU at 3
+/// cells, 0.34 ms at 2, with near-field thinning) against the 20x real-time
+/// budget of issue 3 (4 drones x 15 Hz = 60 frames per simulated second);
+/// obstacles stay hit: the thinnest obstacle of the experiments (0.5 m across,
+/// a 0.25 m trunk) gets >= 1 ray per row at full range and more when nearer;
+/// free space is cleared completely within range / ray_spacing_cells of the
+/// camera (1.7 m), and as the drone approaches, the far lattice of rays sweeps
+/// over the cells it missed.
 /// Range is Euclidean distance from the camera centre.
 ///
 /// Bounds: the floor and ceiling (and the other faces of World::bounds) are
@@ -39,8 +42,15 @@ struct DepthCameraConfig {
   /// Angular step between neighbouring rays [rad]; 0 = automatic:
   /// ray_spacing_cells * resolution / range.
   double angular_step = 0.0;
-  double ray_spacing_cells = 2.0;  ///< used by the automatic step, > 0
+  double ray_spacing_cells = 3.0;  ///< used by the automatic step, > 0
   double resolution = 0.1;         ///< map cell size the automatic step refers to [m], > 0
+  /// Near-field thinning: near the camera neighbouring rays cross the same
+  /// cells, so only every 2^l-th ray (in both directions) clears free space
+  /// in [range / 2^(l+1), range / 2^l] (l = 1, 2, 3; every 8th ray from the
+  /// camera out). Every ray still marks its hit cell. The ray spacing then
+  /// stays <= the far-range spacing everywhere while about 43 % fewer cells
+  /// are written.
+  bool near_thinning = true;
   /// From the scenario's `sensor` block and the map resolution.
   static DepthCameraConfig from(const SensorSpec& s, double map_resolution);
   /// Throws ConfigError naming the field.
@@ -91,6 +101,7 @@ class DepthCamera {
   DepthCameraConfig config_;
   std::vector<Column> columns_;
   std::vector<double> sin_el_, cos_el_;  ///< per row of every column
+  std::vector<double> start_;            ///< distance where each ray starts clearing [m]
   int ray_count_ = 0;
   // scratch
   std::vector<int> near_cyl_, near_box_;

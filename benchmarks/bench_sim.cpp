@@ -1,0 +1,144 @@
+// Benchmarks of vcore::sim's hot parts: depth sensing of one frame and the
+// collision truth of one simulation step, in the E3 forest (scenarios/e3-forest.yaml
+// geometry, trial seed 1). Run with repetitions to see the spread:
+//   bench_sim --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+
+#include "vcore/map/voxel_grid.hpp"
+#include "vcore/sim/scenario.hpp"
+#include "vcore/sim/sensing.hpp"
+#include "vcore/sim/truth.hpp"
+#include "vcore/sim/world.hpp"
+
+using namespace vcore;
+using namespace vcore::sim;
+
+namespace {
+
+Scenario e3() {
+  return parse_scenario(R"(world:
+  bounds: {min: [-5, -15, 0], max: [45, 15, 3]}
+  generators:
+    - type: forest
+      region: {min: [4, -12], max: [32, 12]}
+      count: 70
+      radius: [0.25, 0.45]
+      height: 3
+      min_gap: 0.8
+      keep_clear: 1.5
+swarm:
+  start: [[0, -3, 1], [0, -1, 1], [0, 1, 1], [0, 3, 1]]
+  goal_offset: [36, 0, 0]
+)",
+                        "bench-e3.yaml");
+}
+
+/// A gently weaving path through the forest at 1.5 m/s sampled at `hz`.
+Vec3 path_point(double t, double lane) {
+  return Vec3(1.5 * t, lane + 0.8 * std::sin(0.4 * t), 1.0 + 0.2 * std::sin(0.7 * t));
+}
+
+// One camera frame of one drone flying along the path; the argument is the
+// ray spacing in half cells (6 = the default of 3 cells) (consecutive frames:
+// the map fills up as in a trial; it is reset when the drone reaches the goal).
+void BM_SenseFrame(benchmark::State& state) {
+  const Scenario s = e3();
+  const World w = build_world(s, 1);
+  map::VoxelGridConfig gc;
+  gc.bounds = w.bounds();
+  gc.resolution = 0.1;
+  gc.inflation = 0.0;
+  map::VoxelGrid grid(gc);
+  DepthCameraConfig cc = DepthCameraConfig::from(s.sensor, gc.resolution);
+  cc.ray_spacing_cells = state.range(0) / 2.0;
+  DepthCamera cam(cc);
+  int frame = 0;
+  double yaw = 0.0;
+  long rays = 0;
+  for (auto _ : state) {
+    const double t = frame / 15.0;
+    const Vec3 p = path_point(t, 0.0);
+    const Vec3 v = (path_point(t + 0.01, 0.0) - p) / 0.01;
+    yaw = camera_yaw(v, yaw);
+    rays += cam.sense(w, p, yaw, grid).rays;
+    if (++frame > 24 * 15) {
+      state.PauseTiming();
+      grid.fill(map::CellState::kUnknown);
+      frame = 0;
+      state.ResumeTiming();
+    }
+  }
+  state.counters["rays_per_frame"] = static_cast<double>(rays) / state.iterations();
+}
+BENCHMARK(BM_SenseFrame)->Arg(2)->Arg(4)->Arg(6)->Arg(8)->Unit(benchmark::kMicrosecond);
+
+// Same with an inflated map (as a planner would configure it: 0.3 m).
+void BM_SenseFrameInflated(benchmark::State& state) {
+  const Scenario s = e3();
+  const World w = build_world(s, 1);
+  map::VoxelGridConfig gc;
+  gc.bounds = w.bounds();
+  gc.resolution = 0.1;
+  gc.inflation = 0.3;
+  map::VoxelGrid grid(gc);
+  DepthCamera cam(DepthCameraConfig::from(s.sensor, gc.resolution));
+  int frame = 0;
+  double yaw = 0.0;
+  for (auto _ : state) {
+    const double t = frame / 15.0;
+    const Vec3 p = path_point(t, 0.0);
+    yaw = camera_yaw((path_point(t + 0.01, 0.0) - p) / 0.01, yaw);
+    cam.sense(w, p, yaw, grid);
+    if (++frame > 24 * 15) {
+      state.PauseTiming();
+      grid = map::VoxelGrid(gc);
+      frame = 0;
+      state.ResumeTiming();
+    }
+  }
+}
+BENCHMARK(BM_SenseFrameInflated)->Unit(benchmark::kMicrosecond);
+
+// Truth of one 0.01 s step of one drone (a 1.5 cm capsule) along the path.
+void BM_TruthStep(benchmark::State& state) {
+  const Scenario s = e3();
+  const World w = build_world(s, 1);
+  const TruthChecker truth(w, 0.2);
+  int step = 0;
+  double sink = 0;
+  for (auto _ : state) {
+    const double t = 0.01 * step;
+    const SegmentCheck c = truth.check_segment(path_point(t, 0.0), path_point(t + 0.01, 0.0));
+    sink += c.min_clearance;
+    if (++step > 2400) step = 0;
+  }
+  benchmark::DoNotOptimize(sink);
+}
+BENCHMARK(BM_TruthStep)->Unit(benchmark::kMicrosecond);
+
+// Drone-drone distance for one pair and one step.
+void BM_SynchronousDistance(benchmark::State& state) {
+  int step = 0;
+  double sink = 0;
+  for (auto _ : state) {
+    const double t = 0.01 * step;
+    sink += synchronous_distance(path_point(t, 0), path_point(t + 0.01, 0), path_point(t, 2), path_point(t + 0.01, 2));
+    if (++step > 2400) step = 0;
+  }
+  benchmark::DoNotOptimize(sink);
+}
+BENCHMARK(BM_SynchronousDistance);
+
+// Building one E3 world (jitter + forest rejection sampling).
+void BM_BuildWorldE3(benchmark::State& state) {
+  const Scenario s = e3();
+  std::uint64_t seed = 1;
+  for (auto _ : state) benchmark::DoNotOptimize(build_world(s, seed++));
+}
+BENCHMARK(BM_BuildWorldE3)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
