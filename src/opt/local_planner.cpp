@@ -73,13 +73,15 @@ void PlannerConfig::validate() const {
 }
 
 std::optional<double> first_collision(const spline::UniformBSpline& traj, const map::OccupancyMap& map, double t0,
-                                      double t1, double step) {
+                                      double t1, double step, bool outside_is_collision) {
   if (traj.empty() || !(step > 0.0) || !std::isfinite(t0) || !std::isfinite(t1)) return std::nullopt;
   t0 = std::max(t0, traj.start_time());
   t1 = std::min(t1, traj.end_time());
+  const Box3 b = map.bounds();
+  auto hit = [&](const Vec3& x) { return (outside_is_collision && !b.contains(x)) || map.is_occupied(x); };
   for (double t = t0; t < t1; t += step)
-    if (map.is_occupied(traj.position(t))) return t;
-  if (t1 >= t0 && map.is_occupied(traj.position(t1))) return t1;
+    if (hit(traj.position(t))) return t;
+  if (t1 >= t0 && hit(traj.position(t1))) return t1;
   return std::nullopt;
 }
 
@@ -195,6 +197,12 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
         return fail(PlanFailure::kInvalidRequest,
                     "PlanRequest.extra_terms[" + std::to_string(i) + "]: null term or invalid weight");
     const map::OccupancyMap& map = *req.map;
+    const Box3 bounds = map.bounds();
+    // Planning treats positions outside the map as obstacles (the drone
+    // must not leave the mapped volume, e.g. under the floor).
+    auto blocked = [&](const Vec3& x) { return !bounds.contains(x) || map.is_occupied(x); };
+    if (!bounds.contains(req.start.position))
+      return fail(PlanFailure::kInvalidRequest, "PlanRequest.start.position: outside the map bounds");
     if (map.is_occupied(req.start.position))
       return fail(PlanFailure::kStartInObstacle, "start position is occupied on the inflated map");
     if (!map.contains(req.local_goal)) return fail(PlanFailure::kGoalOutsideMap, "local goal outside map bounds");
@@ -239,10 +247,10 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
     const bool clipped = L > c.planning_horizon;
     if (clipped) L = c.planning_horizon;
     Vec3 target = point_at(L);
-    if (map.is_occupied(target)) {
+    if (blocked(target)) {
       // Step back along the guide until free.
       double s = L;
-      while (s > 0.0 && map.is_occupied(point_at(s))) s -= 0.5 * res_map;
+      while (s > 0.0 && blocked(point_at(s))) s -= 0.5 * res_map;
       if (s <= 0.0 || !clipped) return fail(PlanFailure::kGoalInObstacle, "local goal occupied and no free point before it");
       L = s;
       target = point_at(L);
@@ -330,13 +338,13 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
       m.marked.assign(static_cast<std::size_t>(n), 0);
       bool any = false;
       for (int i = first_free; i < n; ++i)
-        if (map.is_occupied(m.q.col(i))) m.marked[static_cast<std::size_t>(i)] = 1;
+        if (blocked(m.q.col(i))) m.marked[static_cast<std::size_t>(i)] = 1;
       const spline::UniformBSpline s(m.q, p, cur_dt, req.start_time);
       const int samples = std::max(3, static_cast<int>(std::ceil(2.0 * vmax * cur_dt / res_map)) + 1);
       for (int k = 0; k < s.num_segments(); ++k) {
         for (int a = 0; a < samples; ++a) {
           const double x = (a + 0.5) / samples;
-          if (!map.is_occupied(s.position(req.start_time + (k + x) * cur_dt))) continue;
+          if (!blocked(s.position(req.start_time + (k + x) * cur_dt))) continue;
           int i = p >= 2 ? k + 1 + std::min(p - 2, static_cast<int>(std::floor(x * (p - 1)))) : k + (x >= 0.5);
           i = std::clamp(i, first_free, n - 1);
           m.marked[static_cast<std::size_t>(i)] = 1;
@@ -367,9 +375,9 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
         int b = a;
         while (b + 1 < n && m.marked[static_cast<std::size_t>(b + 1)]) ++b;
         Vec3 from = m.q.col(a - 1);
-        if (map.is_occupied(from)) from = req.start.position;
+        if (blocked(from)) from = req.start.position;
         Vec3 to = b + 1 < n ? Vec3(m.q.col(b + 1)) : target;
-        if (map.is_occupied(to)) to = target;
+        if (blocked(to)) to = target;
         const AStarStatus st = m.astar.search(map, from, to, m.path);
         if (st != AStarStatus::kFound) {
           ok = false;
@@ -408,7 +416,7 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
           Vec3 surf = cross;
           for (double s = 0.0; s <= len; s += step) {
             const Vec3 x = qj + s * v;
-            if (!map.is_occupied(x)) {
+            if (!blocked(x)) {
               surf = x;
               break;
             }
@@ -446,7 +454,7 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
         continue;
       }
       const spline::UniformBSpline traj(m.q, p, dt, req.start_time);
-      coll = first_collision(traj, map, traj.start_time(), traj.end_time(), check_dist / (1.8 * vmax));
+      coll = first_collision(traj, map, traj.start_time(), traj.end_time(), check_dist / (1.8 * vmax), true);
       if (coll) {
         if (res.weight_raises < c.max_weight_raises) {
           ++res.weight_raises;

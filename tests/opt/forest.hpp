@@ -202,6 +202,12 @@ inline FlightOutcome fly(const std::vector<Cylinder>& trunks, const map::Occupan
     if (traj) {
       for (double u = t; u < t + fc.step; u += 0.005) {
         const Vec3 x = traj->position(u);
+        if (!map.bounds().contains(x) && !out.collided) {
+          out.collided = true;
+          std::ostringstream os;
+          os << "left the map at t=" << u << " pos=" << x.transpose();
+          if (out.problem.empty()) out.problem = os.str();
+        }
         for (const Cylinder& c : trunks) {
           const double d = std::hypot(x.x() - c.x, x.y() - c.y) - c.radius;
           out.min_clearance = std::min(out.min_clearance, d);

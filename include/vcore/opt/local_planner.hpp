@@ -144,8 +144,11 @@ class LocalPlanner {
 
 /// Safety check: the first time in [t0, t1] (sampled every `step` seconds,
 /// and at t1) whose position is occupied on the (inflated) map, or none.
-/// Unknown cells count as free.
+/// Unknown cells inside the map count as free; positions outside
+/// map.bounds() count as collisions when `outside_is_collision` (the
+/// planner's own final check uses true).
 std::optional<double> first_collision(const spline::UniformBSpline& trajectory,
-                                      const map::OccupancyMap& map, double t0, double t1, double step);
+                                      const map::OccupancyMap& map, double t0, double t1, double step,
+                                      bool outside_is_collision = true);
 
 }  // namespace vcore::opt
