@@ -12,7 +12,10 @@
 #include <filesystem>
 #include <iostream>
 #include <string>
+#include <mutex>
 #include <thread>
+
+#include "vcore/core/log.hpp"
 
 #include "vcore/sim/results.hpp"
 #include "vcore/sim/runner.hpp"
@@ -58,6 +61,7 @@ int main(int argc, char** argv) {
   std::uint64_t seed = 0;
   double speed = 0.0;
   bool quiet = false, no_plots = false;
+  std::string log_level = "off";
   CLI::App* run = app.add_subcommand("run", "run the trials of a scenario");
   run->add_option("scenario", scenario_path, "scenario YAML file")->required();
   CLI::Option* o_trials = run->add_option("--trials", trials, "number of Monte-Carlo trials");
@@ -68,6 +72,8 @@ int main(int argc, char** argv) {
   run->add_option("--out", out_dir, "write results.json, summary.md and figures here");
   run->add_flag("--quiet", quiet, "no progress bar");
   run->add_flag("--no-plots", no_plots, "do not run the plotting step");
+  run->add_option("--log-level", log_level, "planner log to stderr: off, error, warn, info, debug")
+      ->check(CLI::IsMember({"off", "error", "warn", "info", "debug"}));
   CLI::App* list = app.add_subcommand("list-methods", "print the methods --method accepts");
 
   try {
@@ -80,6 +86,20 @@ int main(int argc, char** argv) {
   if (list->parsed()) {
     for (const auto& m : vcore::sim::methods()) std::cout << m.name << "  " << m.description << "\n";
     return 0;
+  }
+
+  if (log_level != "off") {
+    const vcore::LogLevel lv = log_level == "debug"  ? vcore::LogLevel::kDebug
+                               : log_level == "info" ? vcore::LogLevel::kInfo
+                               : log_level == "warn" ? vcore::LogLevel::kWarn
+                                                     : vcore::LogLevel::kError;
+    static std::mutex log_mutex;
+    vcore::set_log_sink(
+        [](vcore::LogLevel l, const std::string& m) {
+          std::lock_guard<std::mutex> lock(log_mutex);
+          std::cerr << "[" << vcore::to_string(l) << "] " << m << "\n";
+        },
+        lv);
   }
 
   vcore::sim::Scenario sc;

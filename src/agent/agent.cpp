@@ -3,6 +3,7 @@
 #include <chrono>
 #include <limits>
 #include <ostream>
+#include <sstream>
 
 #include "vcore/comm/validate.hpp"
 #include "vcore/core/error.hpp"
@@ -593,13 +594,18 @@ struct Agent::Impl {
     }
     ++stats.plan_failures;
     r.detail = std::string("plan failed (") + opt::to_string(pr.reason) + "): " + pr.detail;
+    if (log_enabled(LogLevel::kDebug)) {
+      std::ostringstream os;
+      os << "t=" << now << " drone " << id << " at " << s.position.transpose() << " goal "
+         << req.local_goal.transpose() << ": " << r.detail;
+      log(LogLevel::kDebug, os.str());
+    }
     // Keep the old trajectory while it is safe for a while; otherwise stop.
     const bool old_ok = traj && now < traj->end_time() &&
                         !opt::first_collision(*traj, *map, now, std::min(traj->end_time(), now + 1.0), 0.05);
     if (old_ok) {
       r.status = AgentStatus::kPlanFailed;
-      replan_requested = true;  // try again next step
-      replan_reason = "retry";
+      // Try again in 0.1 s (the periodic trigger fires then).
       last_replan = now - cfg.replan_period + 0.1;
       return;
     }
@@ -610,8 +616,7 @@ struct Agent::Impl {
     }
     ++stats.emergency_stops;
     r.status = AgentStatus::kEmergencyStop;
-    replan_requested = true;
-    replan_reason = "after emergency stop";
+    last_replan = now - cfg.replan_period + 0.1;  // retry in 0.1 s
   }
 };
 
