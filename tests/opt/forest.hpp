@@ -121,6 +121,9 @@ struct FlightConfig {
   double time_limit = 60.0;     ///< s
   double goal_tolerance = 0.3;  ///< m
   double body_radius = 0.2;     ///< m
+  /// Optional ground truth map (inflated by the body radius): every flown
+  /// sample must be non-occupied on it (used for real maps without trunks).
+  const map::OccupancyMap* truth = nullptr;
 };
 
 struct FlightOutcome {
@@ -206,6 +209,12 @@ inline FlightOutcome fly(const std::vector<Cylinder>& trunks, const map::Occupan
           out.collided = true;
           std::ostringstream os;
           os << "left the map at t=" << u << " pos=" << x.transpose();
+          if (out.problem.empty()) out.problem = os.str();
+        }
+        if (fc.truth && fc.truth->is_occupied(x) && !out.collided) {
+          out.collided = true;
+          std::ostringstream os;
+          os << "occupied (truth map) at t=" << u << " pos=" << x.transpose();
           if (out.problem.empty()) out.problem = os.str();
         }
         for (const Cylinder& c : trunks) {
