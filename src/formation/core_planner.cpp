@@ -43,6 +43,8 @@ void CoreConfig::validate() const {
           control_point_spacing, "must be finite and > 0");
   require(std::isfinite(guess_acc_fraction) && guess_acc_fraction > 0.0 && guess_acc_fraction <= 1.0,
           "CoreConfig.guess_acc_fraction", guess_acc_fraction, "must be in (0, 1]");
+  require(std::isfinite(corner_acc_fraction) && corner_acc_fraction > 0.0 && corner_acc_fraction <= 1.0,
+          "CoreConfig.corner_acc_fraction", corner_acc_fraction, "must be in (0, 1]");
   require(std::isfinite(speed_tolerance) && speed_tolerance >= 0.0, "CoreConfig.speed_tolerance", speed_tolerance,
           "must be finite and >= 0");
   solver.validate();
@@ -51,17 +53,23 @@ void CoreConfig::validate() const {
 namespace {
 
 constexpr double kTinyLength = 1e-9;  // m
+constexpr double kDegree = 3.14159265358979323846 / 180.0;
 
-/// Arc-length parameterised polyline.
+/// Arc-length parameterised polyline (consecutive duplicates dropped).
 class Polyline {
  public:
-  explicit Polyline(Vec3List pts) : pts_(std::move(pts)) {
+  explicit Polyline(const Vec3List& pts) {
+    for (const Vec3& x : pts)
+      if (pts_.empty() || (x - pts_.back()).norm() > kTinyLength) pts_.push_back(x);
     cum_.assign(pts_.size(), 0.0);
     for (std::size_t i = 1; i < pts_.size(); ++i) cum_[i] = cum_[i - 1] + (pts_[i] - pts_[i - 1]).norm();
   }
   double length() const { return cum_.back(); }
+  int num_legs() const { return static_cast<int>(pts_.size()) - 1; }
+  double leg_length(int k) const { return cum_[k + 1] - cum_[k]; }
+  Vec3 leg_direction(int k) const { return (pts_[k + 1] - pts_[k]).normalized(); }
   Vec3 at(double s) const {
-    if (s <= 0.0) return pts_.front();
+    if (s <= 0.0 || pts_.size() == 1) return pts_.front();
     if (s >= length()) return pts_.back();
     const auto it = std::upper_bound(cum_.begin(), cum_.end(), s);
     const std::size_t i = static_cast<std::size_t>(it - cum_.begin());  // cum_[i-1] <= s < cum_[i]
@@ -69,54 +77,96 @@ class Polyline {
     const double x = seg > 0.0 ? (s - cum_[i - 1]) / seg : 0.0;
     return pts_[i - 1] + x * (pts_[i] - pts_[i - 1]);
   }
-  /// Unit direction of the first leg of non-zero length (zero if none).
-  Vec3 first_direction() const {
-    for (std::size_t i = 1; i < pts_.size(); ++i) {
-      const Vec3 d = pts_[i] - pts_[i - 1];
-      if (d.norm() > kTinyLength) return d.normalized();
-    }
-    return Vec3::Zero();
-  }
+  /// Unit direction of the first leg (zero if none).
+  Vec3 first_direction() const { return num_legs() > 0 ? leg_direction(0) : Vec3::Zero(); }
 
  private:
   Vec3List pts_;
   std::vector<double> cum_;
 };
 
-/// Trapezoidal (or triangular) speed profile along a path of length S,
-/// from speed v0 to rest, cruising at vc, with acceleration a.
-struct Profile {
-  double S = 0, v0 = 0, vp = 0, a_acc = 1, a_dec = 1, t1 = 0, t2 = 0, T = 0, s1 = 0, s2 = 0;
-
-  Profile(double length, double start_speed, double vc, double a) : S(length) {
+/// Trapezoidal speed profile of one leg of length L from speed u to speed w,
+/// cruising at most at vc, accelerating and braking at a (harder only when
+/// the boundary speeds leave no other choice).
+struct Leg {
+  double L = 0, u = 0, w = 0, vp = 0, a_acc = 1, a_dec = 1, t1 = 0, t2 = 0, T = 0, s1 = 0, s2 = 0;
+  Leg(double length, double u_, double w_, double vc, double a) : L(length), u(u_), w(w_) {
     a_acc = a_dec = a;
-    v0 = std::clamp(start_speed, 0.0, vc);
-    if (S <= kTinyLength) return;  // T = 0
-    if (v0 * v0 / (2.0 * a) >= S) {  // can only brake: brake harder, over S exactly
-      vp = v0;
-      a_dec = v0 * v0 / (2.0 * S);
+    if (L <= kTinyLength) return;
+    if (u * u - w * w >= 2.0 * a * L) {  // must brake all the way
+      vp = u;
+      a_dec = (u * u - w * w) / (2.0 * L);
+    } else if (w * w - u * u >= 2.0 * a * L) {  // must accelerate all the way
+      vp = w;
+      a_acc = (w * w - u * u) / (2.0 * L);
     } else {
-      const double d_acc = (vc * vc - v0 * v0) / (2.0 * a), d_dec = vc * vc / (2.0 * a);
-      vp = d_acc + d_dec <= S ? vc : std::sqrt(a * S + 0.5 * v0 * v0);
-      t1 = (vp - v0) / a;
-      s1 = (vp * vp - v0 * v0) / (2.0 * a);
+      vp = std::min(vc, std::sqrt(a * L + 0.5 * (u * u + w * w)));
+      vp = std::max({vp, u, w});
     }
-    const double s_dec = vp * vp / (2.0 * a_dec);
-    s2 = std::max(s1, S - s_dec);
+    if (vp <= 0.0) return;
+    t1 = vp > u ? (vp - u) / a_acc : 0.0;
+    s1 = vp > u ? (vp * vp - u * u) / (2.0 * a_acc) : 0.0;
+    const double s_dec = vp > w ? (vp * vp - w * w) / (2.0 * a_dec) : 0.0;
+    s2 = std::max(s1, L - s_dec);
     t2 = t1 + (s2 - s1) / vp;
-    T = t2 + vp / a_dec;
+    T = t2 + (vp > w ? (vp - w) / a_dec : 0.0);
   }
   double at(double t) const {
-    if (T <= 0.0) return 0.0;
     if (t <= 0.0) return 0.0;
-    if (t < t1) return v0 * t + 0.5 * a_acc * t * t;
+    if (t < t1) return u * t + 0.5 * a_acc * t * t;
     if (t < t2) return s1 + vp * (t - t1);
     if (t < T) {
       const double x = t - t2;
-      return std::min(S, s2 + vp * x - 0.5 * a_dec * x * x);
+      return std::min(L, s2 + vp * x - 0.5 * a_dec * x * x);
     }
-    return S;
+    return L;
   }
+};
+
+/// Speed profile along the whole polyline: from v0 to rest, at most vc,
+/// with a speed limit at every corner so that the control polygon's
+/// acceleration there stays near a_corner (see plan_core).
+class Profile {
+ public:
+  Profile(const Polyline& line, double v0, double vc, double a, double a_corner, double dt_nominal) {
+    const int n = line.num_legs();
+    if (n <= 0) return;
+    std::vector<double> v(static_cast<std::size_t>(n) + 1, vc);
+    // Corner limit: Greville points ds = v dt apart around a corner of unit
+    // directions d_in, d_out have second difference v dt |d_out - d_in|, an
+    // acceleration v |d_out - d_in| / dt.
+    for (int k = 1; k < n; ++k) {
+      const double turn = (line.leg_direction(k) - line.leg_direction(k - 1)).norm();
+      if (turn > 1e-9) v[k] = std::min(vc, a_corner * dt_nominal / turn);
+    }
+    v[0] = std::clamp(v0, 0.0, vc);
+    v[n] = 0.0;
+    for (int k = 1; k <= n; ++k) v[k] = std::min(v[k], std::sqrt(v[k - 1] * v[k - 1] + 2.0 * a * line.leg_length(k - 1)));
+    for (int k = n - 1; k >= 1; --k) v[k] = std::min(v[k], std::sqrt(v[k + 1] * v[k + 1] + 2.0 * a * line.leg_length(k)));
+    double t = 0.0, s = 0.0;
+    for (int k = 0; k < n; ++k) {
+      legs_.emplace_back(line.leg_length(k), v[k], v[k + 1], vc, a);
+      t_start_.push_back(t);
+      s_start_.push_back(s);
+      t += legs_.back().T;
+      s += line.leg_length(k);
+    }
+    T_ = t;
+    S_ = s;
+  }
+  double duration() const { return T_; }
+  double at(double t) const {
+    if (legs_.empty() || t <= 0.0) return 0.0;
+    if (t >= T_) return S_;
+    const auto it = std::upper_bound(t_start_.begin(), t_start_.end(), t);
+    const std::size_t k = static_cast<std::size_t>(it - t_start_.begin()) - 1;
+    return s_start_[k] + legs_[k].at(t - t_start_[k]);
+  }
+
+ private:
+  std::vector<Leg> legs_;
+  std::vector<double> t_start_, s_start_;
+  double T_ = 0.0, S_ = 0.0;
 };
 
 /// First p control points from the start state (derivatives 0..p-1 at the
@@ -172,35 +222,50 @@ CorePlanResult plan_core(const CoreRequest& req, const CoreConfig& c) {
   const int p = c.degree;
   CorePlanResult res;
 
-  Vec3List pts;
-  pts.reserve(req.via.size() + 2);
-  pts.push_back(req.start);
-  for (const Vec3& v : req.via) pts.push_back(v);
-  pts.push_back(req.goal);
-  const Polyline line(std::move(pts));
-  res.path_length = line.length();
-
   // Start state; a start speed above the core speed is cut to it.
   Vec3 v0 = req.start_velocity.value_or(Vec3::Zero());
   if (v0.norm() > c.speed) v0 *= c.speed / v0.norm();
   const Vec3 a0 = req.start_acceleration.value_or(Vec3::Zero());
   const bool start_at_rest = v0.isZero(0.0) && a0.isZero(0.0);
 
+  Vec3List pts;
+  pts.reserve(req.via.size() + 3);
+  pts.push_back(req.start);
+  // A moving start that must turn (a re-plan toward g_c): lead in along the
+  // current velocity for the braking distance (at most half the first leg),
+  // so the turn becomes a corner of the polyline with its speed limit.
+  const Vec3 first_target = req.via.empty() ? req.goal : req.via.front();
+  const double first_leg = (first_target - req.start).norm();
+  if (v0.norm() > 1e-6 && first_leg > kTinyLength &&
+      v0.normalized().dot((first_target - req.start) / first_leg) < std::cos(10.0 * kDegree)) {
+    // At least as far as the start block reaches ((p+1)/2 spans at v0), so
+    // the turn happens on the polyline and not between the exact start
+    // block and the first guess point.
+    const double brake = v0.squaredNorm() / (2.0 * c.guess_acc_fraction * c.max_acc);
+    const double block = v0.norm() * (c.control_point_spacing / c.speed) * 0.5 * (p + 1);
+    pts.push_back(req.start + v0.normalized() * std::min(std::max(brake, block), 0.5 * first_leg));
+  }
+  for (const Vec3& v : req.via) pts.push_back(v);
+  pts.push_back(req.goal);
+  const Polyline line(pts);
+  res.path_length = line.length();
+
   // (1) trapezoidal guess. With a start at rest the profile is delayed by
   // D = (p - 1) / 2 knot spans so that the first p control points (at
   // Greville times <= D dt) all sit at the start; it is done D spans before
   // the end so that the last p sit at the goal.
   const double v0_along = std::max(0.0, v0.dot(line.first_direction()));
-  const Profile prof(line.length(), v0_along, c.speed, c.guess_acc_fraction * c.max_acc);
-  res.guess_duration = prof.T;
   const double dt_nominal = c.control_point_spacing / c.speed;
+  const Profile prof(line, v0_along, c.speed, c.guess_acc_fraction * c.max_acc, c.corner_acc_fraction * c.max_acc,
+                     dt_nominal);
+  res.guess_duration = prof.duration();
   const double D = 0.5 * (p - 1);
   const double dwell_spans = start_at_rest ? 2.0 * D : D;
   int K = 2 * p;
   double dt = dt_nominal;
-  if (prof.T > 0.0) {
-    K = std::max(2 * p, static_cast<int>(std::ceil(prof.T / dt_nominal + dwell_spans - 1e-9)));
-    dt = prof.T / (K - dwell_spans);
+  if (prof.duration() > 0.0) {
+    K = std::max(2 * p, static_cast<int>(std::ceil(prof.duration() / dt_nominal + dwell_spans - 1e-9)));
+    dt = prof.duration() / (K - dwell_spans);
   }
   const double delay = start_at_rest ? D * dt : 0.0;
   ControlPoints q;

@@ -182,33 +182,45 @@ INSTANTIATE_TEST_SUITE_P(Seeds, CorePlannerLaws,
                                            CoreCase{0.5, 4, true}, CoreCase{1.0, 5, false}, CoreCase{2.0, 6, false},
                                            CoreCase{1.2, 7, true}, CoreCase{1.0, 8, true}));
 
-TEST(CorePlanner, ReplanFromAMovingStateThroughAGuidePoint) {
+class CoreReplan : public ::testing::TestWithParam<double> {};
+
+TEST_P(CoreReplan, FromAMovingStateThroughAGuidePoint) {
+  const double v = GetParam();
   CoreConfig cfg;
-  cfg.speed = 1.5;
+  cfg.speed = v;
   CoreRequest req;
   req.start = Vec3(10, 0, 1);
-  req.start_velocity = Vec3(1.5, 0, 0);
-  req.start_acceleration = Vec3(0, 0.2, 0);
-  req.via = {Vec3(14, 5, 1)};  // g_c beside a wall
+  req.start_velocity = Vec3(v, 0, 0);
+  // A lateral start acceleration at full speed (0.2 m/s^2) is met exactly at
+  // 1.0..2.0 m/s; at 0.5 m/s (dt = 1.2 s) the start block then exceeds the
+  // speed bound and the planner falls back to an inexact start (known gap).
+  if (v >= 1.0) req.start_acceleration = Vec3(0, 0.2, 0);
+  req.via = {Vec3(14, 5, 1)};  // g_c beside a wall: a 51 deg turn
   req.goal = Vec3(30, 0, 1);
   req.start_time = 12.5;
   const CorePlanResult r = plan_core(req, cfg);
   const spline::UniformBSpline& s = r.trajectory;
-  EXPECT_TRUE(r.start_state_exact);
+  EXPECT_TRUE(r.start_state_exact) << "speed " << v;
   const double t0 = s.start_time();
   EXPECT_LT((s.position(t0) - req.start).norm(), 1e-9);
   EXPECT_LT((s.velocity(t0) - *req.start_velocity).norm(), 1e-9);
-  EXPECT_LT((s.acceleration(t0) - *req.start_acceleration).norm(), 1e-9);
+  EXPECT_LT((s.acceleration(t0) - req.start_acceleration.value_or(Vec3::Zero())).norm(), 1e-9);
   EXPECT_LT((s.position(s.end_time()) - req.goal).norm(), 1e-9);
   const Extremes e = sample(s);
-  EXPECT_LE(e.max_speed, 1.5 * 1.02);
-  EXPECT_LE(e.max_acc, 3.0 * 1.02);
+  EXPECT_LE(e.max_speed, v * 1.02) << "speed " << v;
+  EXPECT_LE(e.max_acc, 3.0 * 1.02) << "speed " << v;
   // Passes near the guide point (the spline cuts the polyline's corner).
   double closest = 1e9;
   for (int k = 0; k <= 4000; ++k)
     closest = std::min(closest, (s.position(t0 + s.duration() * k / 4000.0) - req.via[0]).norm());
-  EXPECT_LT(closest, 0.5) << "closest approach to g_c " << closest;
+  EXPECT_LT(closest, 0.5) << "speed " << v << ": closest approach to g_c " << closest;
+  // The turn slows the core locally, not the whole trajectory.
+  const double direct = (req.via[0] - req.start).norm() + (req.goal - req.via[0]).norm();
+  EXPECT_LT(s.duration(), 1.25 * direct / v + 2.0 * v / 1.5) << "speed " << v << " duration " << s.duration();
+  EXPECT_NEAR(r.time_scale, 1.0, 0.05) << "speed " << v;
 }
+
+INSTANTIATE_TEST_SUITE_P(Speeds, CoreReplan, ::testing::Values(0.5, 1.0, 1.5, 2.0));
 
 TEST(CorePlanner, TooFastStartAndDegenerateRequests) {
   CoreConfig cfg;

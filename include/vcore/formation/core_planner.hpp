@@ -10,7 +10,8 @@
 /// Method. (1) Initial guess: the polyline start -> vias -> goal flown with a
 /// trapezoidal speed profile (cruise at `speed`, accelerate and brake at
 /// guess_acc_fraction * max_acc, starting from the start speed along the
-/// first leg), knot span dt ~ control_point_spacing / speed (shortened so an
+/// first leg, slowing at via corners so their turn stays within
+/// corner_acc_fraction * max_acc), knot span dt ~ control_point_spacing / speed (shortened so an
 /// integer number of spans fits). By default (CoreGuess::kControlPolygon)
 /// control point i is the profile's point at its control-point (Greville)
 /// time, which reproduces straight cruise exactly and bounds the control
@@ -74,6 +75,11 @@ struct CoreConfig {
   double control_point_spacing = 0.6;
   /// The guess's trapezoid accelerates and brakes at this fraction of max_acc, in (0, 1].
   double guess_acc_fraction = 0.5;
+  /// Corner speed limit of the guess: at a via point turning the unit
+  /// direction by |d_out - d_in| the profile slows to
+  /// corner_acc_fraction * max_acc * dt / |d_out - d_in| (the control
+  /// polygon's acceleration there), in (0, 1].
+  double corner_acc_fraction = 0.8;
   /// The core never exceeds speed (1 + tol) nor max_acc (1 + tol), >= 0.
   double speed_tolerance = 0.02;
   CoreGuess guess = CoreGuess::kControlPolygon;  ///< initial-guess construction
