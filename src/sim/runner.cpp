@@ -66,6 +66,51 @@ State state_on(const spline::UniformBSpline& s, double t) {
 
 }  // namespace
 
+agent::AgentConfig agent_config(const Scenario& sc, int i) {
+  agent::AgentConfig ac;
+  ac.mode = mode_of(sc.method);
+  ac.num_drones = sc.swarm.size();
+  ac.starts = sc.swarm.start;
+  ac.goals = sc.swarm.goals;
+  ac.max_speed = sc.swarm.max_speed.at(i);
+  ac.max_acc = sc.swarm.max_acc;
+  ac.core_speed = sc.core.speed;
+  ac.radius_margin = sc.core.radius_margin;
+  ac.lambda_smooth = sc.planner.lambda.smooth;
+  ac.lambda_feasibility = sc.planner.lambda.feasibility;
+  ac.lambda_collision = sc.planner.lambda.collision;
+  ac.lambda_swarm = sc.planner.lambda.swarm;
+  ac.lambda_core = sc.planner.lambda.core;
+  ac.speed_allocation = sc.planner.speed_allocation;
+  ac.speed_allocation_start = sc.planner.speed_allocation_start;
+  ac.deviation_tau = sc.planner.deviation_tau;
+  ac.check_horizon = sc.planner.check_horizon;
+  ac.large_obstacle_handling = sc.planner.large_obstacle_handling;
+  ac.large_obstacle_delta = sc.planner.large_obstacle_delta;
+  return ac;
+}
+
+map::VoxelGridConfig drone_map_config(const Scenario& sc, const SimMapConfig& mc) {
+  map::VoxelGridConfig gc;
+  gc.bounds = sc.world.bounds;
+  gc.resolution = mc.resolution;
+  gc.inflation = sc.swarm.body_radius + mc.extra_inflation;
+  return gc;
+}
+
+spline::UniformBSpline reference_core(const Scenario& sc) {
+  const formation::FormationTemplate tmpl(sc.swarm.start, sc.swarm.goals,
+                                          formation::FormationConfig{sc.core.radius_margin, std::nullopt});
+  formation::CoreRequest req;
+  req.start = tmpl.core_start();
+  req.goal = tmpl.core_goal();
+  req.start_time = 0.0;
+  formation::CoreConfig cc;
+  cc.speed = sc.core.speed;
+  cc.max_acc = sc.swarm.max_acc;
+  return formation::plan_core(req, cc).trajectory;
+}
+
 TrialRecord run_trial(const Scenario& sc, int trial, const SimMapConfig& mc) {
   if (!is_method(sc.method)) sc.fail("method", "unknown method '" + sc.method + "' (see vcore-sim list-methods)");
   const std::uint64_t seed = sc.seed + static_cast<std::uint64_t>(trial);
@@ -86,23 +131,11 @@ TrialRecord run_trial(const Scenario& sc, int trial, const SimMapConfig& mc) {
   // Reference core (eq. 1-2 at core.speed), for measuring every method alike.
   const formation::FormationTemplate tmpl(sc.swarm.start, sc.swarm.goals,
                                           formation::FormationConfig{sc.core.radius_margin, std::nullopt});
-  {
-    formation::CoreRequest req;
-    req.start = tmpl.core_start();
-    req.goal = tmpl.core_goal();
-    req.start_time = 0.0;
-    formation::CoreConfig cc;
-    cc.speed = sc.core.speed;
-    cc.max_acc = sc.swarm.max_acc;
-    rec.reference_core = formation::plan_core(req, cc).trajectory;
-  }
+  rec.reference_core = reference_core(sc);
   rec.formation_offsets = tmpl.offsets();
 
   // Per-drone maps, cameras, agents.
-  map::VoxelGridConfig gc;
-  gc.bounds = world.bounds();
-  gc.resolution = mc.resolution;
-  gc.inflation = sc.swarm.body_radius + mc.extra_inflation;
+  const map::VoxelGridConfig gc = drone_map_config(sc, mc);
   std::vector<std::unique_ptr<map::VoxelGrid>> maps;
   std::vector<DepthCamera> cams;
   std::vector<agent::Agent> agents;
@@ -110,27 +143,7 @@ TrialRecord run_trial(const Scenario& sc, int trial, const SimMapConfig& mc) {
   for (int i = 0; i < n; ++i) {
     maps.push_back(std::make_unique<map::VoxelGrid>(gc));
     cams.emplace_back(cam_cfg);
-    agent::AgentConfig ac;
-    ac.mode = mode_of(sc.method);
-    ac.num_drones = n;
-    ac.starts = sc.swarm.start;
-    ac.goals = sc.swarm.goals;
-    ac.max_speed = sc.swarm.max_speed[i];
-    ac.max_acc = sc.swarm.max_acc;
-    ac.core_speed = sc.core.speed;
-    ac.radius_margin = sc.core.radius_margin;
-    ac.lambda_smooth = sc.planner.lambda.smooth;
-    ac.lambda_feasibility = sc.planner.lambda.feasibility;
-    ac.lambda_collision = sc.planner.lambda.collision;
-    ac.lambda_swarm = sc.planner.lambda.swarm;
-    ac.lambda_core = sc.planner.lambda.core;
-    ac.speed_allocation = sc.planner.speed_allocation;
-    ac.speed_allocation_start = sc.planner.speed_allocation_start;
-    ac.deviation_tau = sc.planner.deviation_tau;
-    ac.check_horizon = sc.planner.check_horizon;
-    ac.large_obstacle_handling = sc.planner.large_obstacle_handling;
-    ac.large_obstacle_delta = sc.planner.large_obstacle_delta;
-    agents.emplace_back(ac, i, *maps.back());
+    agents.emplace_back(agent_config(sc, i), i, *maps.back());
   }
 
   BusConfig bc;

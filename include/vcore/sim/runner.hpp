@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "vcore/agent/agent.hpp"
+#include "vcore/map/voxel_grid.hpp"
 #include "vcore/sim/metrics.hpp"
 #include "vcore/sim/scenario.hpp"
 
@@ -26,6 +28,16 @@ struct SimMapConfig {
   double resolution = 0.1;        ///< voxel edge [m] (EGO-Swarm: 0.1)
   double extra_inflation = 0.1;   ///< inflation = body_radius + this [m]
 };
+
+/// The agent configuration of drone i in a scenario (method, speeds,
+/// weights, allocation, large-obstacle settings). Shared by the in-process
+/// runner and the one-process-per-drone node.
+agent::AgentConfig agent_config(const Scenario& scenario, int drone);
+/// The voxel-grid configuration of every drone's own map.
+map::VoxelGridConfig drone_map_config(const Scenario& scenario, const SimMapConfig& map = {});
+/// The reference core of a scenario (eq. 1-2 at core.speed, from t = 0),
+/// used to measure every method alike.
+spline::UniformBSpline reference_core(const Scenario& scenario);
 
 /// Run trial k of the scenario (seed = scenario.seed + k). Never throws for
 /// planner failures (they become the trial's failure); throws vcore::Error
