@@ -86,30 +86,28 @@ bool LargeObstacleDetector::prepare_window(const map::OccupancyMap& map, const V
   wx_ = 2 * (hr_ + 1) + 1;
   wz_ = 2 * (hz_ + 1) + 1;
   const std::size_t n = static_cast<std::size_t>(wx_) * wx_ * wz_;
-  if (stamp_.size() != n) {
-    stamp_.assign(n, 0u);
-    cls_.assign(n, 0u);
+  if (cell_.size() != n) {
+    cell_.assign(n, 0u);
     stamp_value_ = 0;
   }
-  if (++stamp_value_ == 0) {  // wrapped: clear once
-    std::fill(stamp_.begin(), stamp_.end(), 0u);
-    stamp_value_ = 1;
-  }
+  next_stamp();
   band_z_ = origin_.z() + (seed_cell_.z() + 0.5) * res_;
   return true;
-}
-
-int LargeObstacleDetector::window_index(int dx, int dy, int dz) const noexcept {
-  const int h = hr_ + 1, hz = hz_ + 1;
-  return ((dz + hz) * wx_ + (dy + h)) * wx_ + (dx + h);
 }
 
 Vec3 LargeObstacleDetector::cell_center(int dx, int dy, int dz) const noexcept {
   return origin_ + (seed_cell_.cast<double>() + Vec3(dx + 0.5, dy + 0.5, dz + 0.5)) * res_;
 }
 
+void LargeObstacleDetector::next_stamp() {
+  if (++stamp_value_ >= (1u << 28)) {  // wrapped: clear once
+    std::fill(cell_.begin(), cell_.end(), 0u);
+    stamp_value_ = 1;
+  }
+}
+
 bool LargeObstacleDetector::region_contains(const Vec3& p) const noexcept {
-  if (stamp_.empty() || !(res_ > 0.0)) return false;
+  if (cell_.empty() || !(res_ > 0.0)) return false;
   // A point on a cell face may belong to either cell (the map rounds its
   // own way): check both.
   const Vec3 f = (p - origin_) / res_;
@@ -125,7 +123,7 @@ bool LargeObstacleDetector::region_contains(const Vec3& p) const noexcept {
       for (int dx = lo[0]; dx <= hi[0]; ++dx) {
         if (std::abs(dx) > hr_ + 1 || std::abs(dy) > hr_ + 1 || std::abs(dz) > hz_ + 1) continue;
         const int i = window_index(dx, dy, dz);
-        if (stamp_[i] == stamp_value_ && (cls_[i] & kRegionFlag) != 0) return true;
+        if ((cell_[i] >> 4) == stamp_value_ && (cell_[i] & kRegionFlag) != 0) return true;
       }
   return false;
 }
@@ -163,13 +161,14 @@ ObstacleAnalysis LargeObstacleDetector::analyze(const map::OccupancyMap& map, co
   ObstacleAnalysis a;
   a.seed = seed;
   if (!prepare_window(map, seed)) return a;
-  auto classify = [&](int dx, int dy, int dz) -> std::uint8_t& {
-    const int i = window_index(dx, dy, dz);
-    if (stamp_[i] != stamp_value_) {
-      stamp_[i] = stamp_value_;
-      cls_[i] = cls_of(map.raw_state(cell_center(dx, dy, dz)));
-    }
-    return cls_[i];
+  // cell_[i] = stamp << 4 | class (| kRegionFlag): one load per visit.
+  auto classify_idx = [&](int i, int nx, int ny, int nz) -> std::uint32_t& {
+    std::uint32_t& c = cell_[i];
+    if ((c >> 4) != stamp_value_) c = (stamp_value_ << 4) | cls_of(map.raw_state(cell_center(nx, ny, nz)));
+    return c;
+  };
+  auto classify = [&](int dx, int dy, int dz) -> std::uint32_t& {
+    return classify_idx(window_index(dx, dy, dz), dx, dy, dz);
   };
   // The seed may lie on a cell face and the map may round it into the
   // neighbouring cell: start from an occupied cell among those touching it.
@@ -188,13 +187,10 @@ ObstacleAnalysis LargeObstacleDetector::analyze(const map::OccupancyMap& map, co
           found = true;
         }
     if (!found) return a;
-    if (++stamp_value_ == 0) {
-      std::fill(stamp_.begin(), stamp_.end(), 0u);
-      stamp_value_ = 1;
-    }
+    next_stamp();
     band_z_ = origin_.z() + (seed_cell_.z() + 0.5) * res_;
   }
-  std::uint8_t& c0 = classify(0, 0, 0);
+  std::uint32_t& c0 = classify(0, 0, 0);
 
   // GetObstacleFrontiers: bounded 26-connected flood fill of occupied cells.
   const int h = hr_ + 1, hz = hz_ + 1;
@@ -209,30 +205,38 @@ ObstacleAnalysis LargeObstacleDetector::analyze(const map::OccupancyMap& map, co
   queue_.push_back(window_index(0, 0, 0));
   region_.push_back(queue_.back());
   const long r2 = static_cast<long>(hr_) * hr_;
+  const int sy = wx_, sz = wx_ * wx_;
   for (std::size_t head = 0; head < queue_.size(); ++head) {
+    const std::int32_t base = queue_[head];
     int x, y, z;
-    decode(queue_[head], x, y, z);
-    for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
+    decode(base, x, y, z);
+    for (int dz = -1; dz <= 1; ++dz) {
+      const int nz = z + dz;
+      if (nz > hz_ || nz < -hz_) continue;  // outside the band: not part of the region
+      for (int dy = -1; dy <= 1; ++dy) {
+        const int ny = y + dy;
         for (int dx = -1; dx <= 1; ++dx) {
           if (dx == 0 && dy == 0 && dz == 0) continue;
-          const int nx = x + dx, ny = y + dy, nz = z + dz;
-          if (std::abs(nz) > hz_) continue;  // outside the band: not part of the region
+          const int nx = x + dx;
+          const int ni = base + dz * sz + dy * sy + dx;
           const bool inside = static_cast<long>(nx) * nx + static_cast<long>(ny) * ny <= r2;
           if (!inside) {
-            if (std::abs(nx) <= h && std::abs(ny) <= h && (classify(nx, ny, nz) & 7) == kOccCls) a.truncated = true;
+            if (std::abs(nx) <= h && std::abs(ny) <= h && (classify_idx(ni, nx, ny, nz) & 7) == kOccCls)
+              a.truncated = true;
             continue;
           }
-          std::uint8_t& c = classify(nx, ny, nz);
+          std::uint32_t& c = classify_idx(ni, nx, ny, nz);
           if ((c & 7) != kOccCls || (c & kRegionFlag)) continue;
           if (static_cast<int>(region_.size()) >= config_.max_region_cells) {
             a.truncated = true;
             continue;
           }
           c |= kRegionFlag;
-          queue_.push_back(window_index(nx, ny, nz));
-          region_.push_back(queue_.back());
+          queue_.push_back(ni);
+          region_.push_back(ni);
         }
+      }
+    }
   }
   a.region_cells = static_cast<int>(region_.size());
 
@@ -240,11 +244,14 @@ ObstacleAnalysis LargeObstacleDetector::analyze(const map::OccupancyMap& map, co
   // to hold them.
   queue_.clear();
   static constexpr int kN6[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+  const int d6[6] = {1, -1, sy, -sy, sz, -sz};
+  px_.clear();
+  py_.clear();
   for (const std::int32_t i : region_) {
     int x, y, z;
     decode(i, x, y, z);
-    for (const auto& n : kN6) {
-      const std::uint8_t c = classify(x + n[0], y + n[1], z + n[2]) & 7;
+    for (int k = 0; k < 6; ++k) {
+      const std::uint32_t c = classify_idx(i + d6[k], x + kN6[k][0], y + kN6[k][1], z + kN6[k][2]) & 7;
       if (c == kFreeCls || c == kUnknownCls) {
         queue_.push_back(i);
         break;
@@ -253,24 +260,25 @@ ObstacleAnalysis LargeObstacleDetector::analyze(const map::OccupancyMap& map, co
   }
   a.frontier_count = static_cast<int>(queue_.size());
   const std::vector<std::int32_t>& pts = queue_.size() >= 2 ? queue_ : region_;
-
-  // PCA of the horizontal coordinates.
-  auto xy_of = [&](std::int32_t i) {
+  for (const auto i : pts) {
     int x, y, z;
     decode(i, x, y, z);
-    const Vec3 p = cell_center(x, y, z);
-    return Vec2(p.x(), p.y());
-  };
+    px_.push_back(origin_.x() + (seed_cell_.x() + x + 0.5) * res_);
+    py_.push_back(origin_.y() + (seed_cell_.y() + y + 0.5) * res_);
+  }
+  const std::size_t np = px_.size();
+
+  // PCA of the horizontal coordinates.
   Vec2 mean = Vec2::Zero();
-  for (const auto i : pts) mean += xy_of(i);
-  mean /= static_cast<double>(pts.size());
+  for (std::size_t k = 0; k < np; ++k) mean += Vec2(px_[k], py_[k]);
+  mean /= static_cast<double>(np);
   Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
-  for (const auto i : pts) {
-    const Vec2 d = xy_of(i) - mean;
+  for (std::size_t k = 0; k < np; ++k) {
+    const Vec2 d(px_[k] - mean.x(), py_[k] - mean.y());
     cov += d * d.transpose();
   }
   Vec2 dir = Vec2::UnitX();
-  if (pts.size() >= 2 && cov.trace() > 0.0) {
+  if (np >= 2 && cov.trace() > 0.0) {
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(cov);
     dir = es.eigenvectors().col(1).normalized();  // largest eigenvalue
   }
@@ -282,14 +290,14 @@ ObstacleAnalysis LargeObstacleDetector::analyze(const map::OccupancyMap& map, co
   // GetEndPoints: extremes along d; the lateral extent near each end.
   const Vec2 perp(-dir.y(), dir.x());
   double t_max = -1e300, t_min = 1e300;
-  for (const auto i : pts) {
-    const double t = (xy_of(i) - mean).dot(dir);
+  for (std::size_t k = 0; k < np; ++k) {
+    const double t = Vec2(px_[k] - mean.x(), py_[k] - mean.y()).dot(dir);
     t_max = std::max(t_max, t);
     t_min = std::min(t_min, t);
   }
   double l1_lo = 1e300, l1_hi = -1e300, l2_lo = 1e300, l2_hi = -1e300;
-  for (const auto i : pts) {
-    const Vec2 d = xy_of(i) - mean;
+  for (std::size_t k = 0; k < np; ++k) {
+    const Vec2 d(px_[k] - mean.x(), py_[k] - mean.y());
     const double t = d.dot(dir), l = d.dot(perp);
     if (t >= t_max - config_.end_slice) {
       l1_lo = std::min(l1_lo, l);

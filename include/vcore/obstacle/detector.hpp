@@ -161,7 +161,9 @@ class LargeObstacleDetector {
     Vec3 free_sum = Vec3::Zero();
   };
   bool prepare_window(const map::OccupancyMap& map, const Vec3& seed);
-  int window_index(int dx, int dy, int dz) const noexcept;
+  int window_index(int dx, int dy, int dz) const noexcept {
+    return ((dz + hz_ + 1) * wx_ + (dy + hr_ + 1)) * wx_ + (dx + hr_ + 1);
+  }
   Vec3 cell_center(int dx, int dy, int dz) const noexcept;
   bool region_contains(const Vec3& p) const noexcept;
   EndSlab inspect_slab(const map::OccupancyMap& map, double t_end, double sign, double lat_lo,
@@ -173,11 +175,14 @@ class LargeObstacleDetector {
   Vec3 origin_ = Vec3::Zero();     ///< lattice origin (the map's bounds().min())
   Eigen::Vector3i seed_cell_ = Eigen::Vector3i::Zero();
   int hr_ = 0, hz_ = 0, wx_ = 0, wz_ = 0;
-  std::vector<std::uint32_t> stamp_;  ///< visited when == stamp_value_
-  std::vector<std::uint8_t> cls_;     ///< class of a visited cell (CellState + 1 region flag)
+  /// stamp << 4 | class (0 free, 1 occupied, 2 unknown) | 8 (in region);
+  /// a cell is classified in this analysis when its stamp == stamp_value_.
+  std::vector<std::uint32_t> cell_;
   std::uint32_t stamp_value_ = 0;
+  void next_stamp();
   std::vector<std::int32_t> queue_;
   std::vector<std::int32_t> region_;
+  std::vector<double> px_, py_;  ///< horizontal positions of the OFs [m]
   // PCA frame of the last analysis.
   Vec2 centroid_ = Vec2::Zero();
   Vec2 dir_ = Vec2::UnitX();
