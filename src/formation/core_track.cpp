@@ -1,5 +1,6 @@
 #include "vcore/formation/core_track.hpp"
 
+#include <cmath>
 #include <ostream>
 
 namespace vcore::formation {
@@ -37,6 +38,33 @@ CoreUpdateStatus CoreTrack::update(std::uint32_t version, DroneId issuer, const 
   has_core_ = true;
   ++applied_;
   return CoreUpdateStatus::kApplied;
+}
+
+CoreUpdateStatus CoreTrack::update(const comm::CoreTrajectoryMsg& msg) {
+  const comm::SplineData& d = msg.spline;
+  if (d.degree < 1 || d.degree > spline::kMaxDegree || !(std::isfinite(d.knot_span) && d.knot_span > 0.0) ||
+      !std::isfinite(d.start_time) || d.control_points.cols() < d.degree + 1 || !d.control_points.allFinite()) {
+    ++invalid_;
+    return CoreUpdateStatus::kInvalid;
+  }
+  // Refuse stale / duplicate keys before copying the control points.
+  if (has_core_ && (msg.version < version_ || (msg.version == version_ && msg.sender <= issuer_))) {
+    if (msg.version == version_ && msg.sender == issuer_) {
+      ++duplicate_;
+      return CoreUpdateStatus::kDuplicate;
+    }
+    if (msg.sender >= 0) {
+      ++stale_;
+      return CoreUpdateStatus::kStale;
+    }
+  }
+  try {
+    return update(msg.version, msg.sender,
+                  spline::UniformBSpline(d.control_points, d.degree, d.knot_span, d.start_time));
+  } catch (const Error&) {
+    ++invalid_;
+    return CoreUpdateStatus::kInvalid;
+  }
 }
 
 }  // namespace vcore::formation

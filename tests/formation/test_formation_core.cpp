@@ -338,3 +338,35 @@ TEST(CoreTrack, EveryArrivalOrderEndsOnTheSameCore) {
     EXPECT_EQ(track.issuer(), 1) << "seed " << seed;
   }
 }
+
+TEST(CoreTrack, MessagesAreValidatedAndOrdered) {
+  comm::CoreTrajectoryMsg m;
+  m.sender = 1;
+  m.version = 4;
+  m.spline.degree = 3;
+  m.spline.knot_span = 0.5;
+  m.spline.start_time = 2.0;
+  m.spline.control_points = ControlPoints::Random(3, 8);
+  CoreTrack track;
+  EXPECT_EQ(track.update(m), CoreUpdateStatus::kApplied);
+  EXPECT_EQ(track.update(m), CoreUpdateStatus::kDuplicate);
+  EXPECT_EQ(track.core().start_time(), 2.0);
+  comm::CoreTrajectoryMsg late = m;
+  late.version = 3;
+  late.sender = 5;
+  EXPECT_EQ(track.update(late), CoreUpdateStatus::kStale);
+  comm::CoreTrajectoryMsg bad = m;
+  bad.version = 9;
+  bad.spline.control_points(1, 2) = std::nan("");
+  EXPECT_EQ(track.update(bad), CoreUpdateStatus::kInvalid);
+  bad = m;
+  bad.version = 9;
+  bad.spline.control_points.resize(3, 2);  // fewer than degree + 1
+  EXPECT_EQ(track.update(bad), CoreUpdateStatus::kInvalid);
+  bad = m;
+  bad.version = 9;
+  bad.spline.knot_span = 0.0;
+  EXPECT_EQ(track.update(bad), CoreUpdateStatus::kInvalid);
+  EXPECT_EQ(track.version(), 4u);
+  EXPECT_EQ(track.invalid_count(), 3u);
+}

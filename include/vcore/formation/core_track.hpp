@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <iosfwd>
 
+#include "vcore/comm/messages.hpp"
 #include "vcore/core/types.hpp"
 #include "vcore/spline/uniform_bspline.hpp"
 
@@ -34,6 +35,10 @@ class CoreTrack {
   /// Apply or refuse a core trajectory (see the file comment). O(N) copy
   /// of the control points on apply; never throws for a refused update.
   CoreUpdateStatus update(std::uint32_t version, DroneId issuer, const spline::UniformBSpline& core);
+  /// The same for a received message (issuer = sender). A spline that does
+  /// not form a valid UniformBSpline (degree, knot span, sizes, non-finite
+  /// values) is refused as kInvalid. Never throws.
+  CoreUpdateStatus update(const comm::CoreTrajectoryMsg& msg);
 
   bool has_core() const noexcept { return has_core_; }
   /// The current core. Precondition: has_core().
