@@ -5,6 +5,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <vector>
 
 #include "vcore/map/voxel_grid.hpp"
 #include "vcore/sim/scenario.hpp"
@@ -138,6 +139,51 @@ void BM_BuildWorldE3(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(build_world(s, seed++));
 }
 BENCHMARK(BM_BuildWorldE3)->Unit(benchmark::kMicrosecond);
+
+// The simulator's own share of one 4-drone E3 trial at 1.5 m/s (27 s
+// simulated): every drone's camera at 15 Hz into its own map, the truth check
+// of every 0.01 s step and every drone pair's distance. Planning excluded.
+// Real time / this = the speed-up before planning.
+void BM_E3TrialSensingAndTruth(benchmark::State& state) {
+  const Scenario s = e3();
+  const World w = build_world(s, 1);
+  const TruthChecker truth(w, s.swarm.body_radius);
+  map::VoxelGridConfig gc;
+  gc.bounds = w.bounds();
+  gc.resolution = 0.1;
+  gc.inflation = 0.3;
+  const DepthCameraConfig cc = DepthCameraConfig::from(s.sensor, gc.resolution);
+  const double lanes[4] = {-3, -1, 1, 3};
+  for (auto _ : state) {
+    state.PauseTiming();
+    std::vector<map::VoxelGrid> maps(4, map::VoxelGrid(gc));
+    std::vector<DepthCamera> cams(4, DepthCamera(cc));
+    state.ResumeTiming();
+    double yaw[4] = {0, 0, 0, 0};
+    double sink = 0;
+    const int steps = 2700;  // 27 s at dt = 0.01
+    for (int k = 0; k < steps; ++k) {
+      const double t = 0.01 * k;
+      Vec3 a[4], b[4];
+      for (int i = 0; i < 4; ++i) {
+        a[i] = path_point(t, lanes[i]);
+        b[i] = path_point(t + 0.01, lanes[i]);
+        sink += truth.check_segment(a[i], b[i]).min_clearance;
+      }
+      for (int i = 0; i < 4; ++i)
+        for (int j = i + 1; j < 4; ++j) sink += synchronous_distance(a[i], b[i], a[j], b[j]);
+      if (k % 7 == 0)  // 15 Hz (every 6.67 steps; 7 is the nearest)
+        for (int i = 0; i < 4; ++i) {
+          yaw[i] = camera_yaw((b[i] - a[i]) / 0.01, yaw[i]);
+          cams[i].sense(w, a[i], yaw[i], maps[i]);
+        }
+    }
+    benchmark::DoNotOptimize(sink);
+  }
+  state.counters["realtime_factor"] =
+      benchmark::Counter(27.0 * state.iterations(), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_E3TrialSensingAndTruth)->Unit(benchmark::kMillisecond)->Iterations(3);
 
 }  // namespace
 
