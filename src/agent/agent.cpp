@@ -567,18 +567,36 @@ struct Agent::Impl {
     local_goal(s, now, req.local_goal, req.goal_velocity);
     req.map = map;
     req.neighbours = &neighbours;
-    req.max_vel = v_alloc;
+    // A lowered limit is reached by braking within a_max: a plan cannot start
+    // above its own v_max (per axis), so step down by what one knot span of
+    // braking allows and let the next replan continue.
+    const double v_axis = s.velocity.cwiseAbs().maxCoeff();
+    req.max_vel = std::max(v_alloc, v_axis - 0.4 * cfg.max_acc * 0.3);
+    if (req.max_vel > v_alloc + 1e-9) {
+      replan_requested = true;
+      replan_reason = "braking to the allocated speed";
+    }
     if (cfg.mode == FormationMode::kVirtualCore && core && cfg.lambda_core > 0)
       req.extra_terms.push_back(opt::WeightedTerm{cfg.lambda_core, &core_penalty});
     if (cfg.mode == FormationMode::kLaplacian && laplacian && cfg.lambda_core > 0)
       req.extra_terms.push_back(opt::WeightedTerm{cfg.lambda_core, &*laplacian});
     const double t0 = now_ms();
     opt::PlanResult pr = planner.plan(req);
+    if (pr.status == opt::PlanStatus::kFailed && pr.reason == opt::PlanFailure::kLimitsExceeded &&
+        !req.extra_terms.empty()) {
+      // The formation term asks for more than this drone can fly (a slow
+      // drone behind its slot): fly the feasible plan toward the slot and
+      // let the speed allocation close the gap.
+      req.extra_terms.clear();
+      pr = planner.plan(req);
+    }
     r.timings.plan_ms += now_ms() - t0;
     r.replanned = true;
     ++stats.replans;
     last_replan = now;
+    const bool braking = req.max_vel > v_alloc + 1e-9;
     replan_requested = false;
+    if (braking) last_replan = now - cfg.replan_period + 0.2;  // next step down in 0.2 s
     if (pr.status != opt::PlanStatus::kFailed && !pr.trajectory.empty()) {
       traj = std::move(pr.trajectory);
       if (std::isnan(first_plan_time)) first_plan_time = now;
