@@ -68,6 +68,7 @@ void PlannerConfig::validate() const {
   require(finite_nonneg(check_step), "PlannerConfig.check_step", check_step, "must be finite and >= 0 (0 = auto)");
   require(safe_fraction > 0.0 && safe_fraction <= 1.0, "PlannerConfig.safe_fraction", safe_fraction,
           "must be in (0, 1]");
+  require(finite_pos(anchor_relevance), "PlannerConfig.anchor_relevance", anchor_relevance, "must be finite and > 0");
   astar.validate();
   solver.validate();
 }
@@ -345,16 +346,20 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
         for (int a = 0; a < samples; ++a) {
           const double x = (a + 0.5) / samples;
           if (!blocked(s.position(req.start_time + (k + x) * cur_dt))) continue;
-          int i = p >= 2 ? k + 1 + std::min(p - 2, static_cast<int>(std::floor(x * (p - 1)))) : k + (x >= 0.5);
-          i = std::clamp(i, first_free, n - 1);
-          m.marked[static_cast<std::size_t>(i)] = 1;
+          if (c.mark_segment_interior && p >= 2) {
+            // Every interior control point of the segment shapes the curve here.
+            for (int i = k + 1; i <= k + p - 1; ++i) m.marked[static_cast<std::size_t>(std::clamp(i, first_free, n - 1))] = 1;
+          } else {
+            int i = p >= 2 ? k + 1 + std::min(p - 2, static_cast<int>(std::floor(x * (p - 1)))) : k + (x >= 0.5);
+            m.marked[static_cast<std::size_t>(std::clamp(i, first_free, n - 1))] = 1;
+          }
         }
       }
       for (int i = first_free; i < n; ++i) {
         if (!m.marked[static_cast<std::size_t>(i)]) continue;
         if (only_new && i < m.obs.num_control_points()) {
           for (const Anchor& an : m.obs.anchors(i))
-            if ((m.q.col(i) - an.p).dot(an.v) < 0.0) {
+            if ((m.q.col(i) - an.p).dot(an.v) < 0.0 && (m.q.col(i) - an.p).norm() < c.anchor_relevance) {
               m.marked[static_cast<std::size_t>(i)] = 0;
               break;
             }

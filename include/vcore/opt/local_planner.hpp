@@ -43,6 +43,13 @@ struct PlannerConfig {
   /// Part of the trajectory (from its start) that must be collision-free
   /// for kApproximate when the rest collides, in (0, 1] (EGO-Swarm checks 2/3).
   double safe_fraction = 2.0 / 3.0;
+  /// A curve sample in an obstacle marks every interior control point of
+  /// its segment (true) or only the one of largest influence (false).
+  bool mark_segment_interior = false;
+  /// An existing anchor "explains" a colliding control point (no rebound)
+  /// only when the point is behind its plane and within this distance of
+  /// its surface point [m], > 0.
+  double anchor_relevance = 1.0;
   AStarConfig astar;                   ///< front-end search
   SolverConfig solver;                 ///< optimizer backend
   /// @throws ConfigError naming the field and value (speeds <= 0, degree < 1, NaN, ...).
