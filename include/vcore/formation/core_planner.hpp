@@ -17,7 +17,7 @@
 /// time, which reproduces straight cruise exactly and bounds the control
 /// polygon's speed and acceleration by the profile's; CoreGuess::kFitWaypoints
 /// fits the profile sampled at the knots with spline::fit_waypoints instead
-/// (it overshoots near a start at rest: measured 1.1-1.6x longer cores after
+/// (it overshoots near a start at rest: measured 1.02-1.19x longer cores after
 /// step 4). A start at rest holds the profile (p-1)/2 spans so the first p
 /// control points sit at the start; the profile ends (p-1)/2 spans early so
 /// the last p sit at the goal. (2) Boundary: the first p control points
