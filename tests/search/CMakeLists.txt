@@ -1,1 +1,2 @@
 vcore_add_test(test_search SOURCES test_boundary_search.cpp)
+vcore_add_test(test_search_pipeline SOURCES test_search_pipeline.cpp)

@@ -63,7 +63,8 @@ struct AlasResult {
   double compute_time_ms = 0.0;  ///< wall time of the call [ms]
 };
 
-/// Solve ALAS (eq. 11-14).
+/// Solve ALAS (eq. 11-14). O(N^3); allocates its result and an N x N cost
+/// matrix (it runs once per boundary resolution, not in the control loop).
 /// @param positions current drone positions P_i(t_c), N entries, finite.
 /// @param template_points S_j = p_{j,des}(t_c), N entries, finite.
 /// @throws InvalidArgument when the sizes differ or an entry is not finite;
