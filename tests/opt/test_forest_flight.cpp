@@ -44,3 +44,24 @@ TEST_P(ForestFlight, ReachesTheGoalCollisionFreeWithinLimits) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Seeds, ForestFlight, ::testing::Range(1u, 31u));
+
+// The checker can fail: without the obstacle term the same flights hit
+// trunks or never get a safe plan.
+TEST(ForestFlightControl, WithoutObstacleCostTheFlightFails) {
+  int bad = 0;
+  for (unsigned seed : {1u, 2u, 3u}) {
+    test::FlightConfig fc;
+    fc.time_limit = 25.0;
+    const auto trunks = test::make_forest(seed, {fc.start, fc.goal});
+    map::VoxelGrid grid(test::forest_grid_config());
+    test::fill_grid(grid, trunks);
+    PlannerConfig pc;
+    pc.lambda_c = 0.0;
+    pc.max_rebounds = 0;
+    pc.max_weight_raises = 0;
+    LocalPlanner planner(pc);
+    const test::FlightOutcome o = test::fly(trunks, grid, planner, fc);
+    bad += (!o.reached || o.collided) ? 1 : 0;
+  }
+  EXPECT_EQ(bad, 3);
+}

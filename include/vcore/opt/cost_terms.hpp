@@ -130,6 +130,7 @@ class ReciprocalCost final : public CostTerm {
   void set_config(const Config& c);
   const Config& config() const noexcept { return config_; }
   /// The neighbours (not owned; must outlive the solve; nullptr = none).
+  /// Call again whenever their trajectories change (it drops the cache).
   void set_neighbours(const std::vector<Neighbour>* neighbours);
 
  private:
