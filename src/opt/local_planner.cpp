@@ -166,6 +166,44 @@ double limit_ratio(const ControlPoints& q, int p, double dt, int first_free, dou
 }  // namespace
 
 PlanResult LocalPlanner::plan(const PlanRequest& req) {
+  PlanResult first = plan_once(req);
+  if (!config_.retry_with_astar_guess || first.status != PlanStatus::kFailed ||
+      (first.reason != PlanFailure::kCollision && first.reason != PlanFailure::kNoPath))
+    return first;
+  // Second topology: guess along an A* path from the start to the local goal.
+  const auto t0 = std::chrono::steady_clock::now();
+  Impl& m = *impl_;
+  const AStarStatus st = m.astar.search(*req.map, req.start.position, first.local_goal, m.path);
+  if (st != AStarStatus::kFound || m.path.size() < 2) {
+    first.compute_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    return first;
+  }
+  PlanRequest again = req;
+  again.previous = nullptr;
+  again.local_goal = first.local_goal;
+  again.via_points.clear();
+  // Thin the cell path to points about d_cp apart (keeps the guess smooth).
+  double acc = 0.0;
+  for (std::size_t i = 1; i + 1 < m.path.size(); ++i) {
+    acc += (m.path[i] - m.path[i - 1]).norm();
+    if (acc >= config_.control_point_spacing) {
+      again.via_points.push_back(m.path[i]);
+      acc = 0.0;
+    }
+  }
+  PlanResult second = plan_once(again);
+  const double extra = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  PlanResult& out = second.status != PlanStatus::kFailed ? second : first;
+  out.retried = true;
+  out.iterations = first.iterations + second.iterations;
+  out.evaluations = first.evaluations + second.evaluations;
+  out.solves = first.solves + second.solves;
+  out.compute_ms = first.compute_ms + extra;
+  out.front_end_ms = first.front_end_ms + second.front_end_ms;
+  return std::move(out);
+}
+
+PlanResult LocalPlanner::plan_once(const PlanRequest& req) {
   const auto t_start = Clock::now();
   PlanResult res;
   Impl& m = *impl_;
@@ -508,9 +546,14 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
         res.total_cost += t.weight * v;
       }
     }
-    if (!coll) ratio = limit_ratio(m.q, p, dt, first_free, vmax, amax);
+    ratio = limit_ratio(m.q, p, dt, first_free, vmax, amax);
     const double dur = res.trajectory.duration();
-    if (coll) {
+    if (coll && ratio > 1.05) {
+      res.status = PlanStatus::kFailed;
+      res.reason = PlanFailure::kCollision;
+      res.detail = "final check: collision at t = " + std::to_string(*coll) +
+                   " s and control points exceed v_max / a_max by factor " + std::to_string(ratio);
+    } else if (coll) {
       const bool early = *coll < req.start_time + c.safe_fraction * dur;
       res.status = early ? PlanStatus::kFailed : PlanStatus::kApproximate;
       res.reason = PlanFailure::kCollision;

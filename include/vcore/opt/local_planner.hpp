@@ -50,6 +50,10 @@ struct PlannerConfig {
   /// only when the point is behind its plane and within this distance of
   /// its surface point [m], > 0.
   double anchor_relevance = 1.0;
+  /// When a plan fails with a collision (or no path), retry once with the
+  /// initial guess along an A* path from the start to the local goal
+  /// (a second topology, in the spirit of [14]'s multiple guesses).
+  bool retry_with_astar_guess = true;
   AStarConfig astar;                   ///< front-end search
   SolverConfig solver;                 ///< optimizer backend
   /// @throws ConfigError naming the field and value (speeds <= 0, degree < 1, NaN, ...).
@@ -119,6 +123,7 @@ struct PlanResult {
   int iterations = 0;                       ///< summed over all solves
   int evaluations = 0;
   int solves = 0;
+  bool retried = false;                     ///< the A* guess retry ran (retry_with_astar_guess)
   int rebounds = 0;
   int weight_raises = 0;
   bool time_reallocated = false;
@@ -144,6 +149,7 @@ class LocalPlanner {
   PlanResult plan(const PlanRequest& request);
 
  private:
+  PlanResult plan_once(const PlanRequest& request);
   struct Impl;
   PlannerConfig config_;
   std::unique_ptr<Impl> impl_;
