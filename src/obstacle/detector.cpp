@@ -64,6 +64,8 @@ void DetectorConfig::validate() const {
   require(min_free_neighbors >= 1, "DetectorConfig.min_free_neighbors", min_free_neighbors, "must be >= 1");
   require(std::isfinite(end_slice) && end_slice > 0.0, "DetectorConfig.end_slice", end_slice,
           "must be finite and > 0");
+  require(std::isfinite(free_neighbor_reach), "DetectorConfig.free_neighbor_reach", free_neighbor_reach,
+          "must be finite");
   require(std::isfinite(boundary_search_radius) && boundary_search_radius > 0.0,
           "DetectorConfig.boundary_search_radius", boundary_search_radius, "must be finite and > 0");
 }
@@ -324,7 +326,11 @@ ObstacleAnalysis LargeObstacleDetector::analyze(const map::OccupancyMap& map, co
   a.end1_unknown = 2 * s1.unknown > s1.free + s1.occupied + s1.unknown;
   a.end2_unknown = 2 * s2.unknown > s2.free + s2.occupied + s2.unknown;
 
-  if (a.free_neighbors1 || a.free_neighbors2) {
+  const double reach =
+      config_.free_neighbor_reach > 0.0 ? config_.free_neighbor_reach : 0.5 * config_.large_threshold;
+  const double t_seed = Vec2(seed.x() - mean.x(), seed.y() - mean.y()).dot(dir);
+  const bool near1 = t_max + half - t_seed <= reach, near2 = t_seed - (t_min - half) <= reach;
+  if ((a.free_neighbors1 && near1) || (a.free_neighbors2 && near2)) {
     a.verdict = ObstacleVerdict::kFreeNeighbors;
   } else {
     a.verdict = a.extent > config_.large_threshold ? ObstacleVerdict::kLarge : ObstacleVerdict::kSmall;

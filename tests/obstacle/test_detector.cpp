@@ -185,9 +185,10 @@ TEST(Detector, WallSeenOnlyInPart) {
     });
     const DetectionResult r = det.detect(g, core_line(pose), 0.0);
     // Endpoints at the known extent; the unknown end flagged; the free end
-    // gives free neighbours, so Alg. 1 jumps the obstacle.
-    EXPECT_EQ(r.status, DetectionStatus::kPassable);
-    EXPECT_EQ(r.obstacle.verdict, ObstacleVerdict::kFreeNeighbors);
+    // has free neighbours, but 5 m from the collision point, beyond
+    // free_neighbor_reach (delta / 2): the 7 m known extent makes it large.
+    EXPECT_EQ(r.status, DetectionStatus::kLargeObstacle);
+    EXPECT_EQ(r.obstacle.verdict, ObstacleVerdict::kLarge);
     EXPECT_LE((r.obstacle.endpoint1 - Vec3(2.0, 3.0, 1.0)).norm(), kRes + 1e-9) << r.obstacle.endpoint1.transpose();
     EXPECT_LE((r.obstacle.endpoint2 - Vec3(-5.0, 3.0, 1.0)).norm(), kRes + 1e-9);
     EXPECT_TRUE(r.obstacle.end1_unknown);
@@ -313,4 +314,35 @@ TEST(Detector, InvalidInputAndConfig) {
   }
   EXPECT_STREQ(to_string(DetectionStatus::kLargeObstacle), "large_obstacle");
   EXPECT_STREQ(to_string(ObstacleVerdict::kFreeNeighbors), "free_neighbors");
+}
+
+// Regression: a wall wider than delta whose both ends the drone can see past
+// (free space beyond each end) must still be large: free neighbours count
+// only "around the collision point" (Fig. 4a), within free_neighbor_reach.
+/// A wall along local x at y = 3 from x0 to x1, everything else seen free.
+Classifier open_wall(double x0, double x1) {
+  return [=](const Vec3& l) {
+    if (l.x() >= x0 && l.x() <= x1 && std::abs(l.y() - 3.0) <= 0.25) return CellState::kOccupied;
+    return CellState::kFree;
+  };
+}
+
+TEST(Detector, WallSeenPastBothEndsIsStillLarge) {
+  const Pose pose;
+  const auto g = make_grid(pose, open_wall(-5.0, 5.0));
+  LargeObstacleDetector det;
+  const DetectionResult r = det.detect(g, core_line(pose), 0.0);
+  EXPECT_EQ(r.status, DetectionStatus::kLargeObstacle);
+  EXPECT_TRUE(r.obstacle.free_neighbors1 && r.obstacle.free_neighbors2) << "both ends are seen free";
+  EXPECT_NEAR(r.obstacle.extent, 10.0, 2 * kRes);
+}
+
+TEST(Detector, WallEndingNearTheCollisionPointIsPassable) {
+  const Pose pose;
+  // End at x = 1.5 (within delta / 2 = 2 m of the core at x = 0), free beyond it.
+  const auto g = make_grid(pose, open_wall(-8.5, 1.5));
+  LargeObstacleDetector det;
+  const DetectionResult r = det.detect(g, core_line(pose), 0.0);
+  EXPECT_EQ(r.status, DetectionStatus::kPassable);
+  EXPECT_EQ(r.obstacle.verdict, ObstacleVerdict::kFreeNeighbors);
 }

@@ -66,6 +66,12 @@ struct DetectorConfig {
   /// find_boundary_point(): radius around the received endpoint searched
   /// for the obstacle in the own map [m], > 0.
   double boundary_search_radius = 1.5;
+  /// Free neighbours make an obstacle passable (JumpObstacle) only at an
+  /// end within this distance of the collision point along the principal
+  /// direction [m]: "free neighbours around the collision point" (Fig. 4a).
+  /// A wall whose ends are both farther away is judged by its extent even
+  /// when the drone sees past its ends. <= 0 (default): large_threshold / 2.
+  double free_neighbor_reach = 0.0;
   /// Throws ConfigError naming the field.
   void validate() const;
 };
