@@ -18,3 +18,21 @@ target_compile_definitions(vcore-sim PRIVATE
   VCORE_PLOT_SCRIPT="${PROJECT_SOURCE_DIR}/scripts/plot_results.py")
 install(TARGETS vcore-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES ${PROJECT_SOURCE_DIR}/scripts/plot_results.py DESTINATION ${CMAKE_INSTALL_DATADIR}/vcore)
+
+# One drone per process over Cyclone DDS (issue 6): vcore-node, and
+# `vcore-sim run --transport dds` (launcher + monitor in apps/dds_run.cpp).
+# The top level adds src/dds after apps/, so test the same condition it does
+# (vcore::dds is linked by name; CMake resolves it at generate time).
+if(VCORE_BUILD_DDS)
+  find_package(CycloneDDS QUIET)
+endif()
+if(VCORE_BUILD_DDS AND CycloneDDS_FOUND)
+  find_package(nlohmann_json REQUIRED)
+  add_executable(vcore-node vcore_node.cpp)
+  target_link_libraries(vcore-node PRIVATE vcore::sim vcore::dds CLI11::CLI11 nlohmann_json::nlohmann_json vcore_warnings)
+  install(TARGETS vcore-node RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  target_sources(vcore-sim PRIVATE dds_run.cpp)
+  target_link_libraries(vcore-sim PRIVATE vcore::dds nlohmann_json::nlohmann_json)
+  target_compile_definitions(vcore-sim PRIVATE VCORE_HAVE_DDS=1)
+  add_dependencies(vcore-sim vcore-node)
+endif()

@@ -1,6 +1,8 @@
 // vcore-sim: runs the paper's experiments (shared/spec/evaluation.md).
 //   vcore-sim run SCENARIO.yaml [--trials N] [--seed S] [--method NAME]
 //                               [--speed V] [--jobs J] [--out DIR] [--quiet]
+//        [--transport inproc|dds] [--time-scale X] [--domain D]
+//        [--kill I@T] [--late I@T]   (dds only: fault injection, late join)
 //   vcore-sim list-methods
 // Exit status: 0 when it ran, 2 for a bad scenario or flag, 1 for internal errors.
 #include <CLI/CLI.hpp>
@@ -20,6 +22,13 @@
 #include "vcore/sim/results.hpp"
 #include "vcore/sim/runner.hpp"
 #include "vcore/sim/scenario.hpp"
+
+#ifdef VCORE_HAVE_DDS
+#include <csignal>
+#include <fstream>
+
+#include "dds_run.hpp"
+#endif
 
 #ifndef VCORE_VERSION_STRING
 #define VCORE_VERSION_STRING "unknown"
@@ -49,6 +58,27 @@ std::string plot_script() {
   return {};
 }
 
+/// "I@T" -> (I, T); throws CLI::ValidationError.
+std::pair<int, double> parse_at(const std::string& flag, const std::string& v) {
+  const auto at = v.find('@');
+  try {
+    if (at == std::string::npos) throw std::invalid_argument("no @");
+    return {std::stoi(v.substr(0, at)), std::stod(v.substr(at + 1))};
+  } catch (const std::exception&) {
+    throw CLI::ValidationError(flag, "expects DRONE@TIME, got '" + v + "'");
+  }
+}
+
+std::string self_dir() {
+  std::error_code ec;
+  const auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string(".") : p.parent_path().string();
+}
+
+#ifdef VCORE_HAVE_DDS
+extern "C" void on_stop_signal(int) { vcore_app::request_stop(); }
+#endif
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -74,6 +104,18 @@ int main(int argc, char** argv) {
   run->add_flag("--no-plots", no_plots, "do not run the plotting step");
   run->add_option("--log-level", log_level, "planner log to stderr: off, error, warn, info, debug")
       ->check(CLI::IsMember({"off", "error", "warn", "info", "debug"}));
+  std::string transport = "inproc", node_binary;
+  double time_scale = 1.0;
+  int domain = -1;
+  std::vector<std::string> kills, lates;
+  run->add_option("--transport", transport, "inproc (one process, the bus) or dds (one vcore-node process per drone)")
+      ->check(CLI::IsMember({"inproc", "dds"}));
+  run->add_option("--time-scale", time_scale, "dds: simulated seconds per wall second (1 = real time)")
+      ->check(CLI::PositiveNumber);
+  run->add_option("--domain", domain, "dds: DDS domain id (default 100 + seed % 100)")->check(CLI::Range(0, 230));
+  run->add_option("--kill", kills, "dds: SIGKILL drone I's node at shared time T (I@T, repeatable)");
+  run->add_option("--late", lates, "dds: drone I's node joins at shared time T (I@T, repeatable)");
+  run->add_option("--node", node_binary, "dds: path of vcore-node (default: next to vcore-sim)");
   CLI::App* list = app.add_subcommand("list-methods", "print the methods --method accepts");
 
   try {
@@ -137,7 +179,42 @@ int main(int argc, char** argv) {
       };
       progress_bar(0, sc.trials, 0.0);
     }
-    const std::vector<vcore::sim::TrialMetrics> results = vcore::sim::run_trials(sc, opt);
+    std::vector<vcore::sim::TrialMetrics> results;
+    if (transport == "dds") {
+#ifdef VCORE_HAVE_DDS
+      vcore_app::DdsRunOptions d;
+      d.scenario_path = scenario_path;
+      d.node_binary = node_binary.empty() ? self_dir() + "/vcore-node" : node_binary;
+      d.work_dir = out_dir.empty() ? std::filesystem::temp_directory_path().string() + "/vcore-dds-" +
+                                         std::to_string(getpid())
+                                   : out_dir + "/nodes";
+      d.domain = domain >= 0 ? domain : static_cast<int>(100 + sc.seed % 100);
+      d.time_scale = time_scale;
+      d.log_level = log_level;
+      d.quiet = quiet;
+      if (*o_seed) d.forward.insert(d.forward.end(), {"--seed", std::to_string(seed)});
+      if (*o_method) d.forward.insert(d.forward.end(), {"--method", method});
+      if (*o_speed) d.forward.insert(d.forward.end(), {"--speed", std::to_string(speed)});
+      for (const auto& k : kills) d.kills.push_back(parse_at("--kill", k));
+      for (const auto& l : lates) d.late.push_back(parse_at("--late", l));
+      std::signal(SIGINT, on_stop_signal);
+      std::signal(SIGTERM, on_stop_signal);
+      std::vector<vcore_app::NodeOutcome> nodes;
+      results = vcore_app::run_trials_dds(sc, d, nodes);
+      if (!out_dir.empty()) {
+        std::filesystem::create_directories(out_dir);
+        std::ofstream(out_dir + "/nodes.json") << vcore_app::nodes_json(nodes);
+      }
+      if (!quiet)
+        for (const auto& nd : nodes)
+          std::cout << "trial " << nd.trial << " drone " << nd.drone << ": " << nd.outcome << " (exit "
+                    << nd.exit_code << (nd.lost ? ", lost" : "") << ")\n";
+#else
+      throw vcore::sim::ScenarioError("<command line>", 0, "--transport", "this build has no Cyclone DDS (vcore::dds)");
+#endif
+    } else {
+      results = vcore::sim::run_trials(sc, opt);
+    }
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const vcore::sim::Summary summary = vcore::sim::aggregate(results);
     std::cout << vcore::sim::format_summary_table({vcore::sim::SummaryRow{sc.name, summary}});
