@@ -1,0 +1,49 @@
+# E4 with the 8 m wall (scenarios/e4-wall-8.yaml) for the DDS test: one
+# trial (seed 1, which the in-process runner flies to success in 20.7 s),
+# time limit 45 s.
+name: e4-wall-8-dds
+seed: 1
+trials: 1
+method: vcore
+time_limit: 45
+
+world:
+  bounds: {min: [-5, -15, 0], max: [30, 15, 3]}
+  obstacles:
+    - {type: box, center: [10, 0, 1.5], size: [0.5, 8, 3], yaw_deg: 0, jitter: [0, 1, 0]}
+  generators:
+    - type: forest
+      region: {min: [14, -12], max: [19, 12]}
+      count: 12
+      radius: [0.25, 0.45]
+      height: 3
+      min_gap: 0.8
+      keep_clear: 1.5
+
+swarm:
+  start: [[0, -3, 1], [0, -1, 1], [0, 1, 1], [0, 3, 1]]
+  goal_offset: [22, 0, 0]
+  max_speed: 1.5
+  max_acc: 3.0
+  body_radius: 0.2
+
+core:
+  speed: 1.5
+  radius_margin: 0.5
+
+sensor:
+  fov_deg: [87, 58]
+  range: 5.0
+  rate_hz: 15
+
+comms:
+  latency_ms: 0
+  drop_rate: 0.0
+
+planner:
+  lambda: {smooth: 1.0, feasibility: 0.1, collision: 0.5, swarm: 0.5, core: 0.5}
+  large_obstacle_delta: 4.0
+  deviation_tau: 0.5
+  check_horizon: 3.0
+  speed_allocation: true
+  large_obstacle_handling: true
