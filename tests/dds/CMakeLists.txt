@@ -10,3 +10,7 @@ if(TARGET vcore::dds AND TARGET vcore-sim AND TARGET vcore-node)
   target_compile_definitions(test_dds_swarm PRIVATE VCORE_SIM_BINARY="$<TARGET_FILE:vcore-sim>")
   add_dependencies(test_dds_swarm vcore-sim vcore-node)
 endif()
+if(TARGET vcore::sim)
+  # The monitor's record builder (no DDS needed).
+  vcore_add_test(test_state_recorder SOURCES test_state_recorder.cpp LIBS vcore::sim)
+endif()
