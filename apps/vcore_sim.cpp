@@ -170,7 +170,7 @@ int main(int argc, char** argv) {
   try {
     vcore::sim::RunOptions opt;
     opt.jobs = jobs;
-    const bool tty = !quiet && isatty(STDERR_FILENO);
+    const bool tty = !quiet && isatty(STDERR_FILENO) && transport == "inproc";
     const auto t0 = std::chrono::steady_clock::now();
     if (tty) {
       opt.on_progress = [&](int done, int total) {
