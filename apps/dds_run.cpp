@@ -165,6 +165,7 @@ std::vector<vcore::sim::TrialMetrics> run_trials_dds(const vcore::sim::Scenario&
         inbox.clear();
         monitor.receive(inbox);
         for (const auto& m : inbox) {
+          if (const auto* c = std::get_if<vcore::comm::CoreTrajectoryMsg>(&m)) recorder.add_core(*c);
           const auto* s = std::get_if<vcore::comm::StateMsg>(&m);
           if (!s || s->sender < 0 || s->sender >= n || lost[s->sender]) continue;
           if (recorder.add(*s)) ++outcome[s->sender].states_received;

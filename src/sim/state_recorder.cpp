@@ -106,11 +106,25 @@ bool StateRecorder::add(const comm::StateMsg& m) {
   } else if (!truth_.segment_in_bounds(a, b)) {
     consider(physical_, Fail{Failure::kOutOfBounds, m.time, i, -1, b, "drone " + std::to_string(i) + " left the bounds"});
   }
+  if (i == 0 && core_ && m.time >= next_core_sample_) {
+    rec_.actual_core.t.push_back(m.time);
+    rec_.actual_core.position.push_back(core_->position(m.time));
+    next_core_sample_ = m.time + 0.1;
+  }
   s.t.push_back(m.time);
   s.position.push_back(b);
   s.velocity.push_back(m.state.velocity);
   last_[m.sender] = m;
   return true;
+}
+
+void StateRecorder::add_core(const comm::CoreTrajectoryMsg& m) {
+  if (core_ && m.version < core_version_) return;
+  try {
+    core_.emplace(m.spline.control_points, m.spline.degree, m.spline.knot_span, m.spline.start_time);
+    core_version_ = m.version;
+  } catch (const Error&) {
+  }
 }
 
 void StateRecorder::mark_lost(int drone, double t, const std::string& detail) {

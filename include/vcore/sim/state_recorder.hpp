@@ -40,6 +40,10 @@ class StateRecorder {
   /// and bounds truth on the step from the previous state. Returns whether
   /// it was recorded.
   bool add(const comm::StateMsg& msg);
+  /// A core trajectory seen on the wire: the newest version is kept and
+  /// sampled (10 Hz, at the times of drone 0's states) into the record's
+  /// actual_core for the plots. Invalid splines are ignored.
+  void add_core(const comm::CoreTrajectoryMsg& msg);
   /// Drone `drone` is lost at simulated time t: a planner_error failure
   /// "drone i lost" (or `detail`), unless an earlier failure exists.
   void mark_lost(int drone, double t, const std::string& detail = {});
@@ -72,6 +76,9 @@ class StateRecorder {
   TrialRecord rec_;
   std::vector<std::optional<comm::StateMsg>> last_;
   std::optional<Fail> physical_, lost_;
+  std::optional<spline::UniformBSpline> core_;
+  std::uint32_t core_version_ = 0;
+  double next_core_sample_ = 0.0;
   double min_clear_;
 };
 
