@@ -58,6 +58,7 @@ std::string plot_script() {
   return {};
 }
 
+#ifdef VCORE_HAVE_DDS
 /// "I@T" -> (I, T); throws CLI::ValidationError.
 std::pair<int, double> parse_at(const std::string& flag, const std::string& v) {
   const auto at = v.find('@');
@@ -75,7 +76,6 @@ std::string self_dir() {
   return ec ? std::string(".") : p.parent_path().string();
 }
 
-#ifdef VCORE_HAVE_DDS
 extern "C" void on_stop_signal(int) { vcore_app::request_stop(); }
 #endif
 
