@@ -145,6 +145,7 @@ struct Agent::Impl {
   Vec3 guide_direction = Vec3::UnitX();
   double guide_until = 0.0;
   std::uint32_t planned_core_version = 0;  // core version of the last replan
+  int consecutive_failures = 0;  // plan failures in a row (retry back-off)
 
   Impl(const AgentConfig& c, DroneId i, const map::OccupancyMap& m)
       : cfg(c),
@@ -264,7 +265,8 @@ struct Agent::Impl {
 
   /// Local goal: kVirtualCore flies to its formation slot on the core
   /// trajectory one horizon ahead; baselines fly the straight line to their own goal.
-  void local_goal(const State& s, double now, Vec3& g, Vec3& gv) const {
+  void local_goal(const State& s, double now, Vec3& g, Vec3& gv, Vec3List& via) const {
+    // (consecutive_failures: see the core branch)
     const Vec3& final_goal = goal();
     const double horizon = cfg.planning_horizon;
     gv.setZero();
@@ -278,11 +280,39 @@ struct Agent::Impl {
       return;
     }
     if (cfg.mode == FormationMode::kVirtualCore && core) {
-      const Vec3 off = tmpl.offset(id);
+      // After repeated failures the slot may lie behind an obstacle the core
+      // was re-planned around: follow the core itself until a plan succeeds.
+      const Vec3 off = consecutive_failures >= 2 ? Vec3::Zero() : tmpl.offset(id);
       const double t_end = core->end_time();
-      double t = std::max(now, core->start_time());
       const double step = 0.1;
+      // Start from this drone's own progress along its slot path (the core
+      // time in [start, now] nearest to it): a drone held back by an
+      // obstacle keeps following the (re-planned) path instead of cutting
+      // straight to where the core already is.
+      double t = std::clamp(now, core->start_time(), t_end);
+      {
+        double best = (core->position(t) + off - s.position).squaredNorm();
+        for (double u = t; u >= core->start_time(); u -= step) {
+          const double d = (core->position(u) + off - s.position).squaredNorm();
+          if (d < best) best = d, t = u;
+        }
+      }
+      const double t_progress = t;
       while (t < t_end && (core->position(t) + off - s.position).norm() < horizon) t += step;
+      if (consecutive_failures >= 2) {
+        // Guide the initial guess along the core path (which was planned
+        // around the large obstacle), one point per metre.
+        Vec3 last = s.position;
+        for (double u = t_progress; u < std::min(t, t_end); u += step) {
+          const Vec3 p = core->position(u);
+          if ((p - last).norm() >= 1.0 && !map->is_occupied(p)) {
+            via.push_back(p);
+            last = p;
+          }
+        }
+      }
+      // A slot inside an obstacle: slide along the slot path to a free point.
+      while (t < t_end && map->is_occupied(core->position(t) + off)) t += step;
       if (t >= t_end) {
         g = final_goal;
         return;
@@ -389,17 +419,61 @@ struct Agent::Impl {
     return best_t;
   }
 
-  /// Re-plan the core from its state at `now` through g_c to its goal
+  /// The swarm's progress on the core: the core time in [start, now] whose
+  /// position is nearest to the swarm's centroid (own odometry + the others'
+  /// broadcast trajectories). Equals `now` while the swarm keeps up; earlier
+  /// when it is held back (e.g. behind a wall the core passed through).
+  double swarm_core_time(double now) const {
+    Vec3 c = odom.position - tmpl.offset(id);
+    int k = 1;
+    for (int j = 0; j < cfg.num_drones; ++j)
+      if (j != id && others[j]) {
+        c += others[j]->position(now) - tmpl.offset(j);
+        ++k;
+      }
+    c /= k;
+    const double t1 = std::clamp(now, core->start_time(), core->end_time());
+    double best_t = t1, best_d = (core->position(t1) - c).squaredNorm();
+    for (double t = t1; t >= core->start_time(); t -= 0.1) {
+      const double d = (core->position(t) - c).squaredNorm();
+      if (d < best_d) best_d = d, best_t = t;
+    }
+    return best_t;
+  }
+
+  /// Re-plan the core from the swarm's progress point through g_c to its goal
   /// (section III-C); `speed_factor` < 1 slows the swarm (unresolved case).
-  bool replan_core_through(const Vec3& g_c, double now, double speed_factor, StepResult& r) {
+  bool replan_core_through(const Vec3& g_c, const Vec3& collision_point, double now, double speed_factor,
+                           StepResult& r) {
     const double t0 = now_ms();
     formation::CoreRequest req;
-    const double t = std::clamp(now, core->start_time(), core->end_time());
+    const double t = swarm_core_time(now);
     req.start = core->position(t);
+    // Round the obstacle's end instead of cutting its corner: besides g_c
+    // (section III-C) the core passes a point level with g_c on the
+    // approach side and one on the far side, up to R away along the
+    // direction of travel n (perpendicular to v_d). Our addition to the
+    // paper, which gives g_c alone: a straight run from the core to g_c
+    // passes the end of the obstacle within a body length.
+    Vec3 v_d = g_c - collision_point;
+    v_d.z() = 0.0;
+    Vec3 n = tmpl.core_goal() - collision_point;
+    n.z() = 0.0;
+    if (v_d.norm() > 1e-6) n -= n.dot(v_d.normalized()) * v_d.normalized();
+    Vec3List via;
+    if (n.norm() > 1e-6) {
+      n.normalize();
+      const double back = std::clamp((g_c - req.start).dot(n) * 0.7, 0.0, tmpl.radius());
+      if (back > 0.2) via.push_back(g_c - back * n);
+      via.push_back(g_c);
+      via.push_back(g_c + tmpl.radius() * n);
+    } else {
+      via.push_back(g_c);
+    }
     req.start_velocity = core->velocity(t);
     req.start_acceleration = core->acceleration(t);
     req.goal = tmpl.core_goal();
-    req.via = {g_c};
+    req.via = via;
     req.start_time = now;
     formation::CoreConfig cc = core_cfg;
     cc.speed = core_cfg.speed * speed_factor;
@@ -464,7 +538,7 @@ struct Agent::Impl {
         break;
       }
       case search::ActionKind::kReplanCore: {
-        if (replan_core_through(a.core_guide_point, now, 1.0, r)) {
+        if (replan_core_through(a.core_guide_point, a.collision_point, now, 1.0, r)) {
           if (depth < 4) process(fsm.on_core_replanned(now, core_track.version()), now, s, r, depth + 1);
           set_guide(a.core_guide_point, now, r);
         }
@@ -480,7 +554,7 @@ struct Agent::Impl {
         // swarm down by slowing its core (speed allocation follows).
         const Vec3 away = a.endpoint - a.collision_point;
         const Vec3 g_c = a.endpoint + tmpl.radius() * (away.norm() > 1e-9 ? Vec3(away.normalized()) : Vec3::Zero());
-        if (replan_core_through(g_c, now, 0.6, r)) set_guide(g_c, now, r);
+        if (replan_core_through(g_c, a.collision_point, now, 0.6, r)) set_guide(g_c, now, r);
         search_cooldown_until = now + 1.0;
         break;
       }
@@ -502,7 +576,7 @@ struct Agent::Impl {
     if (fsm.state() != search::SearchState::kWaiting || now < search_cooldown_until) return;
     if (now - last_detect < detect_period) return;
     last_detect = now;
-    const obstacle::DetectionResult det = detector.detect(*map, *core, now);
+    const obstacle::DetectionResult det = detector.detect(*map, *core, swarm_core_time(now));
     r.timings.detection_ms += det.compute_time_ms;
     if (det.status != obstacle::DetectionStatus::kLargeObstacle) return;
     search::LargeObstacleReport rep;
@@ -559,12 +633,18 @@ struct Agent::Impl {
     return r;
   }
 
+  /// Retry after 0.1 s, doubling with every further failure up to the
+  /// replan period (a drone stuck in a dead end must not burn the CPU).
+  double retry_delay() const {
+    return std::min(cfg.replan_period, 0.1 * std::pow(2.0, std::max(0, consecutive_failures - 1)));
+  }
+
   void replan(double now, const State& s, StepResult& r) {
     rebuild_neighbours();
     opt::PlanRequest req;
     req.start_time = now;
     req.start = s;
-    local_goal(s, now, req.local_goal, req.goal_velocity);
+    local_goal(s, now, req.local_goal, req.goal_velocity, req.via_points);
     req.map = map;
     req.neighbours = &neighbours;
     // A lowered limit is reached by braking within a_max: a plan cannot start
@@ -598,6 +678,7 @@ struct Agent::Impl {
     replan_requested = false;
     if (braking) last_replan = now - cfg.replan_period + 0.2;  // next step down in 0.2 s
     if (pr.status != opt::PlanStatus::kFailed && !pr.trajectory.empty()) {
+      consecutive_failures = 0;
       traj = std::move(pr.trajectory);
       if (std::isnan(first_plan_time)) first_plan_time = now;
       r.trajectory = *traj;
@@ -611,6 +692,7 @@ struct Agent::Impl {
       return;
     }
     ++stats.plan_failures;
+    ++consecutive_failures;
     r.detail = std::string("plan failed (") + opt::to_string(pr.reason) + "): " + pr.detail;
     if (log_enabled(LogLevel::kDebug)) {
       std::ostringstream os;
@@ -623,8 +705,7 @@ struct Agent::Impl {
                         !opt::first_collision(*traj, *map, now, std::min(traj->end_time(), now + 1.0), 0.05);
     if (old_ok) {
       r.status = AgentStatus::kPlanFailed;
-      // Try again in 0.1 s (the periodic trigger fires then).
-      last_replan = now - cfg.replan_period + 0.1;
+      last_replan = now - cfg.replan_period + retry_delay();
       return;
     }
     if (auto stop = stop_trajectory(s, now)) {
@@ -634,7 +715,7 @@ struct Agent::Impl {
     }
     ++stats.emergency_stops;
     r.status = AgentStatus::kEmergencyStop;
-    last_replan = now - cfg.replan_period + 0.1;  // retry in 0.1 s
+    last_replan = now - cfg.replan_period + retry_delay();
   }
 };
 
