@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# The paper's experiments (shared/spec/experiments.md) as recorded in
+# docs/experiments.md. Usage: scripts/run-experiments.sh [OUT_DIR] [E4_TRIALS]
+# Long: tens of minutes on 2 cores. Every run writes OUT/<run>/results.json.
+set -uo pipefail
+here="$(cd "$(dirname "$0")/.." && pwd)"
+sim="${VCORE_SIM:-$here/build/apps/vcore-sim}"
+out="${1:-$here/out/experiments}"
+e4_trials="${2:-10}"
+jobs="${VCORE_JOBS:-2}"
+mkdir -p "$out"
+run() {  # name scenario [flags...]
+  local name="$1" sc="$2"; shift 2
+  echo "== $name: vcore-sim run $sc $*" | tee -a "$out/commands.txt"
+  "$sim" run "$here/scenarios/$sc" --jobs "$jobs" --quiet --out "$out/$name" "$@" 2>&1 | tail -1
+}
+for v in 1.0 1.5 2.0; do
+  for m in ego_swarm ego_formation vcore; do
+    run "e3-$m-$v" e3-forest.yaml --method "$m" --speed "$v" --trials 30
+  done
+done
+run e1-alloc e1-formation-maintenance.yaml
+run e1-no-alloc e1-no-allocation.yaml
+run e2-vcore e2-cylinder.yaml
+run e2-ego_swarm e2-cylinder.yaml --method ego_swarm
+run e3b-vcore e3b-forest-triangle7.yaml --trials 30
+run e6-vcore e6-indoor-wall.yaml
+run e6-ego_swarm e6-indoor-wall.yaml --method ego_swarm
+for v in 1.0 1.5 2.0; do
+  for w in 8 10 12; do
+    run "e4-vcore-$w-$v" "e4-wall-$w.yaml" --speed "$v" --trials "$e4_trials"
+  done
+done
+run e4-ego_swarm-8-1.5 e4-wall-8.yaml --method ego_swarm --trials "$e4_trials"
+run e4-ego_formation-8-1.5 e4-wall-8.yaml --method ego_formation --trials "$e4_trials"
+run e5-vcore e5-wall-17.yaml --trials "$e4_trials"
