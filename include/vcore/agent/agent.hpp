@@ -5,7 +5,7 @@
 /// outgoing messages, status and timings out. No threads, no clock, no I/O:
 /// time is an argument of every call.
 ///
-///   vcore::agent::Agent agent(config, my_id, formation, map);
+///   vcore::agent::Agent agent(config, my_id, map);
 ///   agent.on_message(msg, now);     // anything from the transport
 ///   agent.on_odometry(state, now);  // position, velocity, acceleration
 ///   auto r = agent.step(now);       // plan / replan when due
