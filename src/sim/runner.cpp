@@ -111,6 +111,23 @@ spline::UniformBSpline reference_core(const Scenario& sc) {
   return formation::plan_core(req, cc).trajectory;
 }
 
+TrialRecord new_trial_record(const Scenario& sc, int trial, const World& world) {
+  TrialRecord rec;
+  rec.trial = trial;
+  rec.seed = sc.seed + static_cast<std::uint64_t>(trial);
+  rec.method = sc.method;
+  rec.speed = sc.core.speed;
+  rec.goals = sc.swarm.goals;
+  rec.time_limit = sc.time_limit;
+  rec.world = plot_world(world);
+  rec.drones.resize(sc.swarm.size());
+  const formation::FormationTemplate tmpl(sc.swarm.start, sc.swarm.goals,
+                                          formation::FormationConfig{sc.core.radius_margin, std::nullopt});
+  rec.reference_core = reference_core(sc);
+  rec.formation_offsets = tmpl.offsets();
+  return rec;
+}
+
 TrialRecord run_trial(const Scenario& sc, int trial, const SimMapConfig& mc) {
   if (!is_method(sc.method)) sc.fail("method", "unknown method '" + sc.method + "' (see vcore-sim list-methods)");
   const std::uint64_t seed = sc.seed + static_cast<std::uint64_t>(trial);
@@ -118,21 +135,7 @@ TrialRecord run_trial(const Scenario& sc, int trial, const SimMapConfig& mc) {
   const World world = build_world(sc, seed);
   const TruthChecker truth(world, sc.swarm.body_radius);
 
-  TrialRecord rec;
-  rec.trial = trial;
-  rec.seed = seed;
-  rec.method = sc.method;
-  rec.speed = sc.core.speed;
-  rec.goals = sc.swarm.goals;
-  rec.time_limit = sc.time_limit;
-  rec.world = plot_world(world);
-  rec.drones.resize(n);
-
-  // Reference core (eq. 1-2 at core.speed), for measuring every method alike.
-  const formation::FormationTemplate tmpl(sc.swarm.start, sc.swarm.goals,
-                                          formation::FormationConfig{sc.core.radius_margin, std::nullopt});
-  rec.reference_core = reference_core(sc);
-  rec.formation_offsets = tmpl.offsets();
+  TrialRecord rec = new_trial_record(sc, trial, world);
 
   // Per-drone maps, cameras, agents.
   const map::VoxelGridConfig gc = drone_map_config(sc, mc);

@@ -12,15 +12,6 @@ namespace vcore::sim {
 
 namespace {
 
-PlotWorld plot_world_of(const World& w) {
-  PlotWorld p;
-  p.bounds_min = w.bounds().min();
-  p.bounds_max = w.bounds().max();
-  for (const auto& c : w.cylinders()) p.cylinders.push_back(PlotCylinder{c.center, c.radius, c.height});
-  for (const auto& b : w.boxes()) p.boxes.push_back(PlotBox{b.center, b.size, b.yaw * 180.0 / M_PI});
-  return p;
-}
-
 bool finite(const Vec3& v) { return v.allFinite(); }
 
 /// Position of a series at t: linear between samples, held outside.
@@ -54,21 +45,8 @@ StateRecorder::StateRecorder(const Scenario& sc, int trial, const StateRecorderC
       truth_(build_world(sc, sc.seed + static_cast<std::uint64_t>(trial)), sc.swarm.body_radius),
       min_clear_(std::numeric_limits<double>::infinity()) {
   require(config.pair_check_step > 0.0, "StateRecorderConfig.pair_check_step", config.pair_check_step, "must be > 0");
-  const std::uint64_t seed = sc.seed + static_cast<std::uint64_t>(trial);
-  const World world = build_world(sc, seed);
   const int n = sc.swarm.size();
-  rec_.trial = trial;
-  rec_.seed = seed;
-  rec_.method = sc.method;
-  rec_.speed = sc.core.speed;
-  rec_.goals = sc.swarm.goals;
-  rec_.time_limit = sc.time_limit;
-  rec_.world = plot_world_of(world);
-  rec_.drones.resize(n);
-  const formation::FormationTemplate tmpl(sc.swarm.start, sc.swarm.goals,
-                                          formation::FormationConfig{sc.core.radius_margin, std::nullopt});
-  rec_.reference_core = reference_core(sc);
-  rec_.formation_offsets = tmpl.offsets();
+  rec_ = new_trial_record(sc, trial, build_world(sc, sc.seed + static_cast<std::uint64_t>(trial)));
   for (int i = 0; i < n; ++i) {
     rec_.drones[i].t.push_back(0.0);
     rec_.drones[i].position.push_back(sc.swarm.start[i]);

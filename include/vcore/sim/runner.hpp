@@ -12,6 +12,7 @@
 #include "vcore/map/voxel_grid.hpp"
 #include "vcore/sim/metrics.hpp"
 #include "vcore/sim/scenario.hpp"
+#include "vcore/sim/world.hpp"
 
 namespace vcore::sim {
 
@@ -38,6 +39,11 @@ map::VoxelGridConfig drone_map_config(const Scenario& scenario, const SimMapConf
 /// The reference core of a scenario (eq. 1-2 at core.speed, from t = 0),
 /// used to measure every method alike.
 spline::UniformBSpline reference_core(const Scenario& scenario);
+
+/// A TrialRecord with everything known before trial k flies: trial, seed,
+/// method, speed, goals, time limit, the plot world, the reference core and
+/// the formation offsets; one empty series per drone.
+TrialRecord new_trial_record(const Scenario& scenario, int trial, const World& world);
 
 /// Run trial k of the scenario (seed = scenario.seed + k). Never throws for
 /// planner failures (they become the trial's failure); throws vcore::Error
