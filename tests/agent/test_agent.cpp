@@ -91,8 +91,16 @@ TEST(AgentMessages, RefusesInvalidAndStale) {
   auto nan_spline = line_spline(0);
   nan_spline.control_points(1, 2) = std::nan("");
   a.on_message(comm::TrajectoryMsg{0, 1, nan_spline}, 0.0);
-  EXPECT_EQ(a.stats().messages_refused, 2u);
+  // Sizes that do not fit: a cubic with 3 control points, a zero knot span.
+  auto short_spline = line_spline(0);
+  short_spline.control_points = ControlPoints::Zero(3, 3);
+  a.on_message(comm::TrajectoryMsg{0, 1, short_spline}, 0.0);
+  auto zero_span = line_spline(0);
+  zero_span.knot_span = 0.0;
+  a.on_message(comm::CoreTrajectoryMsg{0, 9, zero_span}, 0.0);
+  EXPECT_EQ(a.stats().messages_refused, 4u);
   EXPECT_EQ(a.stats().messages_accepted, 0u);
+  EXPECT_EQ(a.core(), nullptr) << "a refused core was applied";
   // A core arrives (version 3), then a stale version 2 and a duplicate: refused.
   a.on_message(comm::CoreTrajectoryMsg{0, 3, line_spline(0)}, 0.0);
   ASSERT_NE(a.core(), nullptr);
@@ -177,4 +185,4 @@ TEST_P(AgentFlight, SwarmReachesGoalsInOpenSpace) {
 INSTANTIATE_TEST_SUITE_P(Modes, AgentFlight,
                          ::testing::Values(FormationMode::kVirtualCore, FormationMode::kNone,
                                            FormationMode::kLaplacian),
-                         [](const auto& info) { return std::string(to_string(info.param)); });
+                         [](const auto& p) { return std::string(to_string(p.param)); });

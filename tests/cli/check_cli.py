@@ -1,0 +1,77 @@
+"""Command-line contract of vcore-sim (shared/spec/evaluation.md section 1):
+exit status 2 with file, line and field for bad input; the same seed gives
+the same results.json apart from timings with any --jobs."""
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+sim, here = sys.argv[1], sys.argv[2]
+failures = []
+checks = 0
+
+
+def run(*args):
+    return subprocess.run([sim, *args], capture_output=True, text=True, timeout=600)
+
+
+def expect_bad(args, needles):
+    global checks
+    checks += 1
+    p = run(*args)
+    if p.returncode != 2:
+        failures.append(f"{args}: exit {p.returncode}, expected 2; stderr: {p.stderr.strip()}")
+    for n in needles:
+        if n not in p.stderr:
+            failures.append(f"{args}: stderr lacks {n!r}: {p.stderr.strip()}")
+
+
+bad_key = os.path.join(here, "bad-unknown-key.yaml")
+expect_bad(["run", bad_key, "--quiet"], ["bad-unknown-key.yaml:7", "max_sped"])
+expect_bad(["run", os.path.join(here, "bad-body-radius.yaml"), "--quiet"], ["bad-body-radius.yaml:6", "body_radius"])
+short = os.path.join(here, "short-forest.yaml")
+expect_bad(["run", short, "--method", "nope", "--quiet"], ["--method", "nope"])
+expect_bad(["run", short, "--speed", "-1", "--quiet"], ["--speed"])
+expect_bad(["run", os.path.join(here, "does-not-exist.yaml"), "--quiet"], ["does-not-exist.yaml"])
+expect_bad(["run", short, "--no-such-flag"], [])
+
+# list-methods names every method.
+checks += 1
+p = run("list-methods")
+for m in ("vcore", "ego_swarm", "ego_formation"):
+    if p.returncode != 0 or m not in p.stdout:
+        failures.append(f"list-methods lacks {m}: {p.stdout}")
+
+TIMING = {"replan_ms", "solution_ms", "version"}
+
+
+def strip(x):
+    if isinstance(x, dict):
+        return {k: strip(v) for k, v in x.items() if k not in TIMING}
+    if isinstance(x, list):
+        return [strip(v) for v in x]
+    return x
+
+
+results = []
+with tempfile.TemporaryDirectory() as tmp:
+    for jobs in ("1", "3"):
+        out = os.path.join(tmp, "j" + jobs)
+        p = run("run", short, "--jobs", jobs, "--out", out, "--quiet", "--no-plots")
+        if p.returncode != 0:
+            failures.append(f"run --jobs {jobs}: exit {p.returncode}: {p.stderr}")
+            continue
+        with open(os.path.join(out, "results.json")) as f:
+            results.append(strip(json.load(f)))
+checks += 2
+if len(results) == 2:
+    if results[0] != results[1]:
+        failures.append("results.json differs between --jobs 1 and --jobs 3 (timings stripped)")
+    if len(results[0]["runs"]) != 3 or [r["seed"] for r in results[0]["runs"]] != [5, 6, 7]:
+        failures.append(f"trial seeds are not seed + k: {[r['seed'] for r in results[0]['runs']]}")
+
+for f in failures:
+    print("FAIL:", f)
+print(f"cli: {max(0, checks - len(failures))} passed, {len(failures)} failed")
+sys.exit(1 if failures else 0)
