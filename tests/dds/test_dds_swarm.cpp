@@ -95,7 +95,10 @@ TEST(DdsSwarm, FourNodesFlyE4Wall8) {
   expect_no_physical_failure(r);
   for (const auto& n : r.nodes) {
     const int code = n["exit_code"].get<int>();
-    EXPECT_TRUE(code == 0 || code == 3) << "node neither arrived nor stopped at the limit\n" << describe(r);
+    // 0 arrived, 3 stopped at its time limit, 4 stopped by the launcher's
+    // SIGTERM when the trial ended at the same limit (a race with 3).
+    EXPECT_TRUE(code == 0 || code == 3 || code == 4) << "node neither arrived nor stopped at the limit\n"
+                                                     << describe(r);
   }
   if (!r.results["runs"][0]["success"].get<bool>())
     GTEST_SKIP() << "known gap (issue 6): E4 over DDS does not reach success in real time "
