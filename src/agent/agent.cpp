@@ -266,7 +266,6 @@ struct Agent::Impl {
   /// Local goal: kVirtualCore flies to its formation slot on the core
   /// trajectory one horizon ahead; baselines fly the straight line to their own goal.
   void local_goal(const State& s, double now, Vec3& g, Vec3& gv, Vec3List& via) const {
-    // (consecutive_failures: see the core branch)
     const Vec3& final_goal = goal();
     const double horizon = cfg.planning_horizon;
     gv.setZero();
