@@ -655,7 +655,9 @@ struct Agent::Impl {
       replan_requested = true;
       replan_reason = "braking to the allocated speed";
     }
-    if (cfg.mode == FormationMode::kVirtualCore && core && cfg.lambda_core > 0)
+    // A drone that failed twice in a row plans without J_v until it has a
+    // plan again: the core pulls it toward a slot the obstacle blocks.
+    if (cfg.mode == FormationMode::kVirtualCore && core && cfg.lambda_core > 0 && consecutive_failures < 2)
       req.extra_terms.push_back(opt::WeightedTerm{cfg.lambda_core, &core_penalty});
     if (cfg.mode == FormationMode::kLaplacian && laplacian && cfg.lambda_core > 0)
       req.extra_terms.push_back(opt::WeightedTerm{cfg.lambda_core, &*laplacian});
