@@ -83,7 +83,9 @@ TEST(DdsSwarm, FourNodesFlyE1ToSuccess) {
     EXPECT_GT(n["states_received"].get<int>(), 20) << describe(r);
     // Every drone heard every other drone's trajectories over DDS.
     for (int j = 0; j < 4; ++j)
-      if (j != n["drone"].get<int>()) EXPECT_GT(n["trajectories_from"][j].get<int>(), 0) << describe(r);
+      if (j != n["drone"].get<int>()) {
+        EXPECT_GT(n["trajectories_from"][j].get<int>(), 0) << describe(r);
+      }
   }
 }
 
@@ -143,7 +145,9 @@ TEST(DdsSwarm, LateNodeJoinsTheSwarm) {
   ASSERT_EQ(r.nodes.size(), 4u) << describe(r);
   for (const auto& n : r.nodes) {
     EXPECT_FALSE(n["lost"].get<bool>()) << describe(r);
-    if (n["drone"] != 3) EXPECT_GT(n["trajectories_from"][3].get<int>(), 0) << "did not see the late node\n" << describe(r);
+    if (n["drone"] != 3) {
+      EXPECT_GT(n["trajectories_from"][3].get<int>(), 0) << "did not see the late node\n" << describe(r);
+    }
   }
   EXPECT_EQ(r.nodes[3]["outcome"], "arrived") << describe(r);
   ASSERT_TRUE(t["arrival_time"][3].is_number()) << describe(r);
