@@ -13,7 +13,7 @@ constexpr std::uint8_t kMagic1 = 0x43;  // 'C'
 constexpr std::size_t kSplineFixed = 4 + 8 + 8 + 4;           // degree, dt, t0, N
 constexpr std::size_t kTrajFixed = 4 + 4 + kSplineFixed;      // sender, sequence/version
 constexpr std::size_t kActivationSize = 3 * 4 + 8 + 12 * 8 + 4;
-constexpr std::size_t kResolvedSize = 2 * 4 + 8 + 9 * 8 + 4;
+constexpr std::size_t kResolvedSize = 2 * 4 + 8 + 9 * 8 + 4 + 8;
 constexpr std::size_t kStateSize = 4 + 8 + 9 * 8 + 1;
 
 // ---- writing ---------------------------------------------------------------
@@ -101,6 +101,7 @@ struct Encoder {
     o.vec(m.boundary_point);
     o.vec(m.core_guide_point);
     o.u32(m.core_version);
+    o.f64(m.resolution_time);
   }
   void operator()(const StateMsg& m) const {
     o.i32(m.sender);
@@ -253,6 +254,7 @@ DecodeResult decode(const std::uint8_t* data, std::size_t size, const Validation
         m.boundary_point = in.vec();
         m.core_guide_point = in.vec();
         m.core_version = in.u32();
+        m.resolution_time = in.f64();
         out = m;
         break;
       }

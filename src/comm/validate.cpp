@@ -87,11 +87,11 @@ Rejection check_activation(const ActivationMsg& a, const ValidationLimits& l) {
 
 Rejection check_resolved(const BoundaryResolvedMsg& b, const ValidationLimits& l) {
   if (!known(b.initiator, l)) return Rejection::kBadInitiator;
-  if (!std::isfinite(b.initiation_time) || !finite(b.collision_point) || !finite(b.boundary_point) ||
-      !finite(b.core_guide_point))
+  if (!std::isfinite(b.initiation_time) || !std::isfinite(b.resolution_time) || !finite(b.collision_point) ||
+      !finite(b.boundary_point) || !finite(b.core_guide_point))
     return Rejection::kNonFinite;
   const double c = l.max_abs_coordinate;
-  if (!time_ok(b.initiation_time, l) || !in_range(b.collision_point, c) || !in_range(b.boundary_point, c) ||
+  if (!time_ok(b.initiation_time, l) || !time_ok(b.resolution_time, l) || !in_range(b.collision_point, c) || !in_range(b.boundary_point, c) ||
       !in_range(b.core_guide_point, c))
     return Rejection::kOutOfRange;
   return Rejection::kNone;

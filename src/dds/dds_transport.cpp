@@ -132,6 +132,7 @@ struct Writer {
     put3(s.boundary_point, m.boundary_point);
     put3(s.core_guide_point, m.core_guide_point);
     s.core_version = m.core_version;
+    s.resolution_time = m.resolution_time;
     return dds_write(w, &s);
   }
   dds_return_t operator()(const comm::StateMsg& m) const {
@@ -192,6 +193,7 @@ Rejection from_sample(MessageKind kind, const void* p, const comm::ValidationLim
       m.boundary_point = get3(s.boundary_point);
       m.core_guide_point = get3(s.core_guide_point);
       m.core_version = s.core_version;
+      m.resolution_time = s.resolution_time;
       out = m;
       return Rejection::kNone;
     }

@@ -55,6 +55,7 @@ std::vector<Message> samples(std::mt19937& rng) {
   b.boundary_point = rvec(rng);
   b.core_guide_point = rvec(rng);
   b.core_version = 9;
+  b.resolution_time = 13.75;
   v.push_back(b);
   StateMsg s;
   s.sender = 2;
@@ -108,7 +109,7 @@ TEST(Codec, HeaderIsLittleEndianAndVersioned) {
   EXPECT_EQ(bytes[5] | bytes[6] | bytes[7], 0);
   Message out;
   auto b = bytes;
-  b[2] = 2;
+  b[2] = kCodecVersion + 1;
   EXPECT_EQ(decode(b, limits4(), out).status, DecodeStatus::kBadVersion);
   b = bytes;
   b[0] = 'X';

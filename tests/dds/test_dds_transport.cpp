@@ -104,6 +104,7 @@ TEST(DdsTransport, EveryKindRoundTripsExactly) {
   res.boundary_point = random_vec(rng);
   res.core_guide_point = random_vec(rng);
   res.core_version = 8;
+  res.resolution_time = 19.25;
   StateMsg st;
   st.sender = 0;
   st.time = 19.125;
@@ -147,6 +148,7 @@ TEST(DdsTransport, EveryKindRoundTripsExactly) {
   EXPECT_EQ(r2.boundary_point, res.boundary_point);
   EXPECT_EQ(r2.core_guide_point, res.core_guide_point);
   EXPECT_EQ(r2.core_version, 8u);
+  EXPECT_EQ(r2.resolution_time, 19.25);
   const auto& s2 = std::get<StateMsg>(got[MessageKind::kState]);
   EXPECT_EQ(s2.time, st.time);
   EXPECT_EQ(s2.state.position, st.state.position);

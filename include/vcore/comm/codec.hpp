@@ -30,7 +30,7 @@
 namespace vcore::comm {
 
 /// Version written by encode(); decode() accepts exactly this version.
-inline constexpr std::uint8_t kCodecVersion = 1;
+inline constexpr std::uint8_t kCodecVersion = 2;  ///< 2: BoundaryResolvedMsg.resolution_time
 /// Size of the frame header [bytes].
 inline constexpr std::size_t kCodecHeaderSize = 8;
 
