@@ -279,9 +279,7 @@ struct Agent::Impl {
       return;
     }
     if (cfg.mode == FormationMode::kVirtualCore && core) {
-      // After repeated failures the slot may lie behind an obstacle the core
-      // was re-planned around: follow the core itself until a plan succeeds.
-      const Vec3 off = consecutive_failures >= 2 ? Vec3::Zero() : tmpl.offset(id);
+      const Vec3 off = tmpl.offset(id);
       const double t_end = core->end_time();
       const double step = 0.1;
       // Start from this drone's own progress along its slot path (the core
