@@ -286,14 +286,7 @@ struct Agent::Impl {
       // time in [start, now] nearest to it): a drone held back by an
       // obstacle keeps following the (re-planned) path instead of cutting
       // straight to where the core already is.
-      double t = std::clamp(now, core->start_time(), t_end);
-      {
-        double best = (core->position(t) + off - s.position).squaredNorm();
-        for (double u = t; u >= core->start_time(); u -= step) {
-          const double d = (core->position(u) + off - s.position).squaredNorm();
-          if (d < best) best = d, t = u;
-        }
-      }
+      double t = nearest_core_time(s.position - off, now, step);
       const double t_progress = t;
       while (t < t_end && (core->position(t) + off - s.position).norm() < horizon) t += step;
       if (consecutive_failures >= 2) {
@@ -406,11 +399,13 @@ struct Agent::Impl {
     return peers;
   }
 
-  /// Time on `c` nearest to point g (sampled at 0.05 s).
-  static double time_nearest(const spline::UniformBSpline& c, const Vec3& g) {
-    double best_t = c.start_time(), best_d = std::numeric_limits<double>::infinity();
-    for (double t = c.start_time(); t <= c.end_time(); t += 0.05) {
-      const double d = (c.position(t) - g).squaredNorm();
+  /// The core time in [start, t_hi] (sampled every `step` down from t_hi)
+  /// whose position is nearest to p.
+  double nearest_core_time(const Vec3& p, double t_hi, double step) const {
+    double best_t = std::clamp(t_hi, core->start_time(), core->end_time());
+    double best_d = (core->position(best_t) - p).squaredNorm();
+    for (double t = best_t; t >= core->start_time(); t -= step) {
+      const double d = (core->position(t) - p).squaredNorm();
       if (d < best_d) best_d = d, best_t = t;
     }
     return best_t;
@@ -428,14 +423,7 @@ struct Agent::Impl {
         c += others[j]->position(now) - tmpl.offset(j);
         ++k;
       }
-    c /= k;
-    const double t1 = std::clamp(now, core->start_time(), core->end_time());
-    double best_t = t1, best_d = (core->position(t1) - c).squaredNorm();
-    for (double t = t1; t >= core->start_time(); t -= 0.1) {
-      const double d = (core->position(t) - c).squaredNorm();
-      if (d < best_d) best_d = d, best_t = t;
-    }
-    return best_t;
+    return nearest_core_time(c / k, now, 0.1);
   }
 
   /// Re-plan the core from the swarm's progress point through g_c to its goal
@@ -490,7 +478,7 @@ struct Agent::Impl {
   /// ALAS guide point g_i around g_c (eq. 11-14) on the current core.
   void set_guide(const Vec3& g_c, double now, StepResult& r) {
     const double t0 = now_ms();
-    const double t_c = time_nearest(*core, g_c);
+    const double t_c = nearest_core_time(g_c, core->end_time(), 0.05);
     const Vec3 centre = core->position(t_c);
     Vec3List positions, slots;
     for (int j = 0; j < cfg.num_drones; ++j) {
@@ -616,12 +604,16 @@ struct Agent::Impl {
     if (guide && (now > guide_until || (s.position - *guide).dot(guide_direction) > -0.5)) guide.reset();
     safety_check(now);
     maybe_allocate_speed(now);
+    bool periodic_only = false;
     if (!traj || now - last_replan >= cfg.replan_period) {
-      if (!replan_requested) replan_reason = traj ? "periodic" : "first plan";
+      if (!replan_requested) {
+        replan_reason = traj ? "periodic" : "first plan";
+        periodic_only = traj.has_value();
+      }
       replan_requested = true;
     }
     // Near the goal with a trajectory that ends there: no periodic replans.
-    if (traj && replan_requested && replan_reason == "periodic" &&
+    if (periodic_only &&
         (traj->position(traj->end_time()) - goal()).norm() < 0.05 &&
         (s.position - goal()).norm() < cfg.planning_horizon * 0.5)
       replan_requested = false;
