@@ -181,6 +181,8 @@ struct Agent::Impl {
   static search::BoundarySearchConfig make_search_config(double radius) {
     search::BoundarySearchConfig b;
     b.core_guide_distance = radius;  // l_c = R (section III-C)
+    b.search_timeout = 0.6;
+    b.local_search_timeout = 0.3;
     b.validate();
     return b;
   }
@@ -467,6 +469,8 @@ struct Agent::Impl {
     r.timings.core_ms += ms;
     r.timings.search_ms += ms;
     if (cr.trajectory.empty()) return false;
+    log_event(now, "core re-planned from " + fmt(req.start) + " through g_c " + fmt(g_c) + " (speed x" +
+                       std::to_string(speed_factor) + ")");
     const std::uint32_t v = core_track.next_version();
     if (!apply_core(cr.trajectory, v, id)) return false;
     r.outbox.emplace_back(comm::CoreTrajectoryMsg{id, v, to_data(*core)});
@@ -498,12 +502,31 @@ struct Agent::Impl {
     if (dir.norm() < 1e-6) dir = (tmpl.core_goal() - centre);
     guide_direction = dir.norm() > 1e-9 ? Vec3(dir.normalized()) : Vec3::UnitX();
     guide_until = t_c + 3.0;
+    log_event(now, "guide point " + fmt(*guide) + " (slot " + std::to_string(slot) + ", s " +
+                       std::to_string(res.scale) + ")");
     replan_requested = true;
     replan_reason = "guide point";
     r.timings.search_ms += now_ms() - t0;
   }
 
+  void log_event(double now, const std::string& what) const {
+    if (!log_enabled(LogLevel::kInfo)) return;
+    std::ostringstream os;
+    os << "t=" << now << " drone " << id << ": " << what;
+    log(LogLevel::kInfo, os.str());
+  }
+
+  static std::string fmt(const Vec3& v) {
+    std::ostringstream os;
+    os.precision(3);
+    os << "(" << v.x() << ", " << v.y() << ", " << v.z() << ")";
+    return os.str();
+  }
+
   void process(const search::SearchOutput& out, double now, const State& s, StepResult& r, int depth = 0) {
+    if (log_enabled(LogLevel::kInfo) && (out.event != search::SearchEvent::kNone || out.action.kind != search::ActionKind::kNone))
+      log_event(now, std::string("search event ") + search::to_string(out.event) + ", action " +
+                         search::to_string(out.action.kind) + ", state " + search::to_string(fsm.state()));
     for (const auto& a : out.activations) r.outbox.emplace_back(a);
     if (out.broadcast) r.outbox.emplace_back(*out.broadcast);
     const search::SearchAction& a = out.action;
@@ -564,6 +587,8 @@ struct Agent::Impl {
     const obstacle::DetectionResult det = detector.detect(*map, *core, swarm_core_time(now));
     r.timings.detection_ms += det.compute_time_ms;
     if (det.status != obstacle::DetectionStatus::kLargeObstacle) return;
+    log_event(now, "large obstacle at " + fmt(det.collision_point) + ", endpoints " + fmt(det.obstacle.endpoint1) +
+                       " " + fmt(det.obstacle.endpoint2));
     search::LargeObstacleReport rep;
     rep.collision_point = det.collision_point;
     rep.endpoint1 = det.obstacle.endpoint1;

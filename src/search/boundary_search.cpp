@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <ostream>
 
 #include "vcore/core/error.hpp"
@@ -315,8 +316,7 @@ SearchOutput BoundarySearch::on_core_replanned(double now, std::uint32_t core_ve
   m.core_guide_point = cur_.core_guide_point;
   m.core_version = core_version;
   m.resolution_time = std::max(now, cur_.key.initiation_time);
-  applied_ = Resolution{cur_.key, m.resolution_time, cur_.boundary_point,
-                        (cur_.boundary_point - cur_.collision_point).norm(), self_};
+  applied_ = Resolution{cur_.key, m.resolution_time, cur_.boundary_point, core_version, self_};
   end_current();
   SearchOutput o = out(SearchEvent::kBroadcast);
   o.broadcast = m;
@@ -325,9 +325,11 @@ SearchOutput BoundarySearch::on_core_replanned(double now, std::uint32_t core_ve
 
 bool BoundarySearch::wins(const Resolution& in, const Resolution& incumbent) noexcept {
   if (in.key == incumbent.key) {
-    // Both ends resolved the same search: the shorter detour wins, then the lower id.
-    if (in.detour != incumbent.detour) return in.detour < incumbent.detour;
-    return in.sender < incumbent.sender;
+    // Both ends resolved the same search: the newer core wins, ordered as
+    // formation::CoreTrack orders core updates (version, then issuer), so
+    // every drone flies the core of the resolution it applied.
+    if (in.core_version != incumbent.core_version) return in.core_version > incumbent.core_version;
+    return in.sender > incumbent.sender;
   }
   if (incumbent.key < in.key) return in.key.initiation_time > incumbent.resolution_time;  // successor
   return incumbent.key.initiation_time <= in.resolution_time;  // the incumbent competed: earliest wins
@@ -338,15 +340,16 @@ SearchOutput BoundarySearch::on_resolved(const comm::BoundaryResolvedMsg& msg, d
   const SearchKey key{msg.initiation_time, msg.initiator};
   if (!key.valid() || !msg.boundary_point.allFinite()) return out(SearchEvent::kStale);
   const Resolution in{key, std::max(msg.resolution_time, msg.initiation_time), msg.boundary_point,
-                      (msg.boundary_point - msg.collision_point).norm(), msg.sender};
+                      msg.core_version, msg.sender};
   if (applied_) {
     if (applied_->key == key && applied_->sender == msg.sender) return out(SearchEvent::kDuplicate);
     if (!wins(in, *applied_)) return out(SearchEvent::kSuperseded);
   }
   if (state_ == SearchState::kResolved) {
-    // Our own resolution is pending: it counts as broadcast now.
+    // Our own resolution is pending: it counts as broadcast now, with a
+    // core newer than any received so far (the agent re-plans it next).
     const Resolution own{cur_.key, std::max(now, cur_.key.initiation_time), cur_.boundary_point,
-                         (cur_.boundary_point - cur_.collision_point).norm(), self_};
+                         std::numeric_limits<std::uint32_t>::max(), self_};
     if (!wins(in, own)) return out(SearchEvent::kSuperseded);
   }
   applied_ = in;

@@ -38,6 +38,10 @@ struct Net {
   bool shuffle = false;
   bool duplicate = false;
   std::uint32_t next_core_version = 10;
+  /// true: every resolver issues version next_core_version (as drones that
+  /// all held the same core before); false: a shared counter (later = newer).
+  bool same_core_version = false;
+  std::vector<std::uint32_t> issued_version;  ///< by drone; 0 = none
   int sent_activations = 0;
 
   Net(int n, unsigned seed, BoundarySearchConfig cfg = {}) : rng(seed) {
@@ -46,6 +50,7 @@ struct Net {
       pos.emplace_back(2.0 * i, 0.0, 1.0);
     }
     dead.assign(n, false);
+    issued_version.assign(n, 0);
     log.resize(n);
     local = [](int, const SearchAction&) { return LocalSearchResult{}; };
   }
@@ -70,7 +75,8 @@ struct Net {
     if (o.action.kind == ActionKind::kSearchLocal) {
       if (auto r = local(i, o.action)) handle(i, fsm[i].on_local_result(now, *r, pos[i], peers()), now);
     } else if (o.action.kind == ActionKind::kReplanCore) {
-      handle(i, fsm[i].on_core_replanned(now, next_core_version++), now);
+      issued_version[i] = same_core_version ? next_core_version : next_core_version++;
+      handle(i, fsm[i].on_core_replanned(now, issued_version[i]), now);
     }
   }
   void initiate(int i, double now, const LargeObstacleReport& rep) {
@@ -254,28 +260,35 @@ TEST_P(DuplicatedMessages, EveryEffectHappensOnce) {
 }
 INSTANTIATE_TEST_SUITE_P(Seeds, DuplicatedMessages, ::testing::Range(1u, 11u));
 
-TEST(BoundarySearch, SameSearchResolvedAtBothEndsShorterDetourWins) {
+// Both ends resolved the same search: every drone applies the resolution
+// whose core formation::CoreTrack keeps (newer version, then higher issuer),
+// whatever the delivery order.
+class BothEndsResolved : public ::testing::TestWithParam<bool> {};
+TEST_P(BothEndsResolved, AllAgreeOnTheResolutionWhoseCoreWins) {
   int both_seen = 0;
+  const Vec3 pb0(-2.0, 3.0, 1.0), pb4(11.0, 3.0, 1.0);
   for (unsigned seed = 1; seed <= 20; ++seed) {
     Net net(5, seed);
     net.shuffle = true;
-    net.local = [](int i, const SearchAction&) {
+    net.same_core_version = GetParam();
+    net.local = [&](int i, const SearchAction&) {
       LocalSearchResult r;
       if (i == 0 || i == 4) {
         r.found = true;
-        r.boundary_point = i == 0 ? Vec3(-2.0, 3.0, 1.0) : Vec3(11.0, 3.0, 1.0);  // detours 6 m and 7 m
+        r.boundary_point = i == 0 ? pb0 : pb4;
       }
       return std::optional<LocalSearchResult>(r);
     };
     net.initiate(2, 1.0, wall_report(4.0));
     net.run(1.1);
-    // All agree; when both ends resolved (delivery order may let one
-    // resolution arrive before the other end is even asked), the shorter wins.
     const bool both = net.count(0, ActionKind::kReplanCore) == 1 && net.count(4, ActionKind::kReplanCore) == 1;
     both_seen += both;
     const Vec3 agreed = net.fsm[2].last_boundary_point();
     if (both) {
-      EXPECT_LT((agreed - Vec3(-2.0, 3.0, 1.0)).norm(), 1e-12) << "seed=" << seed << "\n" << net.dump();
+      const bool four_wins = net.issued_version[4] != net.issued_version[0]
+                                 ? net.issued_version[4] > net.issued_version[0]
+                                 : true;  // equal versions: the higher issuer id
+      EXPECT_LT((agreed - (four_wins ? pb4 : pb0)).norm(), 1e-12) << "seed=" << seed << "\n" << net.dump();
     }
     for (int i = 0; i < 5; ++i)
       EXPECT_LT((net.fsm[i].last_boundary_point() - agreed).norm(), 1e-12)
@@ -283,6 +296,7 @@ TEST(BoundarySearch, SameSearchResolvedAtBothEndsShorterDetourWins) {
   }
   EXPECT_GT(both_seen, 0) << "no delivery order made both ends resolve";
 }
+INSTANTIATE_TEST_SUITE_P(CoreVersions, BothEndsResolved, ::testing::Bool());
 
 TEST(BoundarySearch, NobodyCanResolveEndsUnresolvedWithFarthestEndpoint) {
   BoundarySearchConfig cfg;

@@ -28,8 +28,10 @@
 ///    is a *successor* when L.initiation_time > E.resolution_time, otherwise
 ///    L competed with E and E wins. Hence the finally applied resolution
 ///    does not depend on the order in which the two arrive.
-///    Two resolutions of the same search (both ends found a gap): the
-///    shorter detour |p_b - p_coll| wins, then the lower sender id.
+///    Two resolutions of the same search (both ends found a gap): the one
+///    with the newer core wins, (core_version, sender) ordered as
+///    formation::CoreTrack orders core updates, so the resolution a drone
+///    applies is always the one whose core it holds.
 ///  - Duplicates: an activation of a search this drone has already finished,
 ///    or is already serving, is ignored; a duplicated resolution too.
 #include <array>
@@ -228,7 +230,7 @@ class BoundarySearch {
     SearchKey key;
     double resolution_time = 0.0;  ///< shared clock [s]
     Vec3 boundary_point = Vec3::Zero();
-    double detour = 0.0;  ///< |p_b - p_coll| [m]
+    std::uint32_t core_version = 0;  ///< version of the resolver's core
     DroneId sender = -1;
   };
   /// Does resolution `in` replace `incumbent` (rules in the file comment)?
