@@ -72,6 +72,8 @@ void AgentConfig::validate() const {
   require(pos(replan_period), "AgentConfig.replan_period", replan_period, "must be > 0");
   require(pos(safety_check_period), "AgentConfig.safety_check_period", safety_check_period, "must be > 0");
   require(pos(goal_tolerance), "AgentConfig.goal_tolerance", goal_tolerance, "must be > 0");
+  require(pos(conflict_distance), "AgentConfig.conflict_distance", conflict_distance, "must be > 0");
+  require(pos(conflict_horizon), "AgentConfig.conflict_horizon", conflict_horizon, "must be > 0");
   require(nonneg(speed_allocation_start), "AgentConfig.speed_allocation_start", speed_allocation_start,
           "must be >= 0");
   require(pos(speed_allocation_period), "AgentConfig.speed_allocation_period", speed_allocation_period,
@@ -390,7 +392,18 @@ struct Agent::Impl {
     if (opt::first_collision(*traj, *map, now, t1, 0.05)) {
       replan_requested = true;
       replan_reason = "collision ahead";
+    } else if (drone_conflict(now)) {
+      replan_requested = true;
+      replan_reason = "drone conflict ahead";
     }
+  }
+
+  /// Does the current trajectory come too close to a neighbour's soon?
+  bool drone_conflict(double now) {
+    if (!traj) return false;
+    rebuild_neighbours();
+    return opt::first_conflict(*traj, neighbours, now, now + cfg.conflict_horizon, 0.05, cfg.conflict_distance)
+        .has_value();
   }
 
   // ---------------------------------------------------------------- section III
@@ -718,7 +731,8 @@ struct Agent::Impl {
     }
     // Keep the old trajectory while it is safe for a while; otherwise stop.
     const bool old_ok = traj && now < traj->end_time() &&
-                        !opt::first_collision(*traj, *map, now, std::min(traj->end_time(), now + 1.0), 0.05);
+                        !opt::first_collision(*traj, *map, now, std::min(traj->end_time(), now + 1.0), 0.05) &&
+                        !drone_conflict(now);
     if (old_ok) {
       r.status = AgentStatus::kPlanFailed;
       last_replan = now - cfg.replan_period + retry_delay();

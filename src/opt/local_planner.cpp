@@ -86,6 +86,29 @@ std::optional<double> first_collision(const spline::UniformBSpline& traj, const 
   return std::nullopt;
 }
 
+std::optional<Conflict> first_conflict(const spline::UniformBSpline& traj, const std::vector<Neighbour>& neighbours,
+                                       double t0, double t1, double step, double min_distance) {
+  if (traj.empty() || neighbours.empty() || !(step > 0.0) || !std::isfinite(t0) || !std::isfinite(t1))
+    return std::nullopt;
+  t0 = std::max(t0, traj.start_time());
+  t1 = std::min(t1, traj.end_time());
+  if (t1 < t0) return std::nullopt;
+  const double d2 = min_distance * min_distance;
+  auto check = [&](double t) -> std::optional<Conflict> {
+    const Vec3 x = traj.position(t);
+    for (const Neighbour& nb : neighbours) {
+      if (nb.trajectory.empty()) continue;
+      const double tn = std::clamp(t, nb.trajectory.start_time(), nb.trajectory.end_time());
+      const double dd = (nb.trajectory.position(tn) - x).squaredNorm();
+      if (dd < d2) return Conflict{t, nb.id, std::sqrt(dd)};
+    }
+    return std::nullopt;
+  };
+  for (double t = t0; t < t1; t += step)
+    if (auto c = check(t)) return c;
+  return check(t1);
+}
+
 using Clock = std::chrono::steady_clock;
 
 struct LocalPlanner::Impl {

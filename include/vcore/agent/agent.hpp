@@ -54,6 +54,12 @@ struct AgentConfig {
   double replan_period = 1.0;         ///< replan at least this often [s]
   double safety_check_period = 0.05;  ///< collision check of the current trajectory [s]
   double goal_tolerance = 0.3;        ///< "arrived" distance to the final goal [m]
+  /// Drone-drone safety check (as EGO-Swarm's): a trajectory that comes
+  /// closer than this to a neighbour's broadcast trajectory (centre to
+  /// centre [m], > 0) within conflict_horizon is replanned; after a failed
+  /// replan it is not kept but replaced by a braking trajectory.
+  double conflict_distance = 0.6;
+  double conflict_horizon = 1.5;      ///< [s], > 0
   bool speed_allocation = true;       ///< dynamic maximum speed allocation (section II-C)
   double speed_allocation_start = 0;  ///< first allowed allocation time after the first plan [s]
   double speed_allocation_period = 0.5;  ///< how often the allocation check runs [s]

@@ -164,4 +164,20 @@ std::optional<double> first_collision(const spline::UniformBSpline& trajectory,
                                       const map::OccupancyMap& map, double t0, double t1, double step,
                                       bool outside_is_collision = true);
 
+/// A close approach to another drone found by first_conflict().
+struct Conflict {
+  double time = 0.0;      ///< first sampled time with distance < min_distance [s]
+  DroneId neighbour = -1; ///< whose trajectory
+  double distance = 0.0;  ///< centre-to-centre distance then [m]
+};
+
+/// Safety check against the other drones: the first time in [t0, t1]
+/// (sampled every `step` seconds, and at t1) at which `trajectory` comes
+/// closer than `min_distance` (centre to centre, Euclidean) to a
+/// neighbour's trajectory evaluated at the same time (clamped to its
+/// domain, i.e. a finished neighbour hovers at its end point), or none.
+std::optional<Conflict> first_conflict(const spline::UniformBSpline& trajectory,
+                                       const std::vector<Neighbour>& neighbours, double t0, double t1,
+                                       double step, double min_distance);
+
 }  // namespace vcore::opt
