@@ -22,6 +22,7 @@
 #include "vcore/agent/agent.hpp"
 #include "vcore/core/error.hpp"
 #include "vcore/dds/dds_transport.hpp"
+#include "vcore/sim/solution.hpp"
 #include "vcore/sim/state_recorder.hpp"
 
 namespace vcore_app {
@@ -222,6 +223,7 @@ std::vector<vcore::sim::TrialMetrics> run_trials_dds(const vcore::sim::Scenario&
 
     std::vector<double> replan_ms;
     int core_replans = 0;
+    std::vector<vcore::sim::SolutionStep> steps;  // every node's, merged below
     for (int i = 0; i < n; ++i) {
       NodeOutcome& o = outcome[i];
       o.trial = k;
@@ -236,6 +238,19 @@ std::vector<vcore::sim::TrialMetrics> run_trials_dds(const vcore::sim::Scenario&
           for (double v : j.value("replan_ms", std::vector<double>{})) replan_ms.push_back(v);
           core_replans += j.value("core_replans", 0);
           o.trajectories_from = j.value("trajectories_from", std::vector<unsigned long long>{});
+          for (const auto& e : j.value("solution_steps", nlohmann::json::array())) {
+            vcore::sim::SolutionStep ss;
+            ss.drone = i;
+            ss.time = e.at("t").get<double>();
+            ss.large_obstacle_declared = e.at("declared").get<bool>();
+            ss.core_replanned = e.at("core_replanned").get<bool>();
+            ss.replanned_on_new_core = e.at("on_new_core").get<bool>();
+            ss.core_version = e.at("core_version").get<std::uint32_t>();
+            ss.search_ms = e.at("search_ms").get<double>();
+            ss.alas_ms = e.at("alas_ms").get<double>();
+            ss.plan_ms = e.at("plan_ms").get<double>();
+            steps.push_back(ss);
+          }
         } catch (const std::exception&) {
           o.outcome = "bad_report";
         }
@@ -244,7 +259,16 @@ std::vector<vcore::sim::TrialMetrics> run_trials_dds(const vcore::sim::Scenario&
       }
       nodes.push_back(o);
     }
-    out.push_back(vcore::sim::compute_metrics(recorder.finish(std::move(replan_ms), core_replans)));
+    // solution_ms from the nodes' step logs in shared-clock order (the
+    // latency is then the real message latency over DDS).
+    std::stable_sort(steps.begin(), steps.end(), [](const auto& a, const auto& b) { return a.time < b.time; });
+    vcore::sim::SolutionTracker solutions(n);
+    for (const auto& ss : steps) solutions.add(ss);
+    vcore::sim::TrialRecord rec = recorder.finish(std::move(replan_ms), core_replans);
+    rec.solution_ms = solutions.solution_ms();
+    rec.solution_chain_ms = solutions.chain_ms();
+    rec.solution_latency_s = solutions.latency_s();
+    out.push_back(vcore::sim::compute_metrics(rec));
   }
   return out;
 }

@@ -43,6 +43,7 @@
 #include "vcore/sim/runner.hpp"
 #include "vcore/sim/scenario.hpp"
 #include "vcore/sim/sensing.hpp"
+#include "vcore/sim/solution.hpp"
 #include "vcore/sim/world.hpp"
 
 namespace {
@@ -145,6 +146,7 @@ int main(int argc, char** argv) {
   int exit_code = kExitInternal;
   std::vector<double> replan_ms;
   int core_replans = 0;
+  std::vector<vcore::sim::SolutionStep> solution_steps;
   std::vector<std::uint64_t> trajectories_from(sc.swarm.size(), 0);
   std::uint64_t states_published = 0, messages_published = 0;
   double end_time = vcore::sim::kNaN, join_time = vcore::sim::kNaN;
@@ -256,6 +258,19 @@ int main(int argc, char** argv) {
       status = static_cast<std::uint8_t>(r.status);
       if (r.replanned) replan_ms.push_back(r.timings.plan_ms);
       if (r.core_replanned) ++core_replans;
+      {
+        vcore::sim::SolutionStep ss;
+        ss.time = t;
+        ss.drone = id;
+        ss.large_obstacle_declared = r.large_obstacle_declared;
+        ss.core_replanned = r.core_replanned;
+        ss.replanned_on_new_core = r.replanned_on_new_core;
+        ss.core_version = agent.core_version();
+        ss.search_ms = r.timings.search_ms;
+        ss.alas_ms = r.timings.alas_ms;
+        ss.plan_ms = r.timings.plan_ms;
+        if (ss.relevant()) solution_steps.push_back(ss);
+      }
       if (r.trajectory) {
         exec = std::move(r.trajectory);
         if (lag <= 0.0) state = state_on(*exec, t);
@@ -304,6 +319,13 @@ int main(int argc, char** argv) {
     j["final_position"] = {final_position.x(), final_position.y(), final_position.z()};
     j["replan_ms"] = replan_ms;
     j["core_replans"] = core_replans;
+    // The launcher merges these into solution_ms (vcore/sim/solution.hpp).
+    nlohmann::json steps = nlohmann::json::array();
+    for (const auto& ss : solution_steps)
+      steps.push_back({{"t", ss.time}, {"declared", ss.large_obstacle_declared}, {"core_replanned", ss.core_replanned},
+                       {"on_new_core", ss.replanned_on_new_core}, {"core_version", ss.core_version},
+                       {"search_ms", ss.search_ms}, {"alas_ms", ss.alas_ms}, {"plan_ms", ss.plan_ms}});
+    j["solution_steps"] = steps;
     j["trajectories_from"] = trajectories_from;
     j["states_published"] = states_published;
     j["messages_published"] = messages_published;

@@ -492,6 +492,20 @@ struct Agent::Impl {
     return true;
   }
 
+  /// A gap is only a gap when this drone's map has the way through it free:
+  /// the segment from p_b on to g_c = p_b + R v_d (section III-C) must not
+  /// cross an occupied cell (a partly seen wall can look open at p_b).
+  bool detour_free(const Vec3& collision_point, const Vec3& p_b) const {
+    Vec3 vd = p_b - collision_point;
+    vd.z() = 0.0;
+    if (!(vd.norm() > 1e-9)) return !map->is_occupied(p_b);
+    vd.normalize();
+    const double step = 0.5 * map->resolution();
+    for (double u = 0.0; u <= tmpl.radius(); u += step)
+      if (map->is_occupied(p_b + u * vd)) return false;
+    return true;
+  }
+
   /// ALAS guide point g_i around g_c (eq. 11-14) on the current core.
   void set_guide(const Vec3& g_c, double now, StepResult& r) {
     const double t0 = now_ms();
@@ -519,7 +533,9 @@ struct Agent::Impl {
                        std::to_string(res.scale) + ")");
     replan_requested = true;
     replan_reason = "guide point";
-    r.timings.search_ms += now_ms() - t0;
+    const double ms = now_ms() - t0;
+    r.timings.search_ms += ms;
+    r.timings.alas_ms += ms;
   }
 
   void log_event(double now, const std::string& what) const {
@@ -549,7 +565,7 @@ struct Agent::Impl {
         const double t0 = now_ms();
         const obstacle::BoundaryPointResult bp = detector.find_boundary_point(*map, a.endpoint, a.direction);
         search::LocalSearchResult lr;
-        lr.found = bp.found;
+        lr.found = bp.found && detour_free(a.collision_point, bp.boundary_point);
         lr.boundary_point = bp.boundary_point;
         lr.principal_direction = bp.principal_direction;
         lr.endpoint = bp.endpoint;

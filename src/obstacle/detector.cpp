@@ -62,6 +62,8 @@ void DetectorConfig::validate() const {
   require(std::isfinite(free_neighbor_depth) && free_neighbor_depth > 0.0, "DetectorConfig.free_neighbor_depth",
           free_neighbor_depth, "must be finite and > 0");
   require(min_free_neighbors >= 1, "DetectorConfig.min_free_neighbors", min_free_neighbors, "must be >= 1");
+  require(min_free_fraction >= 0.0 && min_free_fraction <= 1.0, "DetectorConfig.min_free_fraction",
+          min_free_fraction, "must be in [0, 1]");
   require(std::isfinite(end_slice) && end_slice > 0.0, "DetectorConfig.end_slice", end_slice,
           "must be finite and > 0");
   require(std::isfinite(free_neighbor_reach), "DetectorConfig.free_neighbor_reach", free_neighbor_reach,
@@ -319,8 +321,12 @@ ObstacleAnalysis LargeObstacleDetector::analyze(const map::OccupancyMap& map, co
   // ExistFreeNeighbors at both ends.
   const EndSlab s1 = inspect_slab(map, t_max, +1.0, l1_lo, l1_hi);
   const EndSlab s2 = inspect_slab(map, t_min, -1.0, l2_lo, l2_hi);
-  a.free_neighbors1 = s1.free >= config_.min_free_neighbors;
-  a.free_neighbors2 = s2.free >= config_.min_free_neighbors;
+  auto gap = [&](const EndSlab& e) {
+    const int all = e.free + e.occupied + e.unknown;
+    return e.free >= config_.min_free_neighbors && e.free >= config_.min_free_fraction * all;
+  };
+  a.free_neighbors1 = gap(s1);
+  a.free_neighbors2 = gap(s2);
   if (s1.free > 0) a.free_center1 = s1.free_sum / s1.free;
   if (s2.free > 0) a.free_center2 = s2.free_sum / s2.free;
   a.end1_unknown = 2 * s1.unknown > s1.free + s1.occupied + s1.unknown;

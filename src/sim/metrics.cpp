@@ -260,6 +260,7 @@ TrialMetrics compute_metrics(const TrialRecord& r, const MetricsConfig& config) 
   m.min_inter_drone_distance = r.min_inter_drone_distance;
   m.replan_ms = r.replan_ms;
   m.solution_ms = r.solution_ms;
+  m.solution_chain_ms = r.solution_chain_ms;
   m.solution_latency_s = r.solution_latency_s;
   m.core_replans = r.core_replans;
 

@@ -188,6 +188,7 @@ std::string results_json(const RunInfo& run, const Summary& s, const std::vector
     r["arrival_time"] = list_exact(t->arrival_time);
     r["replan_ms"] = stats_json(stats_of(t->replan_ms), true);
     r["solution_ms"] = list_exact(t->solution_ms);
+    r["solution_chain_ms"] = list_exact(t->solution_chain_ms);
     r["solution_latency_s"] = num(t->solution_latency_s);
     runs.push_back(r);
   }

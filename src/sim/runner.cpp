@@ -13,6 +13,7 @@
 #include "vcore/map/voxel_grid.hpp"
 #include "vcore/sim/bus.hpp"
 #include "vcore/sim/sensing.hpp"
+#include "vcore/sim/solution.hpp"
 #include "vcore/sim/truth.hpp"
 #include "vcore/sim/world.hpp"
 
@@ -171,18 +172,8 @@ TrialRecord run_trial(const Scenario& sc, int trial, const SimMapConfig& mc) {
   double min_clear = std::numeric_limits<double>::infinity();
   double min_pair = std::numeric_limits<double>::infinity();
   std::vector<comm::Message> inbox;
-  // A large-obstacle solution (evaluation.md, solution_ms): from the step a
-  // drone declares a large obstacle until every drone holds a trajectory
-  // planned on the re-planned core. Compute on the critical path: the
-  // declaring detection, the boundary-search chain, the core re-plan, and the
-  // slowest drone's replan on the new core (those run in parallel).
-  struct Episode {
-    bool open = false;
-    double declared_at = 0.0, compute_ms = 0.0, slowest_replan_ms = 0.0;
-    std::uint32_t version = 0;
-    bool have_version = false;
-    std::vector<bool> done;
-  } ep;
+  // solution_ms (evaluation.md): see vcore/sim/solution.hpp.
+  SolutionTracker solutions(n);
   const long steps = static_cast<long>(std::ceil(sc.time_limit / dt));
   auto fail = [&](Failure f, double t, int drone, int other, const Vec3& where, std::string detail) {
     rec.failure = f;
@@ -238,29 +229,18 @@ TrialRecord run_trial(const Scenario& sc, int trial, const SimMapConfig& mc) {
       }
       if (r.replanned) rec.replan_ms.push_back(r.timings.plan_ms);
       if (r.core_replanned) ++rec.core_replans;
-      if (r.large_obstacle_declared && !ep.open) {
-        ep = Episode{};
-        ep.open = true;
-        ep.declared_at = t;
-        ep.done.assign(n, false);
-      }
-      if (ep.open) {
-        ep.compute_ms += r.timings.search_ms;
-        if (r.core_replanned) {
-          ep.version = agents[i].core_version();
-          ep.have_version = true;
-          ep.slowest_replan_ms = 0.0;
-          ep.done.assign(n, false);
-        }
-        if (ep.have_version && r.replanned_on_new_core && agents[i].core_version() >= ep.version && !ep.done[i]) {
-          ep.done[i] = true;
-          ep.slowest_replan_ms = std::max(ep.slowest_replan_ms, r.timings.plan_ms);
-          if (std::all_of(ep.done.begin(), ep.done.end(), [](bool b) { return b; })) {
-            rec.solution_ms.push_back(ep.compute_ms + ep.slowest_replan_ms);
-            rec.solution_latency_s += t - ep.declared_at;
-            ep.open = false;
-          }
-        }
+      {
+        SolutionStep ss;
+        ss.time = t;
+        ss.drone = i;
+        ss.large_obstacle_declared = r.large_obstacle_declared;
+        ss.core_replanned = r.core_replanned;
+        ss.replanned_on_new_core = r.replanned_on_new_core;
+        ss.core_version = agents[i].core_version();
+        ss.search_ms = r.timings.search_ms;
+        ss.alas_ms = r.timings.alas_ms;
+        ss.plan_ms = r.timings.plan_ms;
+        solutions.add(ss);
       }
       if (r.trajectory) exec[i] = std::move(r.trajectory);
       for (const auto& m : r.outbox) bus.endpoint(i).publish(m);
@@ -313,6 +293,9 @@ TrialRecord run_trial(const Scenario& sc, int trial, const SimMapConfig& mc) {
   }
   rec.min_obstacle_clearance = min_clear;
   rec.min_inter_drone_distance = min_pair;
+  rec.solution_ms = solutions.solution_ms();
+  rec.solution_chain_ms = solutions.chain_ms();
+  rec.solution_latency_s = solutions.latency_s();
   return rec;
 }
 

@@ -92,6 +92,9 @@ struct StepTimings {
   /// declared an obstacle, the local boundary search, the core re-plan and
   /// the ALAS guide point (section III).
   double search_ms = 0;
+  /// The ALAS guide-point part of search_ms (every drone computes its own,
+  /// in parallel with the others).
+  double alas_ms = 0;
   double total_ms = 0;
 };
 

@@ -61,6 +61,10 @@ struct DetectorConfig {
   double free_neighbor_depth = 0.5;
   /// Free cells a slab needs to count as free neighbours, >= 1.
   int min_free_neighbors = 3;
+  /// ... and at least this fraction of the slab's cells free, in [0, 1]:
+  /// a slab mostly unknown (a wall seen only in part, a few free cells
+  /// from grazing rays) is no gap.
+  double min_free_fraction = 0.5;
   /// OFs within this distance of an end (along d) give the slab's lateral extent [m], > 0.
   double end_slice = 0.3;
   /// find_boundary_point(): radius around the received endpoint searched

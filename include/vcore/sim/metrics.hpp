@@ -96,6 +96,9 @@ struct TrialRecord {
 
   std::vector<double> replan_ms;    ///< ms wall clock, one per drone replan
   std::vector<double> solution_ms;  ///< ms, one per large-obstacle solution (critical-path compute)
+  /// ms, the part of each solution_ms before the drones' own ALAS + replan
+  /// (detection, boundary search, core re-plans).
+  std::vector<double> solution_chain_ms;
   double solution_latency_s = 0.0;  ///< s simulated, message latency on those critical paths, summed
   int core_replans = 0;             ///< how many times the virtual core trajectory was re-planned
 
@@ -160,6 +163,7 @@ struct TrialMetrics {
   double min_inter_drone_distance = kNaN;  ///< m (copied)
   std::vector<double> replan_ms;           ///< ms (copied)
   std::vector<double> solution_ms;         ///< ms (copied)
+  std::vector<double> solution_chain_ms;   ///< ms (copied)
   double solution_latency_s = 0.0;         ///< s (copied)
   int core_replans = 0;                    ///< (copied)
 

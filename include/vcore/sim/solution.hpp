@@ -1,0 +1,65 @@
+#pragma once
+/// @file solution.hpp
+/// solution_ms bookkeeping (evaluation contract, section 3): compute time
+/// from the step a drone declares a large obstacle to the step at which
+/// every drone holds a trajectory planned on the re-planned core, summed
+/// over the compute on the critical path:
+///   detection that declared + boundary-search chain + core re-plan(s)
+///   (summed over the drones that did them, since each waits for the last)
+///   + max over drones of (its ALAS guide point + its replan on the new core)
+///   (those run in parallel, one per drone).
+/// A later core re-plan inside an open solution (e.g. the 17 m wall's
+/// second re-plan) restarts the "every drone holds it" condition.
+///
+/// Used by the in-process runner step by step and by the DDS launcher on
+/// the merged, time-ordered step logs of the vcore-node processes.
+#include <cstdint>
+#include <vector>
+
+#include "vcore/core/types.hpp"
+
+namespace vcore::sim {
+
+/// What one drone's agent step reported (agent::StepResult, flattened).
+struct SolutionStep {
+  double time = 0.0;  ///< shared clock [s]
+  DroneId drone = 0;
+  bool large_obstacle_declared = false;
+  bool core_replanned = false;
+  bool replanned_on_new_core = false;
+  std::uint32_t core_version = 0;  ///< the drone's core version after the step
+  double search_ms = 0.0;          ///< includes alas_ms
+  double alas_ms = 0.0;
+  double plan_ms = 0.0;
+  /// Is the step worth logging at all (any field the tracker reads)?
+  bool relevant() const noexcept {
+    return large_obstacle_declared || core_replanned || replanned_on_new_core || search_ms > 0.0;
+  }
+};
+
+class SolutionTracker {
+ public:
+  /// @throws ConfigError for num_drones < 1.
+  explicit SolutionTracker(int num_drones);
+  /// Steps in time order (ties in any order). Steps of unknown drones are ignored.
+  void add(const SolutionStep& s);
+  /// One per completed solution [ms].
+  const std::vector<double>& solution_ms() const noexcept { return solution_ms_; }
+  /// The chain part of each (before the drones' own ALAS + replan) [ms].
+  const std::vector<double>& chain_ms() const noexcept { return chain_ms_; }
+  /// Simulated seconds from declaration to completion, summed over the solutions.
+  double latency_s() const noexcept { return latency_s_; }
+  bool open() const noexcept { return open_; }
+
+ private:
+  int n_;
+  bool open_ = false, have_version_ = false;
+  double declared_at_ = 0.0, chain_ = 0.0;
+  std::uint32_t version_ = 0;
+  std::vector<double> alas_, final_;
+  std::vector<char> done_;
+  std::vector<double> solution_ms_, chain_ms_;
+  double latency_s_ = 0.0;
+};
+
+}  // namespace vcore::sim
