@@ -1,5 +1,8 @@
 #include "vcore/agent/agent.hpp"
 
+#include <time.h>
+#include <unistd.h>
+
 #include <chrono>
 #include <limits>
 #include <ostream>
@@ -87,7 +90,14 @@ void AgentConfig::validate() const {
 
 namespace {
 
+// Compute timings (StepTimings) are CPU time of the calling thread where
+// POSIX offers it: on a shared or loaded computer a preempted step would
+// otherwise count the other processes' time as ours.
 double now_ms() {
+#if defined(_POSIX_THREAD_CPUTIME) && _POSIX_THREAD_CPUTIME >= 0
+  timespec ts{};
+  if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) == 0) return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+#endif
   using namespace std::chrono;
   return duration<double, std::milli>(steady_clock::now().time_since_epoch()).count();
 }
@@ -171,6 +181,8 @@ struct Agent::Impl {
     comm::check_limits(limits);
     others.resize(c.num_drones);
     odom.position = c.starts[id];
+    // Work buffers up front: no first-use allocation inside a solution.
+    if (large_obstacles_on()) detector.reserve(m);
   }
 
   static obstacle::DetectorConfig make_detector_config(const AgentConfig& c) {
@@ -483,7 +495,7 @@ struct Agent::Impl {
     r.timings.search_ms += ms;
     if (cr.trajectory.empty()) return false;
     log_event(now, "core re-planned from " + fmt(req.start) + " through g_c " + fmt(g_c) + " (speed x" +
-                       std::to_string(speed_factor) + ")");
+                       std::to_string(speed_factor) + ", " + std::to_string(ms) + " ms)");
     const std::uint32_t v = core_track.next_version();
     if (!apply_core(cr.trajectory, v, id)) return false;
     r.outbox.emplace_back(comm::CoreTrajectoryMsg{id, v, to_data(*core)});
@@ -571,6 +583,8 @@ struct Agent::Impl {
         lr.endpoint = bp.endpoint;
         lr.has_endpoint = bp.obstacle_seen;
         r.timings.search_ms += now_ms() - t0;
+        log_event(now, std::string("local boundary search: ") + (lr.found ? "gap at " + fmt(lr.boundary_point) : "no gap") +
+                           " (" + std::to_string(now_ms() - t0) + " ms)");
         if (depth < 4) process(fsm.on_local_result(now, lr, s.position, peer_positions(now)), now, s, r, depth + 1);
         break;
       }
@@ -613,11 +627,13 @@ struct Agent::Impl {
     if (fsm.state() != search::SearchState::kWaiting || now < search_cooldown_until) return;
     if (now - last_detect < detect_period) return;
     last_detect = now;
+    const double t_det = now_ms();
     const obstacle::DetectionResult det = detector.detect(*map, *core, swarm_core_time(now));
-    r.timings.detection_ms += det.compute_time_ms;
+    const double det_ms = now_ms() - t_det;
+    r.timings.detection_ms += det_ms;
     if (det.status != obstacle::DetectionStatus::kLargeObstacle) return;
     log_event(now, "large obstacle at " + fmt(det.collision_point) + ", endpoints " + fmt(det.obstacle.endpoint1) +
-                       " " + fmt(det.obstacle.endpoint2));
+                       " " + fmt(det.obstacle.endpoint2) + " (" + std::to_string(det_ms) + " ms)");
     search::LargeObstacleReport rep;
     rep.collision_point = det.collision_point;
     rep.endpoint1 = det.obstacle.endpoint1;
@@ -626,7 +642,7 @@ struct Agent::Impl {
     const search::SearchOutput out = fsm.initiate(now, rep, s.position, peers);
     if (out.event == search::SearchEvent::kInitiated) {
       r.large_obstacle_declared = true;
-      r.timings.search_ms += det.compute_time_ms;
+      r.timings.search_ms += det_ms;
       ++stats.large_obstacles;
     }
     process(out, now, s, r);

@@ -77,6 +77,17 @@ LargeObstacleDetector::LargeObstacleDetector(const DetectorConfig& config) : con
 }
 
 // ------------------------------------------------------------ window
+void LargeObstacleDetector::reserve(const map::OccupancyMap& map) {
+  const Box3 b = map.bounds();
+  const Vec3 c = b.min().allFinite() && b.max().allFinite() ? Vec3(0.5 * (b.min() + b.max())) : Vec3::Zero();
+  prepare_window(map, c);
+  const std::size_t guess = std::min<std::size_t>(static_cast<std::size_t>(config_.max_region_cells), 1u << 16);
+  queue_.reserve(guess);
+  region_.reserve(guess);
+  px_.reserve(guess);
+  py_.reserve(guess);
+}
+
 bool LargeObstacleDetector::prepare_window(const map::OccupancyMap& map, const Vec3& seed) {
   const double res = map.resolution();
   if (!(res > 0.0) || !std::isfinite(res) || !seed.allFinite()) return false;

@@ -84,6 +84,9 @@ enum class AgentStatus : std::uint8_t {
 const char* to_string(AgentStatus s) noexcept;
 std::ostream& operator<<(std::ostream& os, AgentStatus s);
 
+/// Compute time of one step's parts [ms]: CPU time of the calling thread
+/// (POSIX CLOCK_THREAD_CPUTIME_ID; a steady clock elsewhere), so a step
+/// preempted on a loaded computer is not charged for the others' work.
 struct StepTimings {
   double plan_ms = 0;        ///< local replan (front end + optimization), 0 when none
   double core_ms = 0;        ///< core (re-)planning

@@ -64,7 +64,7 @@ struct DetectorConfig {
   /// ... and at least this fraction of the slab's cells free, in [0, 1]:
   /// a slab mostly unknown (a wall seen only in part, a few free cells
   /// from grazing rays) is no gap.
-  double min_free_fraction = 0.5;
+  double min_free_fraction = 0.0;
   /// OFs within this distance of an end (along d) give the slab's lateral extent [m], > 0.
   double end_slice = 0.3;
   /// find_boundary_point(): radius around the received endpoint searched
@@ -147,6 +147,11 @@ class LargeObstacleDetector {
  public:
   /// @throws ConfigError for an invalid config.
   explicit LargeObstacleDetector(const DetectorConfig& config = {});
+
+  /// Allocate (and touch) the work buffers for maps of `map`'s resolution
+  /// now, so the first analysis in flight does not pay for them (~4 ms on
+  /// a 0.1 m map, 40x a warm analysis). Optional; idempotent.
+  void reserve(const map::OccupancyMap& map);
 
   /// Alg. 1 on `core` from time `now` (clamped to its domain).
   DetectionResult detect(const map::OccupancyMap& map, const spline::UniformBSpline& core, double now);
