@@ -346,3 +346,40 @@ TEST(Detector, WallEndingNearTheCollisionPointIsPassable) {
   EXPECT_EQ(r.status, DetectionStatus::kPassable);
   EXPECT_EQ(r.obstacle.verdict, ObstacleVerdict::kFreeNeighbors);
 }
+
+TEST(Detector, MinFreeFractionRejectsAMostlyUnknownEnd) {
+  const Pose pose;
+  // A wall on x in [-5, 2] whose +x end is barely seen: beyond it only a
+  // thin line of free cells (grazing rays) in otherwise unknown space.
+  const auto g = make_grid(pose, [](const Vec3& l) {
+    if (l.x() >= -5.0 && l.x() <= 2.0 && std::abs(l.y() - 3.0) <= 0.25) return CellState::kOccupied;
+    if (l.x() > 2.0) return std::abs(l.y() - 2.8) < 0.05 ? CellState::kFree : CellState::kUnknown;
+    if (l.y() < 2.75 && l.y() > -3.0) return CellState::kFree;
+    return CellState::kUnknown;
+  });
+  LargeObstacleDetector loose;  // default: a few free cells are enough
+  const ObstacleAnalysis a = loose.analyze(g, pose.to_world(Vec3(0.0, 3.0, 1.0)));
+  EXPECT_TRUE(a.free_neighbors1);
+  DetectorConfig c;
+  c.min_free_fraction = 0.5;
+  LargeObstacleDetector strict(c);
+  const ObstacleAnalysis b = strict.analyze(g, pose.to_world(Vec3(0.0, 3.0, 1.0)));
+  EXPECT_FALSE(b.free_neighbors1);
+  EXPECT_NEAR(b.extent, a.extent, 1e-12);
+  c.min_free_fraction = 1.5;
+  EXPECT_THROW(LargeObstacleDetector{c}, ConfigError);
+}
+
+TEST(Detector, ReserveChangesNothingButTheBuffers) {
+  const Pose pose;
+  const auto g = make_grid(pose, wall(-5.0, 5.0, -6.0, 6.0));
+  LargeObstacleDetector cold, warm;
+  warm.reserve(g);
+  warm.reserve(g);  // idempotent
+  const DetectionResult a = cold.detect(g, core_line(pose), 0.0);
+  const DetectionResult b = warm.detect(g, core_line(pose), 0.0);
+  EXPECT_EQ(a.status, b.status);
+  EXPECT_EQ((a.obstacle.endpoint1 - b.obstacle.endpoint1).norm(), 0.0);
+  EXPECT_EQ((a.obstacle.endpoint2 - b.obstacle.endpoint2).norm(), 0.0);
+  EXPECT_EQ(a.obstacle.frontier_count, b.obstacle.frontier_count);
+}

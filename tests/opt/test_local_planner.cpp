@@ -204,3 +204,38 @@ TEST(AStar, FindsAPathAroundAWall) {
   AStar small(tight);
   EXPECT_NE(small.search(map, Vec3(0, 0, 1), Vec3(4, 0, 1), path), AStarStatus::kFound);
 }
+
+namespace {
+spline::UniformBSpline line(const Vec3& from, const Vec3& vel, double t0, int n = 10) {
+  ControlPoints q(3, n);
+  for (int i = 0; i < n; ++i) q.col(i) = from + (i - 1.0) * vel;  // |vel| m per knot span of 1 s
+  return spline::UniformBSpline(q, 3, 1.0, t0);
+}
+}  // namespace
+
+TEST(FirstConflict, FindsTheFirstCloseApproachAndWho) {
+  // Drone along +x at y = 0; neighbour 7 along -x at y = 0.3 (head-on, they meet at x = 3 at t = 3).
+  const auto self = line(Vec3(0, 0, 1), Vec3(1, 0, 0), 0.0);
+  std::vector<Neighbour> nb{{4, line(Vec3(0, 5, 1), Vec3(1, 0, 0), 0.0)},  // parallel, 5 m away
+                            {7, line(Vec3(6, 0.3, 1), Vec3(-1, 0, 0), 0.0)}};
+  const auto c = first_conflict(self, nb, 0.0, 6.0, 0.01, 0.6);
+  ASSERT_TRUE(c.has_value());
+  EXPECT_EQ(c->neighbour, 7);
+  EXPECT_LT(c->distance, 0.6);
+  // Closing at 2 m/s with 0.3 m lateral offset: distance 0.6 when |dx| = 0.52, at t = 3 - 0.26.
+  EXPECT_NEAR(c->time, 3.0 - std::sqrt(0.6 * 0.6 - 0.09) / 2.0, 0.02);
+  // Outside the window, or with a smaller distance than the lateral offset: none.
+  EXPECT_FALSE(first_conflict(self, nb, 0.0, 2.5, 0.01, 0.6).has_value());
+  EXPECT_FALSE(first_conflict(self, nb, 0.0, 6.0, 0.01, 0.25).has_value());
+  EXPECT_FALSE(first_conflict(self, {}, 0.0, 6.0, 0.01, 0.6).has_value());
+}
+
+TEST(FirstConflict, AFinishedNeighbourHoversAtItsEnd) {
+  const auto self = line(Vec3(0, 0, 1), Vec3(1, 0, 0), 10.0);
+  // The neighbour's trajectory ended at t = 3 at (x = 5.x); we reach it later.
+  std::vector<Neighbour> nb{{1, line(Vec3(-2, 0, 1), Vec3(1, 0, 0), -5.0)}};
+  const Vec3 end = nb[0].trajectory.position(nb[0].trajectory.end_time());
+  const auto c = first_conflict(self, nb, 10.0, self.end_time(), 0.01, 0.5);
+  ASSERT_TRUE(c.has_value());
+  EXPECT_NEAR((self.position(c->time) - end).norm(), 0.5, 0.02);
+}

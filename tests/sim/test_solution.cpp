@@ -1,0 +1,105 @@
+// solution_ms bookkeeping (vcore/sim/solution.hpp): what is summed, what is
+// taken as the slowest, when a solution closes.
+#include <gtest/gtest.h>
+
+#include "vcore/core/error.hpp"
+#include "vcore/sim/solution.hpp"
+
+using namespace vcore;
+using namespace vcore::sim;
+
+namespace {
+SolutionStep step(double t, int drone) {
+  SolutionStep s;
+  s.time = t;
+  s.drone = drone;
+  return s;
+}
+}  // namespace
+
+TEST(SolutionTracker, ChainIsSummedAndTheSlowestDroneCounts) {
+  SolutionTracker tr(3);
+  auto s = step(1.0, 0);
+  s.large_obstacle_declared = true;
+  s.search_ms = 0.2;  // detection that declared
+  tr.add(s);
+  s = step(1.01, 1);
+  s.search_ms = 0.3;  // local search, resolved
+  s.core_replanned = true;
+  s.core_version = 2;
+  tr.add(s);
+  // Each drone: ALAS + its replan on the new core (parallel: the max counts).
+  s = step(1.01, 1);
+  s.search_ms = 0.05;
+  s.alas_ms = 0.05;
+  s.replanned_on_new_core = true;
+  s.core_version = 2;
+  s.plan_ms = 0.4;
+  tr.add(s);
+  s = step(1.02, 0);
+  s.search_ms = s.alas_ms = 0.1;
+  s.replanned_on_new_core = true;
+  s.core_version = 2;
+  s.plan_ms = 0.7;
+  tr.add(s);
+  EXPECT_TRUE(tr.open());  // drone 2 has not replanned yet
+  s = step(1.05, 2);
+  s.replanned_on_new_core = true;
+  s.core_version = 1;  // still on the old core: does not count
+  s.plan_ms = 5.0;
+  tr.add(s);
+  EXPECT_TRUE(tr.open());
+  s = step(1.10, 2);
+  s.search_ms = s.alas_ms = 0.02;
+  s.replanned_on_new_core = true;
+  s.core_version = 2;
+  s.plan_ms = 0.3;
+  tr.add(s);
+  ASSERT_FALSE(tr.open());
+  ASSERT_EQ(tr.solution_ms().size(), 1u);
+  EXPECT_NEAR(tr.chain_ms()[0], 0.5, 1e-12);
+  EXPECT_NEAR(tr.solution_ms()[0], 0.5 + 0.8, 1e-12);  // drone 0: 0.1 + 0.7
+  EXPECT_NEAR(tr.latency_s(), 0.10, 1e-12);
+}
+
+TEST(SolutionTracker, ASecondCoreReplanRestartsTheCondition) {
+  SolutionTracker tr(2);
+  auto s = step(0.0, 0);
+  s.large_obstacle_declared = true;
+  s.core_replanned = true;
+  s.core_version = 2;
+  tr.add(s);
+  s = step(0.1, 0);
+  s.replanned_on_new_core = true;
+  s.core_version = 2;
+  tr.add(s);
+  s = step(0.2, 1);  // another core re-plan before drone 1 holds version 2
+  s.core_replanned = true;
+  s.core_version = 3;
+  tr.add(s);
+  s = step(0.3, 1);
+  s.replanned_on_new_core = true;
+  s.core_version = 3;
+  tr.add(s);
+  EXPECT_TRUE(tr.open()) << "drone 0 must replan on version 3 as well";
+  s = step(0.4, 0);
+  s.replanned_on_new_core = true;
+  s.core_version = 3;
+  tr.add(s);
+  EXPECT_FALSE(tr.open());
+  EXPECT_EQ(tr.solution_ms().size(), 1u);
+}
+
+TEST(SolutionTracker, NothingWithoutADeclarationAndBadInput) {
+  SolutionTracker tr(2);
+  auto s = step(0.0, 0);
+  s.core_replanned = true;
+  s.search_ms = 3.0;
+  tr.add(s);
+  s.drone = 7;  // unknown drone: ignored
+  s.large_obstacle_declared = true;
+  tr.add(s);
+  EXPECT_FALSE(tr.open());
+  EXPECT_TRUE(tr.solution_ms().empty());
+  EXPECT_THROW(SolutionTracker(0), ConfigError);
+}
