@@ -508,13 +508,15 @@ struct Agent::Impl {
   /// the segment from p_b on to g_c = p_b + R v_d (section III-C) must not
   /// cross an occupied cell (a partly seen wall can look open at p_b).
   bool detour_free(const Vec3& collision_point, const Vec3& p_b) const {
+    // Raw cells: p_b lies within the inflation of the obstacle's end.
+    auto occupied = [&](const Vec3& p) { return map->raw_state(p) == map::CellState::kOccupied; };
     Vec3 vd = p_b - collision_point;
     vd.z() = 0.0;
-    if (!(vd.norm() > 1e-9)) return !map->is_occupied(p_b);
+    if (!(vd.norm() > 1e-9)) return !occupied(p_b);
     vd.normalize();
     const double step = 0.5 * map->resolution();
     for (double u = 0.0; u <= tmpl.radius(); u += step)
-      if (map->is_occupied(p_b + u * vd)) return false;
+      if (occupied(p_b + u * vd)) return false;
     return true;
   }
 

@@ -183,11 +183,34 @@ SearchOutput BoundarySearch::initiate(double now, const LargeObstacleReport& rep
   cur_.endpoint2 = report.endpoint2;
   cur_.activated_by = self_;
   SearchOutput o;
+  bool plus = false, minus = false;
   if (d.norm() > kTiny) {
     d.normalize();
     cur_.direction = d;
-    add_activation(o, self_position, d, 0, peers);
-    add_activation(o, self_position, -d, 0, peers);
+    plus = add_activation(o, self_position, d, 0, peers);
+    minus = add_activation(o, self_position, -d, 0, peers);
+  }
+  if (d.norm() > kTiny && (!plus || !minus)) {
+    // Nobody beyond us on a side: we are the nearest drone to that end and
+    // search it ourselves (both missing: the end nearer to us first).
+    Vec3 side = !plus ? d : Vec3(-d);
+    if (!plus && !minus) {
+      const double n1 = (report.endpoint1 - self_position).norm(), n2 = (report.endpoint2 - self_position).norm();
+      const Vec3& near = n1 <= n2 ? report.endpoint1 : report.endpoint2;
+      side = flatten(near - report.collision_point).dot(d) >= 0.0 ? d : Vec3(-d);
+    }
+    const double p1 = (report.endpoint1 - report.collision_point).dot(side);
+    const double p2 = (report.endpoint2 - report.collision_point).dot(side);
+    cur_.alone = o.activations.empty();
+    state_ = SearchState::kInitiation;
+    o.event = SearchEvent::kInitiated;
+    o.state = state_;
+    o.action.kind = ActionKind::kSearchLocal;
+    o.action.key = key;
+    o.action.collision_point = cur_.collision_point;
+    o.action.endpoint = p1 >= p2 ? report.endpoint1 : report.endpoint2;
+    o.action.direction = side;
+    return o;
   }
   if (o.activations.empty()) {
     // Nobody to ask: the search is over at once (section III-C, last paragraph).
@@ -267,6 +290,10 @@ SearchOutput BoundarySearch::on_local_result(double now, const LocalSearchResult
                                              const Vec3& self_position, const PeerPositions& peers) {
   const bool awaited = state_ == SearchState::kTransition && cur_.awaiting_local;
   const bool initiator_found = state_ == SearchState::kInitiation && result.found;
+  if (state_ == SearchState::kInitiation && !result.found && cur_.alone && !expired(cur_.key, now)) {
+    // The initiator searched its only side itself and nobody else is asked.
+    return unresolved();
+  }
   if (!awaited && !initiator_found) return out(SearchEvent::kIgnored);
   if (expired(cur_.key, now)) return tick(now, self_position, peers);
 
@@ -365,6 +392,20 @@ SearchOutput BoundarySearch::on_resolved(const comm::BoundaryResolvedMsg& msg, d
   return o;
 }
 
+SearchOutput BoundarySearch::unresolved() {
+  SearchOutput o;
+  o.event = SearchEvent::kUnresolved;
+  o.action.kind = ActionKind::kUseFarthestEndpoint;
+  o.action.key = cur_.key;
+  o.action.collision_point = cur_.collision_point;
+  o.action.endpoint = (cur_.endpoint1 - cur_.collision_point).norm() >= (cur_.endpoint2 - cur_.collision_point).norm()
+                          ? cur_.endpoint1
+                          : cur_.endpoint2;
+  end_current();
+  o.state = state_;
+  return o;
+}
+
 SearchOutput BoundarySearch::tick(double now, const Vec3& self_position, const PeerPositions& peers) {
   switch (state_) {
     case SearchState::kWaiting:
@@ -376,20 +417,7 @@ SearchOutput BoundarySearch::tick(double now, const Vec3& self_position, const P
       }
       return out(SearchEvent::kNone);
     case SearchState::kInitiation:
-      if (expired(cur_.key, now)) {
-        SearchOutput o;
-        o.event = SearchEvent::kUnresolved;
-        o.action.kind = ActionKind::kUseFarthestEndpoint;
-        o.action.key = cur_.key;
-        o.action.collision_point = cur_.collision_point;
-        o.action.endpoint =
-            (cur_.endpoint1 - cur_.collision_point).norm() >= (cur_.endpoint2 - cur_.collision_point).norm()
-                ? cur_.endpoint1
-                : cur_.endpoint2;
-        end_current();
-        o.state = state_;
-        return o;
-      }
+      if (expired(cur_.key, now)) return unresolved();
       return out(SearchEvent::kNone);
     case SearchState::kTransition:
       if (expired(cur_.key, now)) {

@@ -329,12 +329,42 @@ TEST(BoundarySearch, HopsAreBounded) {
   for (int i = 4; i < 12; ++i) EXPECT_TRUE(net.log[i].empty()) << i;
 }
 
-TEST(BoundarySearch, NoPeersIsUnresolvedAtOnce) {
+TEST(BoundarySearch, NoPeersSearchesItselfThenUnresolvedAtOnce) {
+  BoundarySearch s(0);
+  const auto rep = wall_report(0.0);
+  const auto o = s.initiate(0.0, rep, Vec3(0, 0, 1), {});
+  EXPECT_EQ(o.event, SearchEvent::kInitiated);
+  ASSERT_EQ(o.action.kind, ActionKind::kSearchLocal);
+  EXPECT_TRUE(o.activations.empty());
+  EXPECT_EQ(s.state(), SearchState::kInitiation);
+  const auto r = s.on_local_result(0.01, LocalSearchResult{}, Vec3(0, 0, 1), {});
+  EXPECT_EQ(r.event, SearchEvent::kUnresolved);
+  EXPECT_EQ(r.action.kind, ActionKind::kUseFarthestEndpoint);
+  EXPECT_EQ(s.state(), SearchState::kWaiting);
+}
+
+TEST(BoundarySearch, NoPeersFindsTheGapItself) {
   BoundarySearch s(0);
   const auto o = s.initiate(0.0, wall_report(0.0), Vec3(0, 0, 1), {});
-  EXPECT_EQ(o.event, SearchEvent::kUnresolved);
-  EXPECT_EQ(o.action.kind, ActionKind::kUseFarthestEndpoint);
-  EXPECT_EQ(s.state(), SearchState::kWaiting);
+  ASSERT_EQ(o.action.kind, ActionKind::kSearchLocal);
+  LocalSearchResult found;
+  found.found = true;
+  found.boundary_point = o.action.endpoint + 0.3 * o.action.direction;
+  const auto r = s.on_local_result(0.01, found, Vec3(0, 0, 1), {});
+  EXPECT_EQ(r.event, SearchEvent::kResolvedLocally);
+  EXPECT_EQ(r.action.kind, ActionKind::kReplanCore);
+}
+
+// An initiator at the end of the line asks the others along one side and
+// searches the other side's end itself.
+TEST(BoundarySearch, InitiatorAtTheEndOfTheLineSearchesItsOwnSide) {
+  Net net(4, 1);
+  net.local = only(0, Vec3(-3.0, 3.0, 1.0));  // the gap is at drone 0's end
+  net.initiate(0, 1.0, wall_report(4.0));
+  EXPECT_EQ(net.count(0, ActionKind::kSearchLocal), 1) << net.dump();
+  net.run(1.1);
+  EXPECT_EQ(net.count(0, ActionKind::kReplanCore), 1) << net.dump();
+  for (int i : {1, 2, 3}) EXPECT_EQ(net.count(i, ActionKind::kApplyResolution), 1) << i << "\n" << net.dump();
 }
 
 TEST(BoundarySearch, DroneThatNeverAnswersCannotDeadlock) {

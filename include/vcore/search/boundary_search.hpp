@@ -179,7 +179,10 @@ class BoundarySearch {
 
   /// This drone detected a large obstacle (Alg. 1). From kWaiting only
   /// (otherwise kBusy). Sends activations to the nearest peer along +d and
-  /// -d; with no peer on either side the outcome is immediately kUnresolved.
+  /// -d. A side with no peer beyond this drone is searched by this drone
+  /// itself (action kSearchLocal toward that side's endpoint; answer with
+  /// on_local_result()). With no peer at all and no gap found locally the
+  /// outcome is kUnresolved at once.
   SearchOutput initiate(double now, const LargeObstacleReport& report, const Vec3& self_position,
                         const PeerPositions& peers);
   /// An activation arrived (any receiver; others' are ignored).
@@ -219,6 +222,7 @@ class BoundarySearch {
     Vec3 direction = Vec3::Zero();  ///< search direction of this drone (transition) / +d (initiator)
     std::uint32_t hops = 0;
     DroneId activated_by = -1;
+    bool alone = false;  ///< initiator with nobody to ask: its own local search decides
     bool awaiting_local = false;
     double local_deadline = 0.0;
     Vec3 boundary_point = Vec3::Zero();
@@ -244,6 +248,8 @@ class BoundarySearch {
   /// Activations forwarded along `dir` from here (shared by initiate and forwarding).
   bool add_activation(SearchOutput& o, const Vec3& from, const Vec3& dir, std::uint32_t hops,
                       const PeerPositions& peers) const;
+  /// Initiator: end the current search as unresolved (farthest endpoint).
+  SearchOutput unresolved();
   SearchOutput forward(double now, const Vec3& self_position, const PeerPositions& peers);
 
   DroneId self_;
