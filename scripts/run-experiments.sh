@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
 # The paper's experiments (shared/spec/experiments.md) as recorded in
-# docs/experiments.md. Usage: scripts/run-experiments.sh [OUT_DIR] [E4_TRIALS]
+# docs/experiments.md. Usage:
+#   scripts/run-experiments.sh [OUT_DIR] [E4_TRIALS] [E4_BASELINE_TRIALS]
 # Long: tens of minutes on 2 cores. Every run writes OUT/<run>/results.json.
 set -uo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 sim="${VCORE_SIM:-$here/build/apps/vcore-sim}"
 out="${1:-$here/out/experiments}"
-e4_trials="${2:-10}"
+e4_trials="${2:-30}"
+e4_base_trials="${3:-10}"
 jobs="${VCORE_JOBS:-2}"
 mkdir -p "$out"
 run() {  # name scenario [flags...]
@@ -31,6 +33,13 @@ for v in 1.0 1.5 2.0; do
     run "e4-vcore-$w-$v" "e4-wall-$w.yaml" --speed "$v" --trials "$e4_trials"
   done
 done
-run e4-ego_swarm-8-1.5 e4-wall-8.yaml --method ego_swarm --trials "$e4_trials"
-run e4-ego_formation-8-1.5 e4-wall-8.yaml --method ego_formation --trials "$e4_trials"
 run e5-vcore e5-wall-17.yaml --trials "$e4_trials"
+run e6-ego_formation e6-indoor-wall.yaml --method ego_formation
+for m in ego_swarm ego_formation; do
+  run "e5-$m" e5-wall-17.yaml --method "$m" --trials "$e4_base_trials"
+  for v in 1.0 1.5 2.0; do
+    for w in 8 10 12; do
+      run "e4-$m-$w-$v" "e4-wall-$w.yaml" --method "$m" --speed "$v" --trials "$e4_base_trials"
+    done
+  done
+done

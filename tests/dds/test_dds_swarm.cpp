@@ -60,11 +60,6 @@ std::string describe(const SwarmRun& r) {
   return s.str();
 }
 
-void expect_no_physical_failure(const SwarmRun& r) {
-  const json& t = r.results["runs"][0];
-  const std::string f = t["failure"].is_null() ? "none" : t["failure"].get<std::string>();
-  EXPECT_TRUE(f == "none" || f == "timeout" || f == "planner_error") << describe(r);
-}
 
 }  // namespace
 
@@ -89,23 +84,20 @@ TEST(DdsSwarm, FourNodesFlyE1ToSuccess) {
   }
 }
 
-// Four processes fly E4 with the 8 m wall (seed 1) over DDS.
-TEST(DdsSwarm, FourNodesFlyE4Wall8) {
+// Four processes fly E4 with the 8 m wall (seed 1) over DDS to success,
+// and the large-obstacle solution is measured from the nodes' step logs.
+TEST(DdsSwarm, FourNodesFlyE4Wall8ToSuccess) {
   const SwarmRun r = run_dds("e4-wall-8.yaml", 211, 1.0, "", 150);
   ASSERT_EQ(r.status, 0) << describe(r);
   ASSERT_TRUE(r.results.contains("runs")) << describe(r);
-  expect_no_physical_failure(r);
+  const json& t = r.results["runs"][0];
+  EXPECT_TRUE(t["success"].get<bool>()) << describe(r);
+  EXPECT_GE(t["core_replans"].get<int>(), 1) << describe(r);
+  EXPECT_GE(t["solution_ms"].size(), 1u) << "no large-obstacle solution measured\n" << describe(r);
   for (const auto& n : r.nodes) {
-    const int code = n["exit_code"].get<int>();
-    // 0 arrived, 3 stopped at its time limit, 4 stopped by the launcher's
-    // SIGTERM when the trial ended at the same limit (a race with 3).
-    EXPECT_TRUE(code == 0 || code == 3 || code == 4) << "node neither arrived nor stopped at the limit\n"
-                                                     << describe(r);
+    EXPECT_EQ(n["outcome"], "arrived") << describe(r);
+    EXPECT_EQ(n["exit_code"], 0) << describe(r);
   }
-  if (!r.results["runs"][0]["success"].get<bool>())
-    GTEST_SKIP() << "known gap (issue 6): E4 over DDS does not reach success in real time "
-                    "(drones stall before the wall; in-process seed 1 succeeds)\n"
-                 << describe(r);
 }
 
 // One node is SIGKILLed in flight: the others neither crash nor wait
