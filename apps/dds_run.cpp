@@ -246,6 +246,7 @@ std::vector<vcore::sim::TrialMetrics> run_trials_dds(const vcore::sim::Scenario&
             ss.core_replanned = e.at("core_replanned").get<bool>();
             ss.replanned_on_new_core = e.at("on_new_core").get<bool>();
             ss.core_version = e.at("core_version").get<std::uint32_t>();
+            ss.core_issuer = e.value("core_issuer", -1);
             ss.search_ms = e.at("search_ms").get<double>();
             ss.alas_ms = e.at("alas_ms").get<double>();
             ss.plan_ms = e.at("plan_ms").get<double>();

@@ -266,6 +266,7 @@ int main(int argc, char** argv) {
         ss.core_replanned = r.core_replanned;
         ss.replanned_on_new_core = r.replanned_on_new_core;
         ss.core_version = agent.core_version();
+        ss.core_issuer = agent.core_issuer();
         ss.search_ms = r.timings.search_ms;
         ss.alas_ms = r.timings.alas_ms;
         ss.plan_ms = r.timings.plan_ms;
@@ -323,7 +324,7 @@ int main(int argc, char** argv) {
     nlohmann::json steps = nlohmann::json::array();
     for (const auto& ss : solution_steps)
       steps.push_back({{"t", ss.time}, {"declared", ss.large_obstacle_declared}, {"core_replanned", ss.core_replanned},
-                       {"on_new_core", ss.replanned_on_new_core}, {"core_version", ss.core_version},
+                       {"on_new_core", ss.replanned_on_new_core}, {"core_version", ss.core_version}, {"core_issuer", ss.core_issuer},
                        {"search_ms", ss.search_ms}, {"alas_ms", ss.alas_ms}, {"plan_ms", ss.plan_ms}});
     j["solution_steps"] = steps;
     j["trajectories_from"] = trajectories_from;

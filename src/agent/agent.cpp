@@ -156,7 +156,10 @@ struct Agent::Impl {
   std::optional<Vec3> guide;     // g_i (eq. 14)
   Vec3 guide_direction = Vec3::UnitX();
   double guide_until = 0.0;
-  std::uint32_t planned_core_version = 0;  // core version of the last replan
+  // Core (version, issuer) of the last replan: two drones may publish the
+  // same version (both ends of a wall resolved at once); the issuer tells them apart.
+  std::uint32_t planned_core_version = 0;
+  DroneId planned_core_issuer = -1;
   int consecutive_failures = 0;  // plan failures in a row (retry back-off)
 
   Impl(const AgentConfig& c, DroneId i, const map::OccupancyMap& m)
@@ -748,9 +751,10 @@ struct Agent::Impl {
       r.status = pr.status == opt::PlanStatus::kSafe ? AgentStatus::kPlanned : AgentStatus::kApproximate;
       r.outbox.emplace_back(comm::TrajectoryMsg{id, ++seq, to_data(*traj)});
       r.detail = replan_reason;
-      if (core && core_track.version() != planned_core_version) {
+      if (core && (core_track.version() != planned_core_version || core_track.issuer() != planned_core_issuer)) {
         r.replanned_on_new_core = true;
         planned_core_version = core_track.version();
+        planned_core_issuer = core_track.issuer();
       }
       return;
     }
@@ -815,6 +819,7 @@ const AgentStats& Agent::stats() const noexcept { return impl_->stats; }
 const std::optional<spline::UniformBSpline>& Agent::trajectory() const noexcept { return impl_->traj; }
 const spline::UniformBSpline* Agent::core() const noexcept { return impl_->core; }
 std::uint32_t Agent::core_version() const noexcept { return impl_->core_track.version(); }
+DroneId Agent::core_issuer() const noexcept { return impl_->core_track.issuer(); }
 double Agent::allocated_speed() const noexcept { return impl_->v_alloc; }
 bool Agent::arrived() const noexcept { return impl_->arrived; }
 

@@ -237,6 +237,7 @@ TrialRecord run_trial(const Scenario& sc, int trial, const SimMapConfig& mc) {
         ss.core_replanned = r.core_replanned;
         ss.replanned_on_new_core = r.replanned_on_new_core;
         ss.core_version = agents[i].core_version();
+        ss.core_issuer = agents[i].core_issuer();
         ss.search_ms = r.timings.search_ms;
         ss.alas_ms = r.timings.alas_ms;
         ss.plan_ms = r.timings.plan_ms;

@@ -28,10 +28,12 @@ void SolutionTracker::add(const SolutionStep& s) {
   if (s.alas_ms > 0.0) alas_[i] = s.alas_ms;
   if (s.core_replanned) {
     version_ = s.core_version;
+    issuer_ = s.core_issuer;
     have_version_ = true;
     std::fill(done_.begin(), done_.end(), 0);
   }
-  if (have_version_ && s.replanned_on_new_core && s.core_version >= version_ && !done_[i]) {
+  const bool on_latest = s.core_version > version_ || (s.core_version == version_ && s.core_issuer >= issuer_);
+  if (have_version_ && s.replanned_on_new_core && on_latest && !done_[i]) {
     done_[i] = 1;
     final_[i] = alas_[i] + s.plan_ms;
     if (std::all_of(done_.begin(), done_.end(), [](char d) { return d != 0; })) {

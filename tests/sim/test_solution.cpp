@@ -103,3 +103,30 @@ TEST(SolutionTracker, NothingWithoutADeclarationAndBadInput) {
   EXPECT_TRUE(tr.solution_ms().empty());
   EXPECT_THROW(SolutionTracker(0), ConfigError);
 }
+
+// Both ends resolved in the same step: drones 0 and 1 publish version 2;
+// CoreTrack keeps issuer 1's. A replan on issuer 0's core does not count.
+TEST(SolutionTracker, SameVersionFromTwoIssuersNeedsTheWinningCore) {
+  SolutionTracker tr(2);
+  auto s = step(0.0, 0);
+  s.large_obstacle_declared = true;
+  s.core_replanned = true;
+  s.replanned_on_new_core = true;
+  s.core_version = 2;
+  s.core_issuer = 0;
+  tr.add(s);
+  s = step(0.0, 1);
+  s.core_replanned = true;
+  s.replanned_on_new_core = true;
+  s.core_version = 2;
+  s.core_issuer = 1;
+  tr.add(s);
+  EXPECT_TRUE(tr.open());
+  s = step(0.05, 0);  // drone 0 receives issuer 1's core and replans on it
+  s.replanned_on_new_core = true;
+  s.core_version = 2;
+  s.core_issuer = 1;
+  tr.add(s);
+  EXPECT_FALSE(tr.open());
+  EXPECT_EQ(tr.solution_ms().size(), 1u);
+}

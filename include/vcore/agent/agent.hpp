@@ -148,6 +148,9 @@ class Agent {
   /// The virtual core currently used (null before it arrives / for baselines).
   const spline::UniformBSpline* core() const noexcept;
   std::uint32_t core_version() const noexcept;
+  /// Issuer of the core held (-1 before the first); with core_version() the
+  /// core's key (formation::CoreTrack).
+  DroneId core_issuer() const noexcept;
   /// The current maximum speed after allocation [m/s].
   double allocated_speed() const noexcept;
   bool arrived() const noexcept;

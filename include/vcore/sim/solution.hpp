@@ -27,7 +27,8 @@ struct SolutionStep {
   bool large_obstacle_declared = false;
   bool core_replanned = false;
   bool replanned_on_new_core = false;
-  std::uint32_t core_version = 0;  ///< the drone's core version after the step
+  std::uint32_t core_version = 0;  ///< the drone's core key after the step: version ...
+  DroneId core_issuer = -1;        ///< ... and issuer (formation::CoreTrack order)
   double search_ms = 0.0;          ///< includes alas_ms
   double alas_ms = 0.0;
   double plan_ms = 0.0;
@@ -56,6 +57,7 @@ class SolutionTracker {
   bool open_ = false, have_version_ = false;
   double declared_at_ = 0.0, chain_ = 0.0;
   std::uint32_t version_ = 0;
+  DroneId issuer_ = -1;
   std::vector<double> alas_, final_;
   std::vector<char> done_;
   std::vector<double> solution_ms_, chain_ms_;
