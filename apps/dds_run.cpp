@@ -250,6 +250,7 @@ std::vector<vcore::sim::TrialMetrics> run_trials_dds(const vcore::sim::Scenario&
             ss.search_ms = e.at("search_ms").get<double>();
             ss.alas_ms = e.at("alas_ms").get<double>();
             ss.plan_ms = e.at("plan_ms").get<double>();
+            ss.activations_to = e.value("activations_to", std::vector<vcore::DroneId>{});
             steps.push_back(ss);
           }
         } catch (const std::exception&) {

@@ -270,6 +270,8 @@ int main(int argc, char** argv) {
         ss.search_ms = r.timings.search_ms;
         ss.alas_ms = r.timings.alas_ms;
         ss.plan_ms = r.timings.plan_ms;
+        for (const auto& m : r.outbox)
+          if (const auto* a = std::get_if<vcore::comm::ActivationMsg>(&m)) ss.activations_to.push_back(a->receiver);
         if (ss.relevant()) solution_steps.push_back(ss);
       }
       if (r.trajectory) {
@@ -325,7 +327,7 @@ int main(int argc, char** argv) {
     for (const auto& ss : solution_steps)
       steps.push_back({{"t", ss.time}, {"declared", ss.large_obstacle_declared}, {"core_replanned", ss.core_replanned},
                        {"on_new_core", ss.replanned_on_new_core}, {"core_version", ss.core_version}, {"core_issuer", ss.core_issuer},
-                       {"search_ms", ss.search_ms}, {"alas_ms", ss.alas_ms}, {"plan_ms", ss.plan_ms}});
+                       {"search_ms", ss.search_ms}, {"alas_ms", ss.alas_ms}, {"plan_ms", ss.plan_ms}, {"activations_to", ss.activations_to}});
     j["solution_steps"] = steps;
     j["trajectories_from"] = trajectories_from;
     j["states_published"] = states_published;

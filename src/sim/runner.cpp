@@ -241,6 +241,8 @@ TrialRecord run_trial(const Scenario& sc, int trial, const SimMapConfig& mc) {
         ss.search_ms = r.timings.search_ms;
         ss.alas_ms = r.timings.alas_ms;
         ss.plan_ms = r.timings.plan_ms;
+        for (const auto& m : r.outbox)
+          if (const auto* a = std::get_if<comm::ActivationMsg>(&m)) ss.activations_to.push_back(a->receiver);
         solutions.add(ss);
       }
       if (r.trajectory) exec[i] = std::move(r.trajectory);

@@ -19,17 +19,27 @@ void SolutionTracker::add(const SolutionStep& s) {
     have_version_ = false;
     declared_at_ = s.time;
     chain_ = 0.0;
+    acc_.assign(static_cast<std::size_t>(n_), 0.0);
+    pending_.assign(static_cast<std::size_t>(n_), 0.0);
     alas_.assign(static_cast<std::size_t>(n_), 0.0);
     final_.assign(static_cast<std::size_t>(n_), 0.0);
     done_.assign(static_cast<std::size_t>(n_), 0);
   }
   if (!open_) return;
-  chain_ += std::max(0.0, s.search_ms - s.alas_ms);
+  // Critical path: a drone's chain work starts after the work of whoever
+  // activated it (pending_), and its activations carry its total on.
+  const double c = std::max(0.0, s.search_ms - s.alas_ms);
+  if (c > 0.0) acc_[i] = std::max(acc_[i], pending_[i]) + c;
+  for (const DroneId j : s.activations_to)
+    if (j >= 0 && j < n_) pending_[static_cast<std::size_t>(j)] = std::max(pending_[static_cast<std::size_t>(j)], acc_[i]);
   if (s.alas_ms > 0.0) alas_[i] = s.alas_ms;
-  if (s.core_replanned) {
+  const bool newer = !have_version_ || s.core_version > version_ ||
+                     (s.core_version == version_ && s.core_issuer > issuer_);
+  if (s.core_replanned && newer) {  // a losing core (same search, other end) changes nothing
     version_ = s.core_version;
     issuer_ = s.core_issuer;
     have_version_ = true;
+    chain_ = acc_[i];
     std::fill(done_.begin(), done_.end(), 0);
   }
   const bool on_latest = s.core_version > version_ || (s.core_version == version_ && s.core_issuer >= issuer_);

@@ -17,11 +17,15 @@ SolutionStep step(double t, int drone) {
 }
 }  // namespace
 
-TEST(SolutionTracker, ChainIsSummedAndTheSlowestDroneCounts) {
+TEST(SolutionTracker, ChainAlongTheActivationPathAndTheSlowestDroneCount) {
   SolutionTracker tr(3);
   auto s = step(1.0, 0);
   s.large_obstacle_declared = true;
   s.search_ms = 0.2;  // detection that declared
+  s.activations_to = {1, 2};
+  tr.add(s);
+  s = step(1.01, 2);
+  s.search_ms = 0.9;  // the other side's local search: no gap, parallel, off the critical path
   tr.add(s);
   s = step(1.01, 1);
   s.search_ms = 0.3;  // local search, resolved
@@ -57,7 +61,7 @@ TEST(SolutionTracker, ChainIsSummedAndTheSlowestDroneCounts) {
   tr.add(s);
   ASSERT_FALSE(tr.open());
   ASSERT_EQ(tr.solution_ms().size(), 1u);
-  EXPECT_NEAR(tr.chain_ms()[0], 0.5, 1e-12);
+  EXPECT_NEAR(tr.chain_ms()[0], 0.5, 1e-12);  // 0.2 (drone 0) + 0.3 (drone 1), not drone 2's 0.9
   EXPECT_NEAR(tr.solution_ms()[0], 0.5 + 0.8, 1e-12);  // drone 0: 0.1 + 0.7
   EXPECT_NEAR(tr.latency_s(), 0.10, 1e-12);
 }
@@ -129,4 +133,35 @@ TEST(SolutionTracker, SameVersionFromTwoIssuersNeedsTheWinningCore) {
   tr.add(s);
   EXPECT_FALSE(tr.open());
   EXPECT_EQ(tr.solution_ms().size(), 1u);
+}
+
+// A forwarded activation: the resolver's work starts after both hops.
+TEST(SolutionTracker, ForwardedActivationsAddUp) {
+  SolutionTracker tr(3);
+  auto s = step(0.0, 0);
+  s.large_obstacle_declared = true;
+  s.search_ms = 0.1;
+  s.activations_to = {1};
+  tr.add(s);
+  s = step(0.01, 1);
+  s.search_ms = 0.2;  // no gap: forwards
+  s.activations_to = {2};
+  tr.add(s);
+  s = step(0.02, 2);
+  s.search_ms = 0.3;  // gap, core re-plan included
+  s.core_replanned = true;
+  s.core_version = 1;
+  s.core_issuer = 2;
+  tr.add(s);
+  for (int d = 0; d < 3; ++d) {
+    s = step(0.03, d);
+    s.replanned_on_new_core = true;
+    s.core_version = 1;
+    s.core_issuer = 2;
+    s.plan_ms = 0.05;
+    tr.add(s);
+  }
+  ASSERT_EQ(tr.chain_ms().size(), 1u);
+  EXPECT_NEAR(tr.chain_ms()[0], 0.6, 1e-12);
+  EXPECT_NEAR(tr.solution_ms()[0], 0.65, 1e-12);
 }

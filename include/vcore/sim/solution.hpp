@@ -4,12 +4,17 @@
 /// from the step a drone declares a large obstacle to the step at which
 /// every drone holds a trajectory planned on the re-planned core, summed
 /// over the compute on the critical path:
-///   detection that declared + boundary-search chain + core re-plan(s)
-///   (summed over the drones that did them, since each waits for the last)
-///   + max over drones of (its ALAS guide point + its replan on the new core)
-///   (those run in parallel, one per drone).
+///   the chain that produced the winning core: the declaring detection, the
+///   local boundary searches along the activation path that led to the
+///   resolver (each drone's chain work starts after that of the drone that
+///   activated it; searches on the other side run in parallel and do not
+///   count), the resolver's core re-plan;
+///   + the slowest drone's (ALAS guide point + replan on the new core),
+///   since those run in parallel, one per drone.
 /// A later core re-plan inside an open solution (e.g. the 17 m wall's
-/// second re-plan) restarts the "every drone holds it" condition.
+/// second re-plan) restarts the "every drone holds it" condition; its chain
+/// is the re-planning drone's path total (which includes the earlier work
+/// it waited for).
 ///
 /// Used by the in-process runner step by step and by the DDS launcher on
 /// the merged, time-ordered step logs of the vcore-node processes.
@@ -32,9 +37,11 @@ struct SolutionStep {
   double search_ms = 0.0;          ///< includes alas_ms
   double alas_ms = 0.0;
   double plan_ms = 0.0;
+  std::vector<DroneId> activations_to;  ///< receivers of the ActivationMsgs sent in the step
   /// Is the step worth logging at all (any field the tracker reads)?
   bool relevant() const noexcept {
-    return large_obstacle_declared || core_replanned || replanned_on_new_core || search_ms > 0.0;
+    return large_obstacle_declared || core_replanned || replanned_on_new_core || search_ms > 0.0 ||
+           !activations_to.empty();
   }
 };
 
@@ -58,6 +65,7 @@ class SolutionTracker {
   double declared_at_ = 0.0, chain_ = 0.0;
   std::uint32_t version_ = 0;
   DroneId issuer_ = -1;
+  std::vector<double> acc_, pending_;  // critical-path chain work by drone
   std::vector<double> alas_, final_;
   std::vector<char> done_;
   std::vector<double> solution_ms_, chain_ms_;
