@@ -94,6 +94,8 @@ bool LargeObstacleDetector::prepare_window(const map::OccupancyMap& map, const V
   res_ = res;
   origin_ = map.bounds().min();
   if (!origin_.allFinite()) origin_ = Vec3::Zero();
+  grid_ = dynamic_cast<const map::VoxelGrid*>(&map);
+  if (grid_ && (grid_->resolution() != res || grid_->bounds().min() != origin_)) grid_ = nullptr;
   const Vec3 c = ((seed - origin_) / res_).array().floor();
   seed_cell_ = c.cast<int>();
   hr_ = std::max(1, static_cast<int>(std::ceil(config_.region_radius / res_ - 1e-9)));
@@ -108,6 +110,17 @@ bool LargeObstacleDetector::prepare_window(const map::OccupancyMap& map, const V
   next_stamp();
   band_z_ = origin_.z() + (seed_cell_.z() + 0.5) * res_;
   return true;
+}
+
+map::CellState LargeObstacleDetector::window_raw_state(const map::OccupancyMap& map, int dx, int dy, int dz) const {
+  if (grid_ == &map) {
+    const Eigen::Vector3i g = seed_cell_ + Eigen::Vector3i(dx, dy, dz);
+    const Eigen::Vector3i d = grid_->dims();
+    // Interior cells only; the last layer keeps the exact bounds test of index_of().
+    if (g.x() >= 0 && g.y() >= 0 && g.z() >= 0 && g.x() < d.x() - 1 && g.y() < d.y() - 1 && g.z() < d.z() - 1)
+      return grid_->raw_state_of(g.x() + static_cast<std::int64_t>(d.x()) * (g.y() + static_cast<std::int64_t>(d.y()) * g.z()));
+  }
+  return map.raw_state(cell_center(dx, dy, dz));
 }
 
 Vec3 LargeObstacleDetector::cell_center(int dx, int dy, int dz) const noexcept {
@@ -179,7 +192,7 @@ ObstacleAnalysis LargeObstacleDetector::analyze(const map::OccupancyMap& map, co
   // cell_[i] = stamp << 4 | class (| kRegionFlag): one load per visit.
   auto classify_idx = [&](int i, int nx, int ny, int nz) -> std::uint32_t& {
     std::uint32_t& c = cell_[i];
-    if ((c >> 4) != stamp_value_) c = (stamp_value_ << 4) | cls_of(map.raw_state(cell_center(nx, ny, nz)));
+    if ((c >> 4) != stamp_value_) c = (stamp_value_ << 4) | cls_of(window_raw_state(map, nx, ny, nz));
     return c;
   };
   auto classify = [&](int dx, int dy, int dz) -> std::uint32_t& {

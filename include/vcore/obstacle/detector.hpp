@@ -39,6 +39,7 @@
 
 #include "vcore/core/types.hpp"
 #include "vcore/map/occupancy_map.hpp"
+#include "vcore/map/voxel_grid.hpp"
 #include "vcore/spline/uniform_bspline.hpp"
 
 namespace vcore::obstacle {
@@ -175,7 +176,12 @@ class LargeObstacleDetector {
     int free = 0, unknown = 0, occupied = 0;
     Vec3 free_sum = Vec3::Zero();
   };
+  const map::VoxelGrid* grid_ = nullptr;  ///< fast path (set by prepare_window)
   bool prepare_window(const map::OccupancyMap& map, const Vec3& seed);
+  /// Raw state of window cell (dx, dy, dz): read straight from a VoxelGrid
+  /// on the same grid (same result as map.raw_state(cell_center(...)),
+  /// without the virtual call and the point-to-index arithmetic).
+  map::CellState window_raw_state(const map::OccupancyMap& map, int dx, int dy, int dz) const;
   int window_index(int dx, int dy, int dz) const noexcept {
     return ((dz + hz_ + 1) * wx_ + (dy + hr_ + 1)) * wx_ + (dx + hr_ + 1);
   }
