@@ -258,22 +258,7 @@ int main(int argc, char** argv) {
       status = static_cast<std::uint8_t>(r.status);
       if (r.replanned) replan_ms.push_back(r.timings.plan_ms);
       if (r.core_replanned) ++core_replans;
-      {
-        vcore::sim::SolutionStep ss;
-        ss.time = t;
-        ss.drone = id;
-        ss.large_obstacle_declared = r.large_obstacle_declared;
-        ss.core_replanned = r.core_replanned;
-        ss.replanned_on_new_core = r.replanned_on_new_core;
-        ss.core_version = agent.core_version();
-        ss.core_issuer = agent.core_issuer();
-        ss.search_ms = r.timings.search_ms;
-        ss.alas_ms = r.timings.alas_ms;
-        ss.plan_ms = r.timings.plan_ms;
-        for (const auto& m : r.outbox)
-          if (const auto* a = std::get_if<vcore::comm::ActivationMsg>(&m)) ss.activations_to.push_back(a->receiver);
-        if (ss.relevant()) solution_steps.push_back(ss);
-      }
+      if (auto ss = vcore::sim::SolutionStep::of(t, agent, r); ss.relevant()) solution_steps.push_back(std::move(ss));
       if (r.trajectory) {
         exec = std::move(r.trajectory);
         if (lag <= 0.0) state = state_on(*exec, t);

@@ -229,22 +229,7 @@ TrialRecord run_trial(const Scenario& sc, int trial, const SimMapConfig& mc) {
       }
       if (r.replanned) rec.replan_ms.push_back(r.timings.plan_ms);
       if (r.core_replanned) ++rec.core_replans;
-      {
-        SolutionStep ss;
-        ss.time = t;
-        ss.drone = i;
-        ss.large_obstacle_declared = r.large_obstacle_declared;
-        ss.core_replanned = r.core_replanned;
-        ss.replanned_on_new_core = r.replanned_on_new_core;
-        ss.core_version = agents[i].core_version();
-        ss.core_issuer = agents[i].core_issuer();
-        ss.search_ms = r.timings.search_ms;
-        ss.alas_ms = r.timings.alas_ms;
-        ss.plan_ms = r.timings.plan_ms;
-        for (const auto& m : r.outbox)
-          if (const auto* a = std::get_if<comm::ActivationMsg>(&m)) ss.activations_to.push_back(a->receiver);
-        solutions.add(ss);
-      }
+      solutions.add(SolutionStep::of(t, agents[i], r));
       if (r.trajectory) exec[i] = std::move(r.trajectory);
       for (const auto& m : r.outbox) bus.endpoint(i).publish(m);
     }

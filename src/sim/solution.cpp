@@ -7,6 +7,23 @@
 
 namespace vcore::sim {
 
+SolutionStep SolutionStep::of(double time, const agent::Agent& agent, const agent::StepResult& r) {
+  SolutionStep s;
+  s.time = time;
+  s.drone = agent.id();
+  s.large_obstacle_declared = r.large_obstacle_declared;
+  s.core_replanned = r.core_replanned;
+  s.replanned_on_new_core = r.replanned_on_new_core;
+  s.core_version = agent.core_version();
+  s.core_issuer = agent.core_issuer();
+  s.search_ms = r.timings.search_ms;
+  s.alas_ms = r.timings.alas_ms;
+  s.plan_ms = r.timings.plan_ms;
+  for (const auto& m : r.outbox)
+    if (const auto* a = std::get_if<comm::ActivationMsg>(&m)) s.activations_to.push_back(a->receiver);
+  return s;
+}
+
 SolutionTracker::SolutionTracker(int num_drones) : n_(num_drones) {
   if (num_drones < 1) throw ConfigError("SolutionTracker.num_drones", "must be >= 1");
 }

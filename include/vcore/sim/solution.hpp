@@ -21,6 +21,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "vcore/agent/agent.hpp"
 #include "vcore/core/types.hpp"
 
 namespace vcore::sim {
@@ -38,6 +39,8 @@ struct SolutionStep {
   double alas_ms = 0.0;
   double plan_ms = 0.0;
   std::vector<DroneId> activations_to;  ///< receivers of the ActivationMsgs sent in the step
+  /// The fields of one agent step (`r` returned by `agent.step(time)`).
+  static SolutionStep of(double time, const agent::Agent& agent, const agent::StepResult& r);
   /// Is the step worth logging at all (any field the tracker reads)?
   bool relevant() const noexcept {
     return large_obstacle_declared || core_replanned || replanned_on_new_core || search_ms > 0.0 ||
