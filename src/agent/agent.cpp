@@ -497,7 +497,8 @@ struct Agent::Impl {
     r.timings.core_ms += ms;
     r.timings.search_ms += ms;
     if (cr.trajectory.empty()) return false;
-    log_event(now, "core re-planned from " + fmt(req.start) + " through g_c " + fmt(g_c) + " (speed x" +
+    if (log_enabled(LogLevel::kInfo))
+      log_event(now, "core re-planned from " + fmt(req.start) + " through g_c " + fmt(g_c) + " (speed x" +
                        std::to_string(speed_factor) + ", " + std::to_string(ms) + " ms)");
     const std::uint32_t v = core_track.next_version();
     if (!apply_core(cr.trajectory, v, id)) return false;
@@ -546,7 +547,8 @@ struct Agent::Impl {
     if (dir.norm() < 1e-6) dir = (tmpl.core_goal() - centre);
     guide_direction = dir.norm() > 1e-9 ? Vec3(dir.normalized()) : Vec3::UnitX();
     guide_until = t_c + 3.0;
-    log_event(now, "guide point " + fmt(*guide) + " (slot " + std::to_string(slot) + ", s " +
+    if (log_enabled(LogLevel::kInfo))
+      log_event(now, "guide point " + fmt(*guide) + " (slot " + std::to_string(slot) + ", s " +
                        std::to_string(res.scale) + ")");
     replan_requested = true;
     replan_reason = "guide point";
@@ -588,8 +590,10 @@ struct Agent::Impl {
         lr.endpoint = bp.endpoint;
         lr.has_endpoint = bp.obstacle_seen;
         r.timings.search_ms += now_ms() - t0;
-        log_event(now, std::string("local boundary search: ") + (lr.found ? "gap at " + fmt(lr.boundary_point) : "no gap") +
-                           " (" + std::to_string(now_ms() - t0) + " ms)");
+        if (log_enabled(LogLevel::kInfo))
+          log_event(now, std::string("local boundary search: ") +
+                             (lr.found ? "gap at " + fmt(lr.boundary_point) : std::string("no gap")) + " (" +
+                             std::to_string(now_ms() - t0) + " ms)");
         if (depth < 4) process(fsm.on_local_result(now, lr, s.position, peer_positions(now)), now, s, r, depth + 1);
         break;
       }
@@ -637,7 +641,8 @@ struct Agent::Impl {
     const double det_ms = now_ms() - t_det;
     r.timings.detection_ms += det_ms;
     if (det.status != obstacle::DetectionStatus::kLargeObstacle) return;
-    log_event(now, "large obstacle at " + fmt(det.collision_point) + ", endpoints " + fmt(det.obstacle.endpoint1) +
+    if (log_enabled(LogLevel::kInfo))
+      log_event(now, "large obstacle at " + fmt(det.collision_point) + ", endpoints " + fmt(det.obstacle.endpoint1) +
                        " " + fmt(det.obstacle.endpoint2) + " (" + std::to_string(det_ms) + " ms)");
     search::LargeObstacleReport rep;
     rep.collision_point = det.collision_point;
