@@ -212,19 +212,8 @@ SearchOutput BoundarySearch::initiate(double now, const LargeObstacleReport& rep
     o.action.direction = side;
     return o;
   }
-  if (o.activations.empty()) {
-    // Nobody to ask: the search is over at once (section III-C, last paragraph).
-    o.event = SearchEvent::kUnresolved;
-    o.action.kind = ActionKind::kUseFarthestEndpoint;
-    o.action.key = key;
-    o.action.collision_point = cur_.collision_point;
-    o.action.endpoint = (cur_.endpoint1 - cur_.collision_point).norm() >= (cur_.endpoint2 - cur_.collision_point).norm()
-                            ? cur_.endpoint1
-                            : cur_.endpoint2;
-    end_current();
-    o.state = state_;
-    return o;
-  }
+  // No direction to search along (degenerate report): over at once.
+  if (o.activations.empty()) return unresolved();
   state_ = SearchState::kInitiation;
   o.event = SearchEvent::kInitiated;
   o.state = state_;
