@@ -33,8 +33,8 @@
 #ifndef VCORE_VERSION_STRING
 #define VCORE_VERSION_STRING "unknown"
 #endif
-#ifndef VCORE_PLOT_SCRIPT
-#define VCORE_PLOT_SCRIPT ""
+#ifndef VCORE_PLOT_RELPATH
+#define VCORE_PLOT_RELPATH "../share/vcore/plot_results.py"
 #endif
 
 namespace {
@@ -51,11 +51,19 @@ void progress_bar(int done, int total, double elapsed_s) {
   std::fflush(stderr);
 }
 
-std::string plot_script() {
-  if (const char* env = std::getenv("VCORE_PLOT_SCRIPT")) return env;
-  const std::string compiled = VCORE_PLOT_SCRIPT;
-  if (!compiled.empty() && std::filesystem::exists(compiled)) return compiled;
-  return {};
+/// Directory of this executable (/proc/self/exe), "." if it cannot be read.
+std::filesystem::path exe_dir() {
+  std::error_code ec;
+  const auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? std::filesystem::path(".") : p.parent_path();
+}
+
+/// The plotting step: $VCORE_PLOT_SCRIPT if set, else VCORE_PLOT_RELPATH
+/// relative to the executable (the same relative place in the build tree and
+/// in an installed prefix, so a moved prefix still finds it).
+std::filesystem::path plot_script() {
+  if (const char* env = std::getenv("VCORE_PLOT_SCRIPT"); env && *env) return env;
+  return (exe_dir() / VCORE_PLOT_RELPATH).lexically_normal();
 }
 
 #ifdef VCORE_HAVE_DDS
@@ -70,11 +78,7 @@ std::pair<int, double> parse_at(const std::string& flag, const std::string& v) {
   }
 }
 
-std::string self_dir() {
-  std::error_code ec;
-  const auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
-  return ec ? std::string(".") : p.parent_path().string();
-}
+std::string self_dir() { return exe_dir().string(); }
 
 extern "C" void on_stop_signal(int) { vcore_app::request_stop(); }
 #endif
@@ -229,11 +233,14 @@ int main(int argc, char** argv) {
       info.speed = sc.core.speed;
       vcore::sim::write_results(out_dir, info, summary, results);
       if (!no_plots) {
-        const std::string script = plot_script();
-        if (!script.empty()) {
-          const std::string cmd = "python3 '" + script + "' '" + out_dir + "' >/dev/null 2>&1";
+        const std::filesystem::path script = plot_script();
+        if (!std::filesystem::exists(script)) {
+          std::cerr << "vcore-sim: no plotting step at " << script.string()
+                    << " (set VCORE_PLOT_SCRIPT); results are written, figures are not\n";
+        } else {
+          const std::string cmd = "python3 '" + script.string() + "' '" + out_dir + "' >/dev/null 2>&1";
           if (std::system(cmd.c_str()) != 0)
-            std::cerr << "vcore-sim: plotting step failed (" << script << "); results are written\n";
+            std::cerr << "vcore-sim: plotting step failed (" << script.string() << "); results are written\n";
         }
       }
       if (!quiet) std::cout << "results in " << out_dir << "\n";

@@ -16,6 +16,6 @@ foreach(src ${_vcore_benches})
   if(_name STREQUAL "bench_dds")
     target_link_libraries(${_name} PRIVATE vcore::dds)
   endif()
-  target_compile_definitions(${_name} PRIVATE VCORE_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
-    VCORE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  target_compile_definitions(${_name} PRIVATE VCORE_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+    VCORE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()

@@ -107,7 +107,7 @@ BENCHMARK(BM_VoxelGridInsertRay5m)->Arg(0)->Arg(30)->Repetitions(5)->ReportAggre
 #if __has_include("vcore/map/octomap_map.hpp")
 void BM_OctoMapState(benchmark::State& st) {
   static std::shared_ptr<octomap::OcTree> tree =
-      OctoMapMap::load(VCORE_SHARED_DIR "/data/geb079.bt").tree_ptr();
+      OctoMapMap::load(VCORE_DATA_DIR "/geb079.bt").tree_ptr();
   OctoMapMap m(tree, st.range(0) / 100.0);
   // Points in the corridor's neighbourhood (free, walls, unknown).
   const Vec3List pts = random_points(Box3(Vec3(-6, -2, 0), Vec3(29, 2, 2.6)), kSeed);
@@ -122,7 +122,7 @@ BENCHMARK(BM_OctoMapState)->Arg(0)->Arg(30)->Repetitions(5)->ReportAggregatesOnl
 
 void BM_OctoMapRaycast5m(benchmark::State& st) {
   static std::shared_ptr<octomap::OcTree> tree =
-      OctoMapMap::load(VCORE_SHARED_DIR "/data/geb079.bt").tree_ptr();
+      OctoMapMap::load(VCORE_DATA_DIR "/geb079.bt").tree_ptr();
   OctoMapMap m(tree, st.range(0) / 100.0);
   const auto rays = random_rays(Box3(Vec3(-5, -0.5, 0.5), Vec3(25, 0.5, 1.5)), 5.0, kSeed);
   std::size_t i = 0;

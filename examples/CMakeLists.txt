@@ -10,8 +10,8 @@ foreach(src ${_vcore_examples})
   if(TARGET vcore::sim)
     target_link_libraries(example_${_name} PRIVATE vcore::sim)
   endif()
-  target_compile_definitions(example_${_name} PRIVATE VCORE_SHARED_DIR="${CMAKE_SOURCE_DIR}/../shared"
-    VCORE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  target_compile_definitions(example_${_name} PRIVATE VCORE_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+    VCORE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_test(NAME example_${_name} COMMAND example_${_name})
   set_tests_properties(example_${_name} PROPERTIES TIMEOUT 300)
 endforeach()

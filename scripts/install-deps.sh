@@ -10,6 +10,7 @@ pkgs=(
   libgtest-dev libgmock-dev libbenchmark-dev
   cyclonedds-dev cyclonedds-tools
   python3 python3-matplotlib
+  git ccache
 )
 missing=()
 for p in "${pkgs[@]}"; do

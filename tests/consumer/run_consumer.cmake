@@ -1,5 +1,8 @@
 # ctest driver: install the build tree into a fresh prefix, build the consumer
-# project against it, run it. Arguments: -DBUILD_DIR -DSOURCE_DIR -DWORK_DIR -DGENERATOR
+# project against it, run it; run the installed vcore-sim (when built) with
+# --out and check its figures, then again from a copy of the prefix in
+# another folder (nothing may point back at the source or build tree).
+# Arguments: -DBUILD_DIR -DSOURCE_DIR -DPROJECT_DIR -DWORK_DIR -DGENERATOR
 file(REMOVE_RECURSE "${WORK_DIR}")
 execute_process(COMMAND ${CMAKE_COMMAND} --install "${BUILD_DIR}" --prefix "${WORK_DIR}/prefix"
                 RESULT_VARIABLE r OUTPUT_QUIET)
@@ -25,4 +28,46 @@ if(EXISTS "${WORK_DIR}/build/consumer_octomap")
   if(r)
     message(FATAL_ERROR "consumer_octomap run failed: ${r}")
   endif()
+endif()
+
+# The installed simulator writes results and figures, from its prefix and
+# from a copy of that prefix elsewhere (source and build trees not consulted:
+# VCORE_PLOT_SCRIPT is cleared).
+set(ENV{VCORE_PLOT_SCRIPT} "")
+# No installed program carries a path of the source or the build tree.
+file(GLOB installed_programs "${WORK_DIR}/prefix/bin/*")
+foreach(prog ${installed_programs})
+  foreach(tree "${PROJECT_DIR}" "${BUILD_DIR}")
+    file(STRINGS "${prog}" hits REGEX "${tree}/")
+    if(hits)
+      message(FATAL_ERROR "${prog} contains a path of ${tree}: ${hits}")
+    endif()
+  endforeach()
+endforeach()
+if(EXISTS "${WORK_DIR}/prefix/bin/vcore-sim")
+  file(COPY "${WORK_DIR}/prefix/" DESTINATION "${WORK_DIR}/moved/elsewhere")
+  foreach(prefix "${WORK_DIR}/prefix" "${WORK_DIR}/moved/elsewhere")
+    set(out "${prefix}/../sim-out")
+    file(REMOVE_RECURSE "${out}")
+    execute_process(COMMAND "${prefix}/bin/vcore-sim" run "${SOURCE_DIR}/tiny.yaml" --out "${out}" --quiet
+                    RESULT_VARIABLE r ERROR_VARIABLE err)
+    if(r)
+      message(FATAL_ERROR "installed vcore-sim (${prefix}) failed: ${r}\n${err}")
+    endif()
+    if(err MATCHES "plotting step")
+      message(FATAL_ERROR "installed vcore-sim (${prefix}) did not plot:\n${err}")
+    endif()
+    foreach(f results.json topview.png edev.png speed.png)
+      if(NOT EXISTS "${out}/${f}")
+        message(FATAL_ERROR "installed vcore-sim (${prefix}) wrote no ${f}:\n${err}")
+      endif()
+      file(SIZE "${out}/${f}" sz)
+      if(sz LESS 200)
+        message(FATAL_ERROR "${out}/${f} is ${sz} bytes")
+      endif()
+    endforeach()
+    message(STATUS "installed vcore-sim in ${prefix}: results and figures written")
+  endforeach()
+elseif(EXISTS "${BUILD_DIR}/apps/vcore-sim")
+  message(FATAL_ERROR "vcore-sim was built but not installed into ${WORK_DIR}/prefix/bin")
 endif()

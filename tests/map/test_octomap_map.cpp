@@ -39,7 +39,7 @@ INSTANTIATE_TYPED_TEST_SUITE_P(OctoMap, MapLaws, ::testing::Types<OctoMapMap>);
 
 namespace {
 
-const std::string kGeb = VCORE_SHARED_DIR "/data/geb079.bt";
+const std::string kGeb = VCORE_DATA_DIR "/geb079.bt";
 
 std::filesystem::path temp_dir() {
   auto d = std::filesystem::temp_directory_path() / ("vcore_test_octomap_" + std::to_string(::getpid()));
@@ -110,17 +110,26 @@ TEST(OctoMapMap, LoadsBinaryAndFullFiles) {
 
 class Geb079 : public ::testing::Test {
  protected:
+  // The scan ships in data/: a missing or unreadable file fails every test
+  // of the suite (it is never a skip).
   static void SetUpTestSuite() {
-    map_ = std::make_unique<OctoMapMap>(OctoMapMap::load(kGeb, 0.0));
-    inflated_ = std::make_unique<OctoMapMap>(map_->tree_ptr(), 0.3);
+    try {
+      map_ = std::make_unique<OctoMapMap>(OctoMapMap::load(kGeb, 0.0));
+      inflated_ = std::make_unique<OctoMapMap>(map_->tree_ptr(), 0.3);
+    } catch (const std::exception& e) {
+      load_error_ = e.what();
+    }
   }
+  void SetUp() override { ASSERT_TRUE(map_ && inflated_) << "cannot load " << kGeb << ": " << load_error_; }
   static void TearDownTestSuite() {
     inflated_.reset();
     map_.reset();
   }
   static std::unique_ptr<OctoMapMap> map_, inflated_;
+  static std::string load_error_;
 };
 std::unique_ptr<OctoMapMap> Geb079::map_, Geb079::inflated_;
+std::string Geb079::load_error_;
 
 TEST_F(Geb079, ResolutionAndBounds) {
   EXPECT_DOUBLE_EQ(map_->resolution(), 0.08);

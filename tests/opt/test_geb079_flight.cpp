@@ -13,7 +13,7 @@ using namespace vcore;
 using namespace vcore::opt;
 
 TEST(Geb079Flight, FliesTheCorridorEndToEndCollisionFree) {
-  const std::string path = std::string(VCORE_SHARED_DIR) + "/data/geb079.bt";
+  const std::string path = std::string(VCORE_DATA_DIR) + "/geb079.bt";
   // Planning map: inflation 0.3 (body 0.2 + 0.1 margin); truth: body radius.
   const map::OctoMapMap plan_map = map::OctoMapMap::load(path, 0.3);
   const map::OctoMapMap truth(plan_map.tree_ptr(), 0.2);
