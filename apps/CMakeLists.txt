@@ -31,7 +31,7 @@ target_compile_definitions(vcore-sim PRIVATE
 install(TARGETS vcore-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES ${PROJECT_SOURCE_DIR}/scripts/plot_results.py DESTINATION ${CMAKE_INSTALL_DATADIR}/vcore)
 
-# One drone per process over Cyclone DDS (issue 6): vcore-node, and
+# One drone per process over Cyclone DDS: vcore-node, and
 # `vcore-sim run --transport dds` (launcher + monitor in apps/dds_run.cpp).
 # The top level adds src/dds after apps/, so test the same condition it does
 # (vcore::dds is linked by name; CMake resolves it at generate time).

@@ -1,4 +1,4 @@
-// vcore-sim: runs the paper's experiments (shared/spec/evaluation.md).
+// vcore-sim: runs the paper's experiments (command line and scenario format: docs/scenarios.md).
 //   vcore-sim run SCENARIO.yaml [--trials N] [--seed S] [--method NAME]
 //                               [--speed V] [--jobs J] [--out DIR] [--quiet]
 //        [--transport inproc|dds] [--time-scale X] [--domain D]

@@ -1,7 +1,7 @@
 #pragma once
 // Test-only helpers of module opt: an analytic OccupancyMap over vertical
 // cylinders (for unit tests without a grid) and the seeded E3 forest
-// generator (../shared/spec/experiments.md), plus filling a VoxelGrid.
+// generator (E3 in docs/scenarios.md), plus filling a VoxelGrid.
 #include <cmath>
 #include <random>
 #include <vector>

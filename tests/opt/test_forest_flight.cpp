@@ -1,4 +1,4 @@
-// Proof on one drone (issue 2): 30 seeded E3 forests, map fully known
+// Proof on one drone: 30 seeded E3 forests, map fully known
 // (VoxelGrid, inflation 0.3 = body 0.2 + 0.1 margin), one drone from
 // (0, 0, 1) to (36, 0, 1) at 2 m/s, a_max 3, horizon 7.5 m, replanning every
 // 1 s (or on a collision of the current trajectory), executing perfectly.

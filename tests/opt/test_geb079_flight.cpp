@@ -1,4 +1,4 @@
-// Proof on a real map (issue 2): OctoMap's public scan of a university
+// Proof on a real map: OctoMap's public scan of a university
 // floor (geb079.bt, 8 cm cells), loaded through the OctoMap adapter. One
 // drone flies the corridor along y = 0 at z = 1 from one end to the other,
 // replanning every 1 s on a 7.5 m horizon; every flown sample is checked
