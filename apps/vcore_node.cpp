@@ -1,4 +1,5 @@
-// vcore-node: one drone of a swarm as its own process (issue 6).
+// vcore-node: one drone of a swarm as its own process (docs/integration.md,
+// "Trying it: one process per drone").
 //   vcore-node SCENARIO.yaml --id I [--trial K] [--domain D] [--epoch E]
 //              [--time-scale X] [--duration S] [--start-delay T]
 //              [--seed S] [--method NAME] [--speed V] [--state-rate HZ]

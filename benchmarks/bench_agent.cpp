@@ -1,4 +1,4 @@
-// Replan time of a vcore drone in E3 (issue 4): the agents of whole
+// Replan time of a vcore drone in E3 (docs/performance.md): the agents of whole
 // simulated E3 trials (4 drones, 1.5 m/s, partially known maps, reciprocal
 // and core terms) are timed per replan; median, p99 and worst go out as
 // counters. One benchmark iteration = one trial (seed = 1 + iteration).

@@ -1,4 +1,4 @@
-# E1 formation maintenance (paper Fig. 9; shared/spec/experiments.md).
+# E1 formation maintenance (paper Fig. 9; docs/scenarios.md, "The paper's experiments").
 # Open space, "Linear 4" with per-drone maximum speeds 2.0, 1.5, 0.75, 0.5 m/s,
 # core at 1.0 m/s. Dynamic speed allocation switches on after 2 s of flight.
 # The world is deterministic: one trial is the experiment (raise with --trials).

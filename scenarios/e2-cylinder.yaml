@@ -1,4 +1,4 @@
-# E2 side choice at a cylinder (paper Fig. 10; shared/spec/experiments.md).
+# E2 side choice at a cylinder (paper Fig. 10; docs/scenarios.md, "The paper's experiments").
 # "Linear 4" at 1.5 m/s, core 1.0 m/s; one cylinder of radius 1.0 m centred
 # 8 m ahead of the outermost drone on the left (+y, y = 3). With the method
 # that drone should pass on the side nearer the core (-y side of the cylinder).

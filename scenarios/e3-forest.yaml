@@ -1,4 +1,4 @@
-# E3 forest (paper Table I; shared/spec/experiments.md).
+# E3 forest (paper Table I; docs/scenarios.md, "The paper's experiments").
 # "Linear 4", drone speed = core speed; 1.5 m/s here, the other rows with
 #   vcore-sim run scenarios/e3-forest.yaml --speed 1.0   (and --speed 2.0)
 # and the baselines with --method ego_swarm / ego_formation.

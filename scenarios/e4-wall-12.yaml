@@ -1,4 +1,4 @@
-# E4 large obstacle (paper Table II; shared/spec/experiments.md): a wall
+# E4 large obstacle (paper Table II; docs/scenarios.md, "The paper's experiments"): a wall
 # 12 m wide, 0.5 m thick, 3 m tall across the path at x = 10, its centre y drawn
 # per trial uniformly in [-1, 1]; 12 trunks as in E3 in x in [14, 19].
 # 1.5 m/s here; the other rows with --speed 1.0 / --speed 2.0.

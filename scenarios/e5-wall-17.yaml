@@ -1,4 +1,4 @@
-# E5: a 17 m wall (shared/spec/experiments.md): as E4 with width 17 m,
+# E5: a 17 m wall (docs/scenarios.md, "The paper's experiments"): as E4 with width 17 m,
 # R = xi_max + 1.0 m, 1.5 m/s. The paper needs two core re-plans and reports
 # 90 % success. Bounds widened to y in [-20, 20] (ours: with +-15 the detour
 # round a wall reaching y = +-9.5 leaves a 4-drone line too little room).

@@ -1,7 +1,8 @@
 # E6 indoor wall (the paper's real-world large-obstacle test;
-# shared/spec/experiments.md). Three drones at 0.5 m/s in a room x in [-2, 14],
-# y in [-4, 8]; a 6 m wall at x = 5 from the side wall (y = -4) to y = 2
-# (thickness 0.2 m: ours, the paper gives none); the only way round is +y.
+# docs/scenarios.md, "The paper's experiments"). Three drones at 0.5 m/s
+# in a room x in [-2, 14], y in [-4, 8]; a 6 m wall at x = 5 from the side
+# wall (y = -4) to y = 2 (thickness 0.2 m: ours, the paper gives none); the
+# only way round is +y.
 # Deterministic world: one trial (raise with --trials).
 name: e6-indoor-wall
 seed: 1

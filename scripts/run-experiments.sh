@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The paper's experiments (shared/spec/experiments.md) as recorded in
-# docs/experiments.md. Usage:
+# The paper's experiments (docs/scenarios.md, "The paper's experiments") as
+# recorded in docs/experiments.md. Usage:
 #   scripts/run-experiments.sh [OUT_DIR] [E4_TRIALS] [E4_BASELINE_TRIALS]
 # Long: tens of minutes on 2 cores. Every run writes OUT/<run>/results.json.
 set -uo pipefail

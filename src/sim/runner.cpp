@@ -172,7 +172,7 @@ TrialRecord run_trial(const Scenario& sc, int trial, const SimMapConfig& mc) {
   double min_clear = std::numeric_limits<double>::infinity();
   double min_pair = std::numeric_limits<double>::infinity();
   std::vector<comm::Message> inbox;
-  // solution_ms (evaluation.md): see vcore/sim/solution.hpp.
+  // solution_ms (docs/scenarios.md): see vcore/sim/solution.hpp.
   SolutionTracker solutions(n);
   const long steps = static_cast<long>(std::ceil(sc.time_limit / dt));
   auto fail = [&](Failure f, double t, int drone, int other, const Vec3& where, std::string detail) {

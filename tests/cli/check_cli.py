@@ -1,4 +1,4 @@
-"""Command-line contract of vcore-sim (shared/spec/evaluation.md section 1):
+"""Command-line contract of vcore-sim (docs/scenarios.md, "Command line"):
 exit status 2 with file, line and field for bad input; the same seed gives
 the same results.json apart from timings with any --jobs."""
 import json

@@ -1,5 +1,5 @@
 // Swarms of vcore-node processes over Cyclone DDS, launched and watched by
-// `vcore-sim run --transport dds` (issue 6). Every run is pinned to loopback
+// `vcore-sim run --transport dds`. Every run is pinned to loopback
 // (CYCLONEDDS_URI and the programs' own loopback config), has its own domain
 // id (210 ..), and is bounded: the simulated time limits are small, and
 // `timeout` kills vcore-sim (its nodes die with it) past a wall budget.

@@ -1,6 +1,6 @@
 #pragma once
-// One behavioural suite for every OccupancyMap implementation (issue 2:
-// "one test suite runs against both"). A test file specialises
+// One behavioural suite for every OccupancyMap implementation (one test
+// suite runs against each of them). A test file specialises
 // MapFactory<T>::make(const Scene&) and instantiates the suite:
 //   INSTANTIATE_TYPED_TEST_SUITE_P(Name, MapLaws, ::testing::Types<T>);
 #include <gtest/gtest.h>

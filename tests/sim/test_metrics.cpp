@@ -1,6 +1,6 @@
-// Metrics of hand-made trials against hand-computed values (evaluation
-// contract, section 3), aggregation over successful trials, and the
-// results.json / series.json layout of section 4.
+// Metrics of hand-made trials against hand-computed values (docs/scenarios.md,
+// "What a trial measures"), aggregation over successful trials, and the
+// results.json / series.json layout ("Output files").
 #include <gtest/gtest.h>
 
 #include <algorithm>

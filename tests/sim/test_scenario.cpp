@@ -1,4 +1,4 @@
-// Scenario parser: the contract's example parses with the right values, every
+// Scenario parser: the documented example parses with the right values, every
 // bad-input case names the right file line and field, overrides, and every
 // file in scenarios/ parses.
 #include <gtest/gtest.h>
@@ -14,7 +14,7 @@ using namespace vcore::sim;
 
 namespace {
 
-// The YAML block of shared/spec/evaluation.md section 2, verbatim.
+// The complete example of docs/scenarios.md ("A complete example"), verbatim.
 const char* kContractExample = R"(name: forest-4-linear          # free text
 seed: 1                        # base seed
 trials: 30

@@ -1,6 +1,6 @@
 #pragma once
 /// @file validate.hpp
-/// Validation of received messages (issue 3, "bad input on the wire").
+/// Validation of received messages (bad input on the wire).
 /// Whatever arrives from a transport is checked here before the agent
 /// applies it: a message with non-finite values, impossible sizes or an
 /// unknown sender is refused and counted, never applied.

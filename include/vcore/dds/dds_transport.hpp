@@ -1,6 +1,7 @@
 #pragma once
 /// @file dds_transport.hpp
-/// comm::Transport over Eclipse Cyclone DDS (issue 6), target vcore::dds.
+/// comm::Transport over Eclipse Cyclone DDS, target vcore::dds (use:
+/// docs/integration.md, "Cyclone DDS").
 ///
 /// One participant per transport, one topic per message kind, keyed by the
 /// sending drone's id (`@key long sender`, src/dds/idl/vcore_msgs.idl).

@@ -64,7 +64,7 @@ const char* to_string(CoreGuess g) noexcept;
 
 struct CoreConfig {
   double speed = 1.0;     ///< core cruise speed v_c [m/s] (E1/E2: 1.0; E3: the drone speed), > 0
-  double max_acc = 3.0;   ///< core acceleration limit [m/s^2] (experiments.md a_max), > 0
+  double max_acc = 3.0;   ///< core acceleration limit [m/s^2] (the experiments' a_max, docs/scenarios.md), > 0
   /// Core jerk limit for J_d [m/s^3], > 0; infinity = off (EGO-Swarm: off).
   double max_jerk = std::numeric_limits<double>::infinity();
   int degree = 3;         ///< spline degree p, in [2, 7]

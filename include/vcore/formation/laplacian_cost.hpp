@@ -1,7 +1,8 @@
 #pragma once
 /// @file laplacian_cost.hpp
 /// The EGO-formation-style formation cost (the `ego_formation` baseline,
-/// ../shared/notes/peer-planners.md), as a cost term of our optimizer.
+/// after the formation cost of EGO-formation, ZJU-FAST-Lab/Swarm-Formation),
+/// as a cost term of our optimizer.
 ///
 /// On the complete graph of the drones with edge weights
 /// A_ab = |p_a - p_b|^2 (A_aa = 0), degrees D_a = sum_b A_ab and the

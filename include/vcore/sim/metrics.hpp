@@ -1,7 +1,7 @@
 #pragma once
 /// @file metrics.hpp
-/// What one simulated trial measures (evaluation contract, section 3) and
-/// the aggregation over the trials of a run.
+/// What one simulated trial measures and the aggregation over the trials of
+/// a run (docs/scenarios.md, "What a trial measures").
 ///
 /// The runner fills one TrialRecord per trial (executed motion of every
 /// drone, the reference core, the truth checker's verdict, planner timings);
@@ -33,9 +33,10 @@ struct DroneSeries {
   Vec3List velocity;      ///< m/s, same length as t, or empty (then finite differences are used)
 };
 
-/// Why a trial failed (contract section 3). to_string() gives the contract
-/// names: "none", "obstacle_collision", "drone_collision", "out_of_bounds",
-/// "timeout", "planner_error".
+/// Why a trial failed (docs/scenarios.md, "What a trial measures").
+/// to_string() gives the names used in results.json: "none",
+/// "obstacle_collision", "drone_collision", "out_of_bounds", "timeout",
+/// "planner_error".
 enum class Failure { kNone, kObstacleCollision, kDroneCollision, kOutOfBounds, kTimeout, kPlannerError };
 const char* to_string(Failure f) noexcept;
 std::ostream& operator<<(std::ostream& os, Failure f);
@@ -113,7 +114,7 @@ struct TrialRecord {
 
 /// How compute_metrics samples.
 struct MetricsConfig {
-  double sample_rate_hz = 10.0;  ///< Hz, eq. 15 samples and plot series (contract: 10 Hz)
+  double sample_rate_hz = 10.0;  ///< Hz, eq. 15 samples and plot series (documented: 10 Hz)
   /// m/s: below this the reference core counts as at rest and u keeps the
   /// last direction of motion (before the first motion: the first one).
   double rest_speed = 1e-6;
@@ -135,7 +136,7 @@ struct TrialSeries {
   Vec3List goals;                          ///< copied from the record
 };
 
-/// The figures of one trial (contract section 3).
+/// The figures of one trial (docs/scenarios.md, "What a trial measures").
 struct TrialMetrics {
   int trial = 0;
   std::uint64_t seed = 0;
@@ -170,7 +171,7 @@ struct TrialMetrics {
   TrialSeries series;  ///< 10 Hz plot series
 };
 
-/// Compute the contract's figures of one trial.
+/// Compute the documented figures of one trial.
 /// e_dev (eq. 15): e_bar = 1/(N M) sum_i sum_n |u(t_n) . (c(t_n) + o_i - p_i(t_n))| with
 /// t_n = t_s + n / rate, n = 0..M-1, the reference core's domain [t_s, t_e]
 /// (t_e included when on the grid), c the reference core, o_i the formation
@@ -193,8 +194,9 @@ struct Stats {
 /// ceil(0.99 n)-th smallest) and max. NaN values are ignored.
 Stats stats_of(std::vector<double> values);
 
-/// Aggregates of a run (contract section 3): success_rate over all trials,
-/// every other figure the mean over the successful trials (count given).
+/// Aggregates of a run (docs/scenarios.md, "Aggregates over the trials of a
+/// run"): success_rate over all trials, every other figure the mean over the
+/// successful trials (count given).
 struct Summary {
   std::string method;
   double speed = 0.0;          ///< m/s (of the first trial)

@@ -1,7 +1,7 @@
 #pragma once
 /// @file results.hpp
-/// Writing what a run measured (evaluation contract, section 4):
-///   DIR/results.json  the contract's layout (summary + one entry per trial),
+/// Writing what a run measured (layout: docs/scenarios.md, "Output files"):
+///   DIR/results.json  summary + one entry per trial,
 ///   DIR/series.json   10 Hz plot series, world shapes and events per trial
 ///                     (read by scripts/plot_results.py),
 ///   DIR/summary.md    the summary table in markdown,

@@ -1,15 +1,14 @@
 #pragma once
 /// @file scenario.hpp
-/// The scenario file of the evaluation contract (shared/spec/evaluation.md,
-/// section 2) as a value type, its YAML loader and the command-line
-/// overrides.
+/// The scenario file (format: docs/scenarios.md, "Scenario file") as a
+/// value type, its YAML loader and the command-line overrides.
 ///
-/// Every field of the contract is here under the name it has in the file
+/// Every key of the format is here under the name it has in the file
 /// (nested structs follow the nesting of the YAML). Defaults are the
-/// contract's example values, which are the paper's section IV-A values.
-/// Fields the contract does not list but that we accept in addition are
-/// marked "(extension)". A key the loader does not know is an error naming
-/// the key and its line, as the contract demands.
+/// documented ones, the paper's section IV-A values where the paper gives
+/// one. Keys beyond the base format are marked "(extension)" ("(ext.)" in
+/// docs/scenarios.md). A key the loader does not know is an error naming
+/// the key and its line, so a typo is never silently ignored.
 #include <cstdint>
 #include <limits>
 #include <map>
@@ -181,7 +180,7 @@ Scenario parse_scenario(const std::string& yaml_text, const std::string& file_na
 /// Read and parse a file; a missing/unreadable file is a ScenarioError (line 0).
 Scenario load_scenario(const std::string& path);
 
-/// Command-line flags that override the file (evaluation.md section 1).
+/// Command-line flags that override the file (docs/scenarios.md, "Command line").
 struct Overrides {
   std::optional<int> trials;            ///< --trials N, >= 1
   std::optional<std::uint64_t> seed;    ///< --seed S

@@ -1,6 +1,6 @@
 #pragma once
 /// @file sensing.hpp
-/// The simulated forward depth camera (issue 3, "Sensing"): each drone's map
+/// The simulated forward depth camera (scenario section `sensor`): each drone's map
 /// starts unknown and fills only through rays cast analytically against the
 /// true shapes of the World and inserted into that drone's own voxel grid.
 ///
@@ -12,8 +12,9 @@
 /// (default 3 cells: 0.06 rad = 3.4 deg for 0.1 m cells and 5 m range, about
 /// 450 rays a frame; scenario key sensor.ray_spacing_cells). Reasoning for 3
 /// rather than 1 cell: cost (bench_sim: one frame costs about 0.18 ms CPU at 3
-/// cells, 0.34 ms at 2, with near-field thinning) against the 20x real-time
-/// budget of issue 3 (4 drones x 15 Hz = 60 frames per simulated second);
+/// cells, 0.34 ms at 2, with near-field thinning) against the simulator's
+/// target of 20x real time (docs/performance.md, "Simulator speed"; 4 drones
+/// x 15 Hz = 60 frames per simulated second);
 /// obstacles stay hit: the thinnest obstacle of the experiments (0.5 m across,
 /// a 0.25 m trunk) gets >= 1 ray per row at full range and more when nearer;
 /// free space is cleared completely within range / ray_spacing_cells of the

@@ -1,6 +1,6 @@
 #pragma once
 /// @file solution.hpp
-/// solution_ms bookkeeping (evaluation contract, section 3): compute time
+/// solution_ms bookkeeping (docs/scenarios.md, "What a trial measures"): compute time
 /// from the step a drone declares a large obstacle to the step at which
 /// every drone holds a trajectory planned on the re-planned core, summed
 /// over the compute on the critical path:

@@ -1,7 +1,8 @@
 #pragma once
 /// @file state_recorder.hpp
 /// Builds the TrialRecord of a trial flown by separate processes (one
-/// vcore-node per drone, issue 6) from the StateMsgs a monitor receives:
+/// vcore-node per drone over DDS, `vcore-sim run --transport dds`) from the
+/// StateMsgs a monitor receives:
 /// the executed series from the states, collision truth on consecutive
 /// states (TruthChecker: body capsule of each drone between two of its
 /// states; drone pairs on a common grid, positions linear between states),

@@ -1,7 +1,7 @@
 #pragma once
 /// @file truth.hpp
-/// Collision truth on the executed path (issue 3, "Truth"; evaluation.md
-/// section 3 "success"): the body sphere swept over each simulation step is a
+/// Collision truth on the executed path (the success conditions of
+/// docs/scenarios.md, "What a trial measures"): the body sphere swept over each simulation step is a
 /// capsule, checked with FCL against the true shapes, so a drone that passes
 /// through a thin wall between two samples still collides. FCL stays behind
 /// the pimpl; this header needs only Eigen.
