@@ -3,7 +3,9 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <limits>
 #include <ostream>
 #include <sstream>
@@ -284,9 +286,8 @@ struct Agent::Impl {
 
   /// Local goal: kVirtualCore flies to its formation slot on the core
   /// trajectory one horizon ahead; baselines fly the straight line to their own goal.
-  void local_goal(const State& s, double now, Vec3& g, Vec3& gv, Vec3List& via) const {
+  void local_goal(const State& s, double now, Vec3& g, Vec3& gv, Vec3List& via, double horizon) const {
     const Vec3& final_goal = goal();
-    const double horizon = cfg.planning_horizon;
     gv.setZero();
     if ((final_goal - s.position).norm() <= horizon) {
       g = final_goal;
@@ -338,28 +339,43 @@ struct Agent::Impl {
 
   /// A trajectory that brakes to rest from the current state (emergency).
   std::optional<spline::UniformBSpline> stop_trajectory(const State& s, double now) const {
-    const double dt = 0.1;
-    const double v = s.velocity.norm();
-    const double t_stop = std::max(0.3, v / cfg.max_acc);
-    const int k = std::max(3, static_cast<int>(std::ceil(t_stop / dt)));
-    Vec3List pts;
-    for (int i = 0; i <= k; ++i) {
-      const double t = std::min(i * dt, t_stop);
-      const double f = t - 0.5 * t * t / t_stop;  // distance fraction of constant deceleration
-      pts.push_back(s.position + s.velocity * f);
-    }
-    spline::FitConfig fc;
-    fc.knot_span = dt;
-    fc.start_time = now;
-    fc.start_velocity = s.velocity;
-    fc.start_acceleration = Vec3::Zero();
-    fc.end_velocity = Vec3::Zero();
-    fc.end_acceleration = Vec3::Zero();
-    try {
-      return spline::fit_waypoints(pts, fc);
-    } catch (const Error&) {
-      return std::nullopt;
-    }
+    spline::UniformBSpline b = opt::braking_trajectory(s, now, cfg.max_acc);
+    if (b.empty()) return std::nullopt;
+    return b;
+  }
+
+  /// Escape point for a drone whose plans keep failing while it hovers: a
+  /// point 1-3 m away in known free space, reachable along a free straight
+  /// line, ranked by its distance to the goal; `attempt` picks a further one
+  /// down the ranking each time, so no two retries ask the same question.
+  std::optional<Vec3> escape_point(const State& s, int attempt) const {
+    struct Cand {
+      double score;
+      Vec3 p;
+    };
+    std::vector<Cand> cands;
+    const Box3 b = map->bounds();
+    const double step = 0.5 * map->resolution();
+    auto free_line = [&](const Vec3& a, const Vec3& c) {
+      const double l = (c - a).norm();
+      for (double u = 0.0; u <= l; u += step)
+        if (map->state(a + (u / std::max(l, 1e-9)) * (c - a)) != map::CellState::kFree) return false;
+      return true;
+    };
+    constexpr int kDirs = 16;
+    for (double r : {1.0, 2.0, 3.0})
+      for (int k = 0; k < kDirs + 2; ++k) {
+        Vec3 d;
+        if (k < kDirs) d = Vec3(std::cos(2.0 * M_PI * k / kDirs), std::sin(2.0 * M_PI * k / kDirs), 0.0);
+        else d = Vec3(0.0, 0.0, k == kDirs ? 1.0 : -1.0);
+        const Vec3 p = s.position + r * d;
+        if (!b.contains(p) || p.z() < b.min().z() + 0.4 || p.z() > b.max().z() - 0.4) continue;
+        if (!free_line(s.position, p)) continue;
+        cands.push_back({(goal() - p).norm(), p});
+      }
+    if (cands.empty()) return std::nullopt;
+    std::sort(cands.begin(), cands.end(), [](const Cand& a, const Cand& c) { return a.score < c.score; });
+    return cands[static_cast<std::size_t>(attempt) % cands.size()].p;
   }
 
   void plan_initial_core(double now, StepResult& r) {
@@ -713,7 +729,24 @@ struct Agent::Impl {
     opt::PlanRequest req;
     req.start_time = now;
     req.start = s;
-    local_goal(s, now, req.local_goal, req.goal_velocity, req.via_points);
+    // Never the same failure twice: every retry changes the problem. The
+    // planner starts at another topology (attempt), the horizon shortens
+    // (1, 0.6, 0.35 of it, then round again), and a drone that hovers after
+    // three failures flies to an escape point in known free space first.
+    req.attempt = consecutive_failures;
+    static constexpr double kHorizonScale[3] = {1.0, 0.6, 0.35};
+    const double horizon = cfg.planning_horizon * kHorizonScale[consecutive_failures % 3];
+    local_goal(s, now, req.local_goal, req.goal_velocity, req.via_points, horizon);
+    bool escaping = false;
+    if (consecutive_failures >= 3 && s.velocity.norm() < 0.1 && (goal() - s.position).norm() > horizon) {
+      if (const auto e = escape_point(s, consecutive_failures - 3)) {
+        req.local_goal = *e;
+        req.goal_velocity.setZero();
+        req.via_points.clear();
+        escaping = true;
+        replan_reason = "escape from a stall";
+      }
+    }
     req.map = map;
     req.neighbours = &neighbours;
     // A lowered limit is reached by braking within a_max: a plan cannot start
@@ -727,9 +760,9 @@ struct Agent::Impl {
     }
     // A drone that failed twice in a row plans without J_v until it has a
     // plan again: the core pulls it toward a slot the obstacle blocks.
-    if (cfg.mode == FormationMode::kVirtualCore && core && cfg.lambda_core > 0 && consecutive_failures < 2)
+    if (cfg.mode == FormationMode::kVirtualCore && core && cfg.lambda_core > 0 && consecutive_failures < 2 && !escaping)
       req.extra_terms.push_back(opt::WeightedTerm{cfg.lambda_core, &core_penalty});
-    if (cfg.mode == FormationMode::kLaplacian && laplacian && cfg.lambda_core > 0)
+    if (cfg.mode == FormationMode::kLaplacian && laplacian && cfg.lambda_core > 0 && !escaping)
       req.extra_terms.push_back(opt::WeightedTerm{cfg.lambda_core, &*laplacian});
     const double t0 = now_ms();
     opt::PlanResult pr = planner.plan(req);

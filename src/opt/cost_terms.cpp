@@ -247,6 +247,47 @@ double ReciprocalCost::evaluate(const SplineView& s, ControlPoints& g) const {
 }
 
 // ---------------------------------------------------------------------------
+// Floor and ceiling
+// ---------------------------------------------------------------------------
+void AltitudeCost::Limits::validate() const {
+  require(!std::isnan(z_min) && z_min != std::numeric_limits<double>::infinity(), "AltitudeCost.z_min", z_min,
+          "must be a number below +inf (-inf = no floor)");
+  require(!std::isnan(z_max) && z_max != -std::numeric_limits<double>::infinity(), "AltitudeCost.z_max", z_max,
+          "must be a number above -inf (+inf = no ceiling)");
+  require(z_max > z_min, "AltitudeCost.z_max", z_max, "must be above z_min");
+  require(std::isfinite(margin) && margin >= 0.0, "AltitudeCost.margin", margin, "must be finite and >= 0");
+}
+
+void AltitudeCost::set_limits(const Limits& l) {
+  l.validate();
+  limits_ = l;
+}
+
+double AltitudeCost::evaluate(const SplineView& s, ControlPoints& g) const {
+  const int n = static_cast<int>(s.q.cols());
+  // A band narrower than twice the margin: the penalty meets in the middle.
+  const double mid = std::isfinite(limits_.z_min) && std::isfinite(limits_.z_max)
+                         ? 0.5 * (limits_.z_min + limits_.z_max)
+                         : std::numeric_limits<double>::quiet_NaN();
+  double lo = limits_.z_min + limits_.margin, hi = limits_.z_max - limits_.margin;
+  if (lo > hi) lo = hi = mid;
+  double cost = 0.0;
+  for (int i = s.first_free; i < n; ++i) {
+    const double z = s.q(2, i);
+    if (z < lo) {
+      const double e = lo - z;
+      cost += e * e * e;
+      g(2, i) -= 3.0 * e * e;
+    } else if (z > hi) {
+      const double e = z - hi;
+      cost += e * e * e;
+      g(2, i) += 3.0 * e * e;
+    }
+  }
+  return cost;
+}
+
+// ---------------------------------------------------------------------------
 // Terminal
 // ---------------------------------------------------------------------------
 void TerminalCost::set_target(const Target& t) {

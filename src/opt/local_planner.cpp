@@ -6,6 +6,7 @@
 #include <cmath>
 #include <ostream>
 
+#include "../core/cpu_clock.hpp"
 #include "vcore/spline/fit.hpp"
 
 namespace vcore::opt {
@@ -31,6 +32,7 @@ const char* to_string(PlanFailure f) noexcept {
     case PlanFailure::kOptimizerFailed: return "optimizer_failed";
     case PlanFailure::kCollision: return "collision";
     case PlanFailure::kLimitsExceeded: return "limits_exceeded";
+    case PlanFailure::kTimeBudget: return "time_budget";
   }
   return "?";
 }
@@ -69,6 +71,21 @@ void PlannerConfig::validate() const {
   require(safe_fraction > 0.0 && safe_fraction <= 1.0, "PlannerConfig.safe_fraction", safe_fraction,
           "must be in (0, 1]");
   require(finite_pos(anchor_relevance), "PlannerConfig.anchor_relevance", anchor_relevance, "must be finite and > 0");
+  require(finite_pos(time_budget_ms), "PlannerConfig.time_budget_ms", time_budget_ms, "must be finite and > 0");
+  if (min_altitude)
+    require(std::isfinite(*min_altitude), "PlannerConfig.min_altitude", *min_altitude, "must be finite when set");
+  if (max_altitude)
+    require(std::isfinite(*max_altitude), "PlannerConfig.max_altitude", *max_altitude, "must be finite when set");
+  if (min_altitude && max_altitude)
+    require(*max_altitude > *min_altitude, "PlannerConfig.max_altitude", *max_altitude, "must be above min_altitude");
+  require(finite_nonneg(lambda_altitude), "PlannerConfig.lambda_altitude", lambda_altitude, "must be finite and >= 0");
+  require(finite_nonneg(altitude_margin), "PlannerConfig.altitude_margin", altitude_margin, "must be finite and >= 0");
+  require(topology.max_detours >= 0 && topology.max_detours <= 8, "PlannerConfig.topology.max_detours",
+          topology.max_detours, "must be in [0, 8]");
+  require(finite_pos(topology.max_detour_distance), "PlannerConfig.topology.max_detour_distance",
+          topology.max_detour_distance, "must be finite and > 0");
+  require(finite_nonneg(topology.detour_clearance), "PlannerConfig.topology.detour_clearance",
+          topology.detour_clearance, "must be finite and >= 0");
   astar.validate();
   solver.validate();
 }
@@ -109,6 +126,110 @@ std::optional<Conflict> first_conflict(const spline::UniformBSpline& traj, const
   return check(t1);
 }
 
+std::vector<Vec3List> propose_detours(const map::OccupancyMap& map, const Vec3& start, const Vec3& goal,
+                                      const PlannerConfig::Topology& t, double z_lo, double z_hi) {
+  std::vector<Vec3List> out;
+  if (t.max_detours <= 0 || !start.allFinite() || !goal.allFinite()) return out;
+  const Box3 b = map.bounds();
+  auto blocked = [&](const Vec3& x) { return !b.contains(x) || x.z() < z_lo || x.z() > z_hi || map.is_occupied(x); };
+  const Vec3 seg = goal - start;
+  const double len = seg.norm();
+  if (len < 1e-6) return out;
+  const Vec3 d = seg / len;
+  const double step = 0.5 * map.resolution();
+  // The first blocked stretch [s_in, s_out] after the start's own free space.
+  double s_in = -1.0, s_out = len;
+  for (double s = 0.0; s <= len; s += step) {
+    const bool bl = blocked(start + s * d);
+    if (s_in < 0.0 && bl) s_in = s;
+    else if (s_in >= 0.0 && !bl) {
+      s_out = s;
+      break;
+    }
+  }
+  if (s_in < 0.0) return out;
+  const Vec3 centre = start + 0.5 * (s_in + s_out) * d;
+  // Sideways in the horizontal plane, then up and down.
+  Vec3 lat = d.cross(Vec3::UnitZ());
+  if (lat.norm() < 1e-6) lat = Vec3::UnitY();
+  lat.normalize();
+  Vec3List dirs = {lat, -lat};
+  if (t.vertical) {
+    Vec3 up = lat.cross(d).normalized();
+    if (up.z() < 0.0) up = -up;
+    dirs.push_back(up);
+    dirs.push_back(-up);
+  }
+  struct Cand {
+    double score;
+    Vec3 w;
+  };
+  std::vector<Cand> cands;
+  for (const Vec3& u : dirs) {
+    // First free point beside the blocked middle, then the clearance on top.
+    double free_at = -1.0;
+    for (double r = step; r <= t.max_detour_distance; r += step)
+      if (!blocked(centre + r * u)) {
+        free_at = r;
+        break;
+      }
+    if (free_at < 0.0) continue;
+    double r = free_at;
+    bool ok = true;
+    for (double e = step; e <= t.detour_clearance + 1e-9; e += step)
+      if (blocked(centre + (free_at + e) * u)) {
+        ok = false;
+        break;
+      }
+    if (ok) r = free_at + t.detour_clearance;
+    else r = free_at + step;  // a gap narrower than the clearance: its first free cell
+    if (r > t.max_detour_distance) continue;
+    const Vec3 w = centre + r * u;
+    if (blocked(w)) continue;
+    // Promise: length of the two legs plus 4x what of them is blocked.
+    double blocked_len = 0.0, total = 0.0;
+    for (const auto& [a, c] : {std::pair<Vec3, Vec3>{start, w}, std::pair<Vec3, Vec3>{w, goal}}) {
+      const double l = (c - a).norm();
+      total += l;
+      for (double s2 = 0.0; s2 < l; s2 += step)
+        if (blocked(a + (s2 / l) * (c - a))) blocked_len += step;
+    }
+    cands.push_back({total + 4.0 * blocked_len, w});
+  }
+  std::sort(cands.begin(), cands.end(), [](const Cand& a, const Cand& c) { return a.score < c.score; });
+  for (const Cand& cd : cands) {
+    if (static_cast<int>(out.size()) >= t.max_detours) break;
+    out.push_back(Vec3List{cd.w});
+  }
+  return out;
+}
+
+spline::UniformBSpline braking_trajectory(const State& s, double t0, double max_acc) {
+  if (!all_finite(s) || !std::isfinite(t0) || !(max_acc > 0.0) || !std::isfinite(max_acc)) return {};
+  // Constant deceleration along the velocity, at most max_acc on every axis.
+  const double v_axis = s.velocity.cwiseAbs().maxCoeff();
+  const double t_stop = std::max(0.3, v_axis / max_acc);
+  const double dt = 0.1;
+  const int k = std::max(3, static_cast<int>(std::ceil(t_stop / dt)));
+  Vec3List pts;
+  for (int i = 0; i <= k; ++i) {
+    const double t = std::min(i * dt, t_stop);
+    pts.push_back(s.position + s.velocity * (t - 0.5 * t * t / t_stop));
+  }
+  spline::FitConfig fc;
+  fc.knot_span = dt;
+  fc.start_time = t0;
+  fc.start_velocity = s.velocity;
+  fc.start_acceleration = Vec3::Zero();
+  fc.end_velocity = Vec3::Zero();
+  fc.end_acceleration = Vec3::Zero();
+  try {
+    return spline::fit_waypoints(pts, fc);
+  } catch (const Error&) {
+    return {};
+  }
+}
+
 using Clock = std::chrono::steady_clock;
 
 struct LocalPlanner::Impl {
@@ -120,6 +241,7 @@ struct LocalPlanner::Impl {
   ObstacleCost obs;
   ReciprocalCost recip;
   TerminalCost terminal;
+  AltitudeCost altitude;
   Optimizer optimizer;
   AStar astar;
   std::vector<WeightedTerm> terms;
@@ -172,6 +294,17 @@ void pin_start_state(ControlPoints& q, int p, double dt, const State& st) {
   for (int j = 0; j < p; ++j) q.col(j) = x.row(j).transpose();
 }
 
+/// The planner's own final check: the first sampled time (every `step`, and
+/// the end) whose position is blocked (map, bounds or altitude limits).
+template <class Blocked>
+std::optional<double> first_collision_in(const spline::UniformBSpline& traj, const Blocked& blocked, double step) {
+  const double t0 = traj.start_time(), t1 = traj.end_time();
+  for (double t = t0; t < t1; t += step)
+    if (blocked(traj.position(t))) return t;
+  if (blocked(traj.position(t1))) return t1;
+  return std::nullopt;
+}
+
 /// Largest ratio of control-point |v| / v_max and sqrt(|a| / a_max) per axis
 /// over the derivative control points that involve a free point.
 double limit_ratio(const ControlPoints& q, int p, double dt, int first_free, double vmax, double amax) {
@@ -188,46 +321,153 @@ double limit_ratio(const ControlPoints& q, int p, double dt, int first_free, dou
 
 }  // namespace
 
-PlanResult LocalPlanner::plan(const PlanRequest& req) {
-  PlanResult first = plan_once(req);
-  if (!config_.retry_with_astar_guess || first.status != PlanStatus::kFailed ||
-      (first.reason != PlanFailure::kCollision && first.reason != PlanFailure::kNoPath))
-    return first;
-  // Second topology: guess along an A* path from the start to the local goal.
-  const auto t0 = std::chrono::steady_clock::now();
-  Impl& m = *impl_;
-  const AStarStatus st = m.astar.search(*req.map, req.start.position, first.local_goal, m.path);
-  if (st != AStarStatus::kFound || m.path.size() < 2) {
-    first.compute_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    return first;
-  }
-  PlanRequest again = req;
-  again.previous = nullptr;
-  again.local_goal = first.local_goal;
-  again.via_points.clear();
-  // Thin the cell path to points about d_cp apart (keeps the guess smooth).
-  double acc = 0.0;
-  for (std::size_t i = 1; i + 1 < m.path.size(); ++i) {
-    acc += (m.path[i] - m.path[i - 1]).norm();
-    if (acc >= config_.control_point_spacing) {
-      again.via_points.push_back(m.path[i]);
-      acc = 0.0;
-    }
-  }
-  PlanResult second = plan_once(again);
-  const double extra = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  PlanResult& out = second.status != PlanStatus::kFailed ? second : first;
-  out.retried = true;
-  out.iterations = first.iterations + second.iterations;
-  out.evaluations = first.evaluations + second.evaluations;
-  out.solves = first.solves + second.solves;
-  out.compute_ms = first.compute_ms + extra;
-  out.front_end_ms = first.front_end_ms + second.front_end_ms;
-  return std::move(out);
+namespace {
+
+/// Ranks finished results: safe before approximate before failed; then
+/// the lower weighted cost.
+bool better(const PlanResult& a, const PlanResult& b) {
+  auto rank = [](const PlanResult& r) {
+    return r.status == PlanStatus::kSafe ? 0 : r.status == PlanStatus::kApproximate ? 1 : 2;
+  };
+  if (rank(a) != rank(b)) return rank(a) < rank(b);
+  return a.total_cost < b.total_cost;
 }
 
-PlanResult LocalPlanner::plan_once(const PlanRequest& req) {
+/// Worth another topology: a failure the geometry may explain, or a usable
+/// plan that is not collision-free over its whole length.
+bool try_another(const PlanResult& r) {
+  if (r.status == PlanStatus::kSafe) return false;
+  switch (r.reason) {
+    case PlanFailure::kCollision:
+    case PlanFailure::kNoPath:
+    case PlanFailure::kLimitsExceeded:
+    case PlanFailure::kOptimizerFailed:
+    case PlanFailure::kTimeBudget: return true;
+    default: return false;
+  }
+}
+
+}  // namespace
+
+PlanResult LocalPlanner::plan(const PlanRequest& req) {
+  const double cpu0 = detail::thread_cpu_ms();
+  const auto wall0 = Clock::now();
+  const double deadline = cpu0 + config_.time_budget_ms;
+  auto out_of_time = [&] { return detail::thread_cpu_ms() >= deadline; };
+  PlanResult best = plan_once(req, deadline);
+  best.guesses = 1;
+  best.guess = 0;
+  PlanResult sum;  // accumulates the work of every attempt
+  auto account = [&](const PlanResult& r) {
+    sum.iterations += r.iterations;
+    sum.evaluations += r.evaluations;
+    sum.solves += r.solves;
+    sum.front_end_ms += r.front_end_ms;
+    sum.guess_cpu_ms += r.guess_cpu_ms;
+    sum.solve_cpu_ms += r.solve_cpu_ms;
+    sum.check_cpu_ms += r.check_cpu_ms;
+    sum.rebounds += r.rebounds;
+    sum.weight_raises += r.weight_raises;
+    sum.budget_exhausted = sum.budget_exhausted || r.budget_exhausted;
+  };
+  account(best);
+  int guesses = 1;
+  if (try_another(best) && best.reason != PlanFailure::kTimeBudget && !out_of_time()) {
+    // Other topologies: detours past the first obstacle on the straight line
+    // to the local goal (the one the first guess used after horizon clipping).
+    const Impl& m = *impl_;
+    (void)m;
+    const Box3 b = req.map->bounds();
+    double z_lo = b.min().z(), z_hi = b.max().z();
+    if (config_.min_altitude) z_lo = std::max(z_lo, *config_.min_altitude);
+    if (config_.max_altitude) z_hi = std::min(z_hi, *config_.max_altitude);
+    const double g0 = detail::thread_cpu_ms();
+    std::vector<Vec3List> guides;
+    if (best.reason != PlanFailure::kInvalidRequest && best.local_goal.allFinite() &&
+        (best.local_goal - req.start.position).norm() > 1e-6) {
+      guides = propose_detours(*req.map, req.start.position, best.local_goal, config_.topology, z_lo, z_hi);
+      // The straight line itself is another guess when the first one
+      // followed the previous trajectory or given via points.
+      if (req.previous || !req.via_points.empty()) guides.insert(guides.begin(), Vec3List{});
+    }
+    sum.guess_cpu_ms += detail::thread_cpu_ms() - g0;
+    // A retry starts at another topology (rotation by the attempt number).
+    const std::size_t k0 = guides.empty() ? 0 : static_cast<std::size_t>(std::max(0, req.attempt)) % guides.size();
+    for (std::size_t a = 0; a < guides.size() && !out_of_time(); ++a) {
+      PlanRequest again = req;
+      again.previous = nullptr;
+      again.local_goal = best.local_goal;
+      again.via_points = guides[(k0 + a) % guides.size()];
+      PlanResult r = plan_once(again, deadline);
+      ++guesses;
+      account(r);
+      r.guess = static_cast<int>((k0 + a) % guides.size()) + 1;
+      const bool done = r.status == PlanStatus::kSafe;
+      if (better(r, best)) best = std::move(r);
+      if (done) break;
+    }
+  }
+  if (config_.retry_with_astar_guess && best.status == PlanStatus::kFailed &&
+      (best.reason == PlanFailure::kCollision || best.reason == PlanFailure::kNoPath) && !out_of_time()) {
+    // Last topology: the initial guess along an A* path to the local goal.
+    Impl& m = *impl_;
+    const double f0 = detail::thread_cpu_ms();
+    const AStarStatus st = m.astar.search(*req.map, req.start.position, best.local_goal, m.path);
+    sum.check_cpu_ms += detail::thread_cpu_ms() - f0;
+    if (st == AStarStatus::kFound && m.path.size() >= 2) {
+      PlanRequest again = req;
+      again.previous = nullptr;
+      again.local_goal = best.local_goal;
+      again.via_points.clear();
+      // Thin the cell path to points about d_cp apart (keeps the guess smooth).
+      double acc = 0.0;
+      for (std::size_t i = 1; i + 1 < m.path.size(); ++i) {
+        acc += (m.path[i] - m.path[i - 1]).norm();
+        if (acc >= config_.control_point_spacing) {
+          again.via_points.push_back(m.path[i]);
+          acc = 0.0;
+        }
+      }
+      PlanResult r = plan_once(again, deadline);
+      ++guesses;
+      account(r);
+      r.guess = -1;
+      r.retried = true;
+      if (better(r, best)) best = std::move(r);
+      else best.retried = true;
+    }
+  }
+  best.guesses = guesses;
+  best.iterations = sum.iterations;
+  best.evaluations = sum.evaluations;
+  best.solves = sum.solves;
+  best.front_end_ms = sum.front_end_ms;
+  best.guess_cpu_ms = sum.guess_cpu_ms;
+  best.solve_cpu_ms = sum.solve_cpu_ms;
+  best.check_cpu_ms = sum.check_cpu_ms;
+  best.budget_exhausted = sum.budget_exhausted || out_of_time();
+  if (best.status == PlanStatus::kFailed && best.budget_exhausted && best.reason != PlanFailure::kInvalidRequest &&
+      best.reason != PlanFailure::kStartInObstacle && best.reason != PlanFailure::kGoalOutsideMap) {
+    best.detail = "time budget of " + std::to_string(config_.time_budget_ms) + " ms spent after " +
+                  std::to_string(guesses) + " guess(es); best: " + to_string(best.reason) +
+                  (best.detail.empty() ? "" : ": " + best.detail);
+    best.reason = PlanFailure::kTimeBudget;
+  }
+  best.cpu_ms = detail::thread_cpu_ms() - cpu0;
+  best.compute_ms = std::chrono::duration<double, std::milli>(Clock::now() - wall0).count();
+  return best;
+}
+
+PlanResult LocalPlanner::plan_once(const PlanRequest& req, double cpu_deadline_ms) {
   const auto t_start = Clock::now();
+  double mark_cpu = detail::thread_cpu_ms();
+  // CPU time split: charge the time since the last mark to one bucket.
+  auto charge = [&](double& bucket) {
+    const double now = detail::thread_cpu_ms();
+    bucket += now - mark_cpu;
+    mark_cpu = now;
+  };
+  auto out_of_time = [&] { return detail::thread_cpu_ms() >= cpu_deadline_ms; };
   PlanResult res;
   Impl& m = *impl_;
   const PlannerConfig& c = config_;
@@ -260,14 +500,22 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req) {
                     "PlanRequest.extra_terms[" + std::to_string(i) + "]: null term or invalid weight");
     const map::OccupancyMap& map = *req.map;
     const Box3 bounds = map.bounds();
-    // Planning treats positions outside the map as obstacles (the drone
-    // must not leave the mapped volume, e.g. under the floor).
-    auto blocked = [&](const Vec3& x) { return !bounds.contains(x) || map.is_occupied(x); };
+    // Floor and ceiling: the map's z bounds, tightened by the altitude limits.
+    double z_lo = bounds.min().z(), z_hi = bounds.max().z();
+    if (c.min_altitude) z_lo = std::max(z_lo, *c.min_altitude);
+    if (c.max_altitude) z_hi = std::min(z_hi, *c.max_altitude);
+    // Planning treats positions outside the map (or the altitude range) as
+    // obstacles: the drone must not leave the mapped volume.
+    auto blocked = [&](const Vec3& x) {
+      return !bounds.contains(x) || x.z() < z_lo || x.z() > z_hi || map.is_occupied(x);
+    };
     if (!bounds.contains(req.start.position))
       return fail(PlanFailure::kInvalidRequest, "PlanRequest.start.position: outside the map bounds");
     if (map.is_occupied(req.start.position))
       return fail(PlanFailure::kStartInObstacle, "start position is occupied on the inflated map");
     if (!map.contains(req.local_goal)) return fail(PlanFailure::kGoalOutsideMap, "local goal outside map bounds");
+    if (req.start.position.z() < z_lo || req.start.position.z() > z_hi)
+      return fail(PlanFailure::kInvalidRequest, "PlanRequest.start.position: outside the altitude limits");
 
     const int p = c.degree;
     const double vmax = req.max_vel > 0.0 ? req.max_vel : c.max_vel;
@@ -362,6 +610,7 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req) {
     fc.end_acceleration = Vec3::Zero();
     m.q = spline::fit_waypoints(m.waypoints, fc).control_points();
     pin_start_state(m.q, p, dt, req.start);
+    charge(res.guess_cpu_ms);
     const int first_free = p;
     const int n = static_cast<int>(m.q.cols());
 
@@ -380,6 +629,11 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req) {
       tg.acceleration_weight = 0.1;
     }
     m.terminal.set_target(tg);
+    AltitudeCost::Limits al;
+    al.z_min = z_lo;
+    al.z_max = z_hi;
+    al.margin = c.altitude_margin;
+    m.altitude.set_limits(al);
     double lambda_c = c.lambda_c;
     double lambda_d = c.lambda_d;
     auto build_terms = [&] {
@@ -389,6 +643,7 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req) {
       m.terms.push_back({lambda_c, &m.obs});
       if (req.neighbours && !req.neighbours->empty()) m.terms.push_back({c.lambda_w, &m.recip});
       m.terms.push_back({c.lambda_terminal, &m.terminal});
+      if (c.lambda_altitude > 0.0) m.terms.push_back({c.lambda_altitude, &m.altitude});
       for (const WeightedTerm& t : req.extra_terms) m.terms.push_back(t);
     };
 
@@ -496,16 +751,31 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req) {
     };
 
     m.obs.reset(n);
-    if (mark(dt, false) && !anchor_runs())
+    if (mark(dt, false) && !anchor_runs()) {
+      charge(res.check_cpu_ms);
       return fail(PlanFailure::kNoPath, "A* found no path around a colliding run of control points");
+    }
+    charge(res.check_cpu_ms);
 
     // ---------------- optimize / rebound / raise / re-allocate ----------
+    // Every repair (rebound, weight raise, re-allocation) is one more solve;
+    // none starts once the CPU budget is spent: the current curve is then
+    // checked and judged as it is.
     int reallocs = 0;
     std::optional<double> coll;
     double ratio = 0.0;
+    bool checked = false;  // coll holds the final check of the current q
     for (;;) {
+      if (res.solves > 0 && out_of_time()) {
+        res.budget_exhausted = true;
+        break;
+      }
+      checked = false;
       build_terms();
+      m.optimizer.set_cpu_deadline(cpu_deadline_ms);
       const SolveResult sr = m.optimizer.minimize(m.q, p, dt, req.start_time, first_free, 0, m.terms);
+      charge(res.solve_cpu_ms);
+      if (sr.detail == "time budget") res.budget_exhausted = true;
       ++res.solves;
       res.iterations += sr.iterations;
       res.evaluations += sr.evaluations;
@@ -514,18 +784,24 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req) {
         return fail(PlanFailure::kOptimizerFailed, "optimizer: " + sr.detail);
       }
       // Rebound: control points that met new obstacles during the solve.
-      if (res.rebounds < c.max_rebounds && mark(dt, true)) {
+      if (res.rebounds < c.max_rebounds && !res.budget_exhausted && mark(dt, true)) {
         ++res.rebounds;
-        if (!anchor_runs()) return fail(PlanFailure::kNoPath, "A* found no path during rebound");
+        const bool ok = anchor_runs();
+        charge(res.check_cpu_ms);
+        if (!ok) return fail(PlanFailure::kNoPath, "A* found no path during rebound");
         continue;
       }
       const spline::UniformBSpline traj(m.q, p, dt, req.start_time);
-      coll = first_collision(traj, map, traj.start_time(), traj.end_time(), check_dist / (1.8 * vmax), true);
+      coll = first_collision_in(traj, blocked, check_dist / (1.8 * vmax));
+      checked = true;
+      charge(res.check_cpu_ms);
+      if (res.budget_exhausted) break;
       if (coll) {
         if (res.weight_raises < c.max_weight_raises) {
           ++res.weight_raises;
           lambda_c *= 2.0;
           if (mark(dt, true)) anchor_runs();
+          charge(res.check_cpu_ms);
           continue;
         }
         break;
@@ -547,11 +823,17 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req) {
         pin_start_state(m.q, p, new_dt, req.start);
         dt = new_dt;
         m.obs.reset(n);
-        if (mark(dt, false) && !anchor_runs())
-          return fail(PlanFailure::kNoPath, "A* found no path after time re-allocation");
+        const bool bad = mark(dt, false) && !anchor_runs();
+        charge(res.check_cpu_ms);
+        if (bad) return fail(PlanFailure::kNoPath, "A* found no path after time re-allocation");
         continue;
       }
       break;
+    }
+    if (!checked) {
+      const spline::UniformBSpline traj(m.q, p, dt, req.start_time);
+      coll = first_collision_in(traj, blocked, check_dist / (1.8 * vmax));
+      charge(res.check_cpu_ms);
     }
 
     // ---------------- result ---------------------------------------------
@@ -590,6 +872,7 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req) {
       res.status = PlanStatus::kSafe;
       res.reason = PlanFailure::kNone;
     }
+    charge(res.check_cpu_ms);
     res.compute_ms = elapsed_ms();
     return res;
   } catch (const std::exception& e) {

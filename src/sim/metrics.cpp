@@ -263,6 +263,7 @@ TrialMetrics compute_metrics(const TrialRecord& r, const MetricsConfig& config) 
   m.solution_chain_ms = r.solution_chain_ms;
   m.solution_latency_s = r.solution_latency_s;
   m.core_replans = r.core_replans;
+  m.failed_replans = r.failed_replans;
 
   // traj_length: executed path length, mean over drones.
   double len_sum = 0.0;
@@ -282,6 +283,29 @@ TrialMetrics compute_metrics(const TrialRecord& r, const MetricsConfig& config) 
     all = (i == 0) ? in : intersect(all, in);
   }
   if (!all.empty()) m.traj_time = all.front().first - r.start_time;
+
+  // max_stall_s: longest run of samples below kStallSpeed before arrival.
+  for (std::size_t i = 0; i < n; ++i) {
+    const DroneSeries& ds = r.drones[i];
+    const double until = std::isfinite(m.arrival_time[i]) ? m.arrival_time[i] + r.start_time
+                                                          : std::numeric_limits<double>::infinity();
+    double run_start = kNaN;
+    for (std::size_t k = 0; k < ds.t.size() && ds.t[k] <= until; ++k) {
+      double v;
+      if (!ds.velocity.empty()) v = ds.velocity[k].norm();
+      else if (k + 1 < ds.t.size() && ds.t[k + 1] > ds.t[k])
+        v = (ds.position[k + 1] - ds.position[k]).norm() / (ds.t[k + 1] - ds.t[k]);
+      else if (k > 0 && ds.t[k] > ds.t[k - 1])
+        v = (ds.position[k] - ds.position[k - 1]).norm() / (ds.t[k] - ds.t[k - 1]);
+      else v = 0.0;
+      if (v < kStallSpeed) {
+        if (std::isnan(run_start)) run_start = ds.t[k];
+        m.max_stall_s = std::max(m.max_stall_s, ds.t[k] - run_start);
+      } else {
+        run_start = kNaN;
+      }
+    }
+  }
 
   // success and failure: a recorded failure overrides; else not arrived in time = timeout.
   m.failure = r.failure;
@@ -405,6 +429,7 @@ Summary aggregate(const std::vector<TrialMetrics>& trials) {
     s.speed = sorted.front()->speed;
   }
   std::vector<double> len, time, edev, edevc, clear, dist, replans, latency, replan_ms, solution_ms;
+  std::vector<double> stalls, failed_replans;
   std::vector<std::vector<double>> per_drone;
   bool same_n = true;
   int n_drones = -1;
@@ -418,6 +443,8 @@ Summary aggregate(const std::vector<TrialMetrics>& trials) {
       s.worst_inter_drone_distance = std::isfinite(s.worst_inter_drone_distance)
                                          ? std::min(s.worst_inter_drone_distance, t->min_inter_drone_distance)
                                          : t->min_inter_drone_distance;
+    stalls.push_back(t->max_stall_s);
+    failed_replans.push_back(t->failed_replans);
     if (!t->success) {
       const int f = static_cast<int>(t->failure == Failure::kNone ? Failure::kPlannerError : t->failure);
       ++counts[f];
@@ -449,6 +476,8 @@ Summary aggregate(const std::vector<TrialMetrics>& trials) {
   s.solution_latency_s = mean_of(latency);
   s.replan_ms = stats_of(std::move(replan_ms));
   s.solution_ms = stats_of(std::move(solution_ms));
+  s.max_stall_s = stats_of(std::move(stalls));
+  s.failed_replans = stats_of(std::move(failed_replans));
   if (same_n && n_drones > 0) {
     s.e_dev_per_drone.assign(static_cast<std::size_t>(n_drones), kNaN);
     for (int i = 0; i < n_drones; ++i) {

@@ -150,6 +150,8 @@ std::string results_json(const RunInfo& run, const Summary& s, const std::vector
   sum["traj_time"] = num(s.traj_time);
   sum["replan_ms"] = stats_json(s.replan_ms, true);
   sum["solution_ms"] = stats_json(s.solution_ms, false);
+  sum["max_stall_s"] = stats_json(s.max_stall_s, false);
+  sum["failed_replans"] = stats_json(s.failed_replans, false);
   Json fails = Json::object();
   for (const auto& [f, c] : s.failures) fails[to_string(f)] = c;
   sum["failures"] = fails;
@@ -161,7 +163,8 @@ std::string results_json(const RunInfo& run, const Summary& s, const std::vector
   sum["core_replans"] = num(s.core_replans);
   sum["solution_latency_s"] = num(s.solution_latency_s);
   sum["means_over"] = "successful trials (success_rate and worst_* over all trials; replan_ms and solution_ms "
-                      "over every replan / solution of the successful trials)";
+                      "over every replan / solution of the successful trials; max_stall_s and failed_replans: median and max over "
+                      "all trials)";
   j["summary"] = sum;
 
   Json runs = Json::array();
@@ -175,6 +178,8 @@ std::string results_json(const RunInfo& run, const Summary& s, const std::vector
     r["e_dev"] = num(t->e_dev);
     r["traj_time"] = num(t->traj_time);
     r["core_replans"] = t->core_replans;
+    r["max_stall_s"] = num(t->max_stall_s);
+    r["failed_replans"] = t->failed_replans;
     r["min_obstacle_clearance"] = num(t->min_obstacle_clearance);
     r["min_inter_drone_distance"] = num(t->min_inter_drone_distance);
     r["e_dev_centroid"] = num(t->e_dev_centroid);

@@ -279,6 +279,7 @@ TrialRecord run_trial(const Scenario& sc, int trial, const SimMapConfig& mc) {
       rec.drones[i].velocity.push_back(state[i].velocity);
     }
   }
+  for (const agent::Agent& a : agents) rec.failed_replans += static_cast<int>(a.stats().plan_failures);
   rec.min_obstacle_clearance = min_clear;
   rec.min_inter_drone_distance = min_pair;
   rec.solution_ms = solutions.solution_ms();

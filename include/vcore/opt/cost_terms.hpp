@@ -144,6 +144,30 @@ class ReciprocalCost final : public CostTerm {
   mutable const std::vector<Neighbour>* cache_owner_ = nullptr;
 };
 
+/// Floor and ceiling: per control point, the cubic penalty e^3 of how far
+/// its z is below z_min + margin or above z_max - margin (e > 0), so the
+/// curve (inside the convex hull of its control points) keeps between the
+/// altitude limits with room to spare. Limits of +-infinity switch a side off.
+class AltitudeCost final : public CostTerm {
+ public:
+  struct Limits {
+    double z_min = -std::numeric_limits<double>::infinity();  ///< floor [m]
+    double z_max = std::numeric_limits<double>::infinity();   ///< ceiling [m], > z_min
+    double margin = 0.3;  ///< penalty starts this far inside the limits [m], finite and >= 0
+    /// @throws ConfigError naming "AltitudeCost.z_min" / ".z_max" / ".margin".
+    void validate() const;
+  };
+  AltitudeCost() = default;
+  explicit AltitudeCost(const Limits& l) { set_limits(l); }
+  const char* name() const noexcept override { return "altitude"; }
+  double evaluate(const SplineView& s, ControlPoints& gradient) const override;
+  void set_limits(const Limits& l);
+  const Limits& limits() const noexcept { return limits_; }
+
+ private:
+  Limits limits_;
+};
+
 /// Terminal term: w_p |P(t_end) - g|^2 + w_v |V(t_end) - g_v|^2 + w_a |A(t_end)|^2,
 /// pulling the spline's end toward the local goal (EGO-Swarm keeps the end
 /// free and pulls it this way). Weights are relative; the optimizer's

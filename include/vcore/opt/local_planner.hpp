@@ -54,6 +54,29 @@ struct PlannerConfig {
   /// initial guess along an A* path from the start to the local goal
   /// (a second topology, in the spirit of [14]'s multiple guesses).
   bool retry_with_astar_guess = true;
+  /// CPU time one plan() may spend, over every guess, solve and repair
+  /// (thread CPU time where POSIX offers it) [ms], finite and > 0. When it
+  /// runs out, plan() returns the best usable result found so far, or
+  /// kFailed / kTimeBudget (the caller keeps a safe trajectory or brakes:
+  /// braking_trajectory()). Default from the replan times measured in
+  /// docs/performance.md: p99 ~2 ms, the worst repairs beside walls 40 ms.
+  double time_budget_ms = 20.0;
+  /// Altitude limits of the drone [m] (unset: none), finite when set,
+  /// min_altitude < max_altitude. The map's z bounds always apply too; the
+  /// tighter of the two enters the optimization as AltitudeCost and the
+  /// final check as a hard limit.
+  std::optional<double> min_altitude;
+  std::optional<double> max_altitude;
+  double lambda_altitude = 10.0;  ///< weight of AltitudeCost, finite and >= 0
+  double altitude_margin = 0.3;   ///< AltitudeCost starts this far inside the limits [m], finite and >= 0
+  /// Topologically distinct initial guesses tried when the first one fails
+  /// (past the first blocking obstacle on either side, over and under it).
+  struct Topology {
+    int max_detours = 4;               ///< detour guesses per plan, in [0, 8]
+    double max_detour_distance = 4.0;  ///< farthest detour point from the blocked point [m], > 0
+    double detour_clearance = 0.4;     ///< detour point this far past the first free point [m], >= 0
+    bool vertical = true;              ///< also over and under (where the altitude range allows)
+  } topology;
   AStarConfig astar;                   ///< front-end search
   SolverConfig solver;                 ///< optimizer backend
   /// @throws ConfigError naming the field and value (speeds <= 0, degree < 1, NaN, ...).
@@ -82,6 +105,10 @@ struct PlanRequest {
   /// no via_points are given, the initial guess follows it (sampled every
   /// knot span) to its end and then goes straight to the goal, as [14] does.
   const spline::UniformBSpline* previous = nullptr;
+  /// How many times in a row the caller's plans for this situation failed
+  /// (>= 0). The planner starts its topologies at a different one for every
+  /// attempt, so a retry never repeats the failed problem exactly.
+  int attempt = 0;
 };
 
 enum class PlanStatus {
@@ -102,6 +129,7 @@ enum class PlanFailure {
   kOptimizerFailed,   ///< the solver returned kFailed
   kCollision,         ///< the final check found a collision after all restarts
   kLimitsExceeded,    ///< over v_max / a_max after all re-allocations
+  kTimeBudget,        ///< PlannerConfig::time_budget_ms ran out before a usable plan
 };
 const char* to_string(PlanFailure f) noexcept;
 std::ostream& operator<<(std::ostream& os, PlanFailure f);
@@ -131,6 +159,17 @@ struct PlanResult {
   std::optional<double> collision_time;     ///< first collision found by the final check [s]
   double compute_ms = 0.0;                  ///< wall time of plan() [ms]
   double front_end_ms = 0.0;                ///< of which A* and anchors [ms]
+  // ---- topologies and budget ----
+  int guesses = 0;       ///< initial guesses optimized (1 = only the first)
+  /// Which guess the result comes from: 0 the first (previous trajectory or
+  /// straight line), 1.. a detour, -1 the A* path.
+  int guess = 0;
+  bool budget_exhausted = false;  ///< time_budget_ms ran out during this plan
+  // ---- CPU time split [ms] (thread CPU time) ----
+  double cpu_ms = 0.0;        ///< all of plan()
+  double guess_cpu_ms = 0.0;  ///< building initial guesses (polylines, profile, fit, detours)
+  double solve_cpu_ms = 0.0;  ///< the optimizer
+  double check_cpu_ms = 0.0;  ///< collision marks, anchors (A*), final checks
 };
 
 /// The local planner. Reuses its buffers; never throws in plan() (an
@@ -149,7 +188,7 @@ class LocalPlanner {
   PlanResult plan(const PlanRequest& request);
 
  private:
-  PlanResult plan_once(const PlanRequest& request);
+  PlanResult plan_once(const PlanRequest& request, double cpu_deadline_ms);
   struct Impl;
   PlannerConfig config_;
   std::unique_ptr<Impl> impl_;
@@ -163,6 +202,22 @@ class LocalPlanner {
 std::optional<double> first_collision(const spline::UniformBSpline& trajectory,
                                       const map::OccupancyMap& map, double t0, double t1, double step,
                                       bool outside_is_collision = true);
+
+/// Detour guides past the first obstacle that blocks the segment
+/// start -> goal on `map` (inflated queries; `blocked` outside [z_lo, z_hi]
+/// too): for each side (left / right of the travel direction, and over /
+/// under when `t.vertical`), the first free point beside the blocked
+/// stretch's middle, `t.detour_clearance` further out, within
+/// `t.max_detour_distance`. Each guide is {detour point}; they are returned
+/// in order of promise (length of start -> detour -> goal plus 4x its
+/// blocked length), at most t.max_detours. Empty when the segment is free.
+std::vector<Vec3List> propose_detours(const map::OccupancyMap& map, const Vec3& start, const Vec3& goal,
+                                      const PlannerConfig::Topology& t, double z_lo, double z_hi);
+
+/// A trajectory that brakes from `s` to rest at constant deceleration
+/// (<= max_acc per axis) starting at `t0`, degree 3: the safe stop when no
+/// plan is usable. Empty on invalid input (non-finite state, max_acc <= 0).
+spline::UniformBSpline braking_trajectory(const State& s, double t0, double max_acc);
 
 /// A close approach to another drone found by first_conflict().
 struct Conflict {

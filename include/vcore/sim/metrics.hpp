@@ -102,6 +102,7 @@ struct TrialRecord {
   std::vector<double> solution_chain_ms;
   double solution_latency_s = 0.0;  ///< s simulated, message latency on those critical paths, summed
   int core_replans = 0;             ///< how many times the virtual core trajectory was re-planned
+  int failed_replans = 0;           ///< replans that returned no usable plan, all drones
 
   double time_limit = 120.0;    ///< s of simulated time allowed (from t_s)
   double goal_tolerance = 0.5;  ///< m, "within 0.5 m of its goal"
@@ -167,9 +168,16 @@ struct TrialMetrics {
   std::vector<double> solution_chain_ms;   ///< ms (copied)
   double solution_latency_s = 0.0;         ///< s (copied)
   int core_replans = 0;                    ///< (copied)
+  int failed_replans = 0;                  ///< (copied)
+  /// s: the longest time any drone that had not yet arrived (not yet
+  /// entered its goal ball) spent below kStallSpeed, from the samples.
+  double max_stall_s = 0.0;
 
   TrialSeries series;  ///< 10 Hz plot series
 };
+
+/// m/s: a drone slower than this counts as stalled (max_stall_s).
+inline constexpr double kStallSpeed = 0.1;
 
 /// Compute the documented figures of one trial.
 /// e_dev (eq. 15): e_bar = 1/(N M) sum_i sum_n |u(t_n) . (c(t_n) + o_i - p_i(t_n))| with
@@ -216,6 +224,8 @@ struct Summary {
   double solution_latency_s = kNaN;          ///< s, mean over successful
   Stats replan_ms;    ///< over every replan of the successful trials
   Stats solution_ms;  ///< over every solution of the successful trials (p99 unused)
+  Stats max_stall_s;     ///< s, over ALL trials (one value per trial; p99 unused)
+  Stats failed_replans;  ///< over ALL trials (one value per trial; p99 unused)
   /// Failure counts by reason, in enum order, only reasons that occurred.
   std::vector<std::pair<Failure, int>> failures;
 };
