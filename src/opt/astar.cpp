@@ -6,6 +6,7 @@
 #include <limits>
 #include <ostream>
 
+#include "../core/cpu_clock.hpp"
 #include "vcore/core/error.hpp"
 
 namespace vcore::opt {
@@ -32,6 +33,26 @@ void AStarConfig::validate() const {
 }
 
 AStar::AStar(const AStarConfig& config) : config_(config) { config_.validate(); }
+
+void AStar::reserve(std::int64_t cells) noexcept {
+  const std::size_t total = static_cast<std::size_t>(std::clamp<std::int64_t>(cells, 0, 4'000'000));
+  if (stamp_.size() >= total) return;
+  try {
+    g_.resize(total);
+    parent_.resize(total);
+    stamp_.assign(total, 0u);
+    state_.resize(total);
+    closed_.resize(total);
+    generation_ = 1;
+    dims_ = Eigen::Vector3i::Zero();
+  } catch (const std::bad_alloc&) {
+    // Searches size the buffers themselves later.
+  }
+}
+
+void AStar::set_cpu_deadline(double cpu_ms) noexcept {
+  cpu_deadline_ms_ = std::isnan(cpu_ms) ? std::numeric_limits<double>::infinity() : cpu_ms;
+}
 
 namespace {
 constexpr std::int64_t kMaxCells = 4'000'000;  // ~ 60 MB of buffers at most
@@ -77,11 +98,14 @@ AStarStatus AStar::search(const map::OccupancyMap& map, const Vec3& start, const
   const std::size_t total = static_cast<std::size_t>(dims.x()) * dims.y() * dims.z();
   if (dims != dims_ || stamp_.size() < total) {
     if (stamp_.size() < total) {
-      g_.resize(total);
-      parent_.resize(total);
-      stamp_.assign(total, 0u);
-      state_.resize(total);
-      closed_.resize(total);
+      // Grow by half again: a flight's boxes vary, few re-allocations.
+      const std::size_t grown = std::min<std::size_t>(static_cast<std::size_t>(kMaxCells),
+                                                      std::max(total, stamp_.size() + stamp_.size() / 2));
+      g_.resize(grown);
+      parent_.resize(grown);
+      stamp_.assign(grown, 0u);
+      state_.resize(grown);
+      closed_.resize(grown);
       generation_ = 0;
     }
     dims_ = dims;
@@ -150,6 +174,8 @@ AStarStatus AStar::search(const map::OccupancyMap& map, const Vec3& start, const
       break;
     }
     if (++expansions_ > config_.max_expansions) return AStarStatus::kLimitReached;
+    if ((expansions_ & 255) == 0 && std::isfinite(cpu_deadline_ms_) && detail::thread_cpu_ms() > cpu_deadline_ms_)
+      return AStarStatus::kLimitReached;
     const int cz = cur / nxy, cy = (cur - cz * nxy) / nx, cx = cur - cz * nxy - cy * nx;
     const float gcur = g_[ucur];
     for (int dz = -1; dz <= 1; ++dz) {

@@ -276,12 +276,12 @@ double AltitudeCost::evaluate(const SplineView& s, ControlPoints& g) const {
     const double z = s.q(2, i);
     if (z < lo) {
       const double e = lo - z;
-      cost += e * e * e;
-      g(2, i) -= 3.0 * e * e;
+      cost += e * e;
+      g(2, i) -= 2.0 * e;
     } else if (z > hi) {
       const double e = z - hi;
-      cost += e * e * e;
-      g(2, i) += 3.0 * e * e;
+      cost += e * e;
+      g(2, i) += 2.0 * e;
     }
   }
   return cost;

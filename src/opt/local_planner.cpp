@@ -206,28 +206,23 @@ std::vector<Vec3List> propose_detours(const map::OccupancyMap& map, const Vec3& 
 
 spline::UniformBSpline braking_trajectory(const State& s, double t0, double max_acc) {
   if (!all_finite(s) || !std::isfinite(t0) || !(max_acc > 0.0) || !std::isfinite(max_acc)) return {};
-  // Constant deceleration along the velocity, at most max_acc on every axis.
+  // x(tau) = x0 + v tau + a tau^2 / 2 until rest at T (a multiple of the
+  // knot span), a = -v / T: at most max_acc on every axis. A uniform cubic
+  // B-spline reproduces a quadratic exactly with Q_i = x(tau_i) - a dt^2 / 6
+  // at tau_i = (i - 1) dt; after T every control point is the stop point
+  // (position and velocity at t0 exact, rest at the end).
+  constexpr double dt = 0.1;
   const double v_axis = s.velocity.cwiseAbs().maxCoeff();
-  const double t_stop = std::max(0.3, v_axis / max_acc);
-  const double dt = 0.1;
-  const int k = std::max(3, static_cast<int>(std::ceil(t_stop / dt)));
-  Vec3List pts;
-  for (int i = 0; i <= k; ++i) {
-    const double t = std::min(i * dt, t_stop);
-    pts.push_back(s.position + s.velocity * (t - 0.5 * t * t / t_stop));
+  const int k = std::max(3, static_cast<int>(std::ceil(v_axis / max_acc / dt - 1e-9)));
+  const double T = k * dt;
+  const Vec3 a = -s.velocity / T;
+  auto x = [&](double tau) { return Vec3(s.position + s.velocity * tau + 0.5 * a * tau * tau); };
+  ControlPoints q(3, k + 5);
+  for (int i = 0; i < k + 5; ++i) {
+    const double tau = (i - 1) * dt;
+    q.col(i) = tau <= T + 1e-12 ? Vec3(x(tau) - a * (dt * dt / 6.0)) : x(T);
   }
-  spline::FitConfig fc;
-  fc.knot_span = dt;
-  fc.start_time = t0;
-  fc.start_velocity = s.velocity;
-  fc.start_acceleration = Vec3::Zero();
-  fc.end_velocity = Vec3::Zero();
-  fc.end_acceleration = Vec3::Zero();
-  try {
-    return spline::fit_waypoints(pts, fc);
-  } catch (const Error&) {
-    return {};
-  }
+  return spline::UniformBSpline(q, 3, dt, t0);
 }
 
 using Clock = std::chrono::steady_clock;
@@ -242,6 +237,7 @@ struct LocalPlanner::Impl {
   ReciprocalCost recip;
   TerminalCost terminal;
   AltitudeCost altitude;
+  bool reserved = false;  // A* buffers sized for this planner's boxes
   Optimizer optimizer;
   AStar astar;
   std::vector<WeightedTerm> terms;
@@ -297,8 +293,9 @@ void pin_start_state(ControlPoints& q, int p, double dt, const State& st) {
 /// The planner's own final check: the first sampled time (every `step`, and
 /// the end) whose position is blocked (map, bounds or altitude limits).
 template <class Blocked>
-std::optional<double> first_collision_in(const spline::UniformBSpline& traj, const Blocked& blocked, double step) {
-  const double t0 = traj.start_time(), t1 = traj.end_time();
+std::optional<double> first_collision_in(const spline::UniformBSpline& traj, const Blocked& blocked, double step,
+                                         double t0) {
+  const double t1 = traj.end_time();
   for (double t = t0; t < t1; t += step)
     if (blocked(traj.position(t))) return t;
   if (blocked(traj.position(t1))) return t1;
@@ -350,8 +347,17 @@ bool try_another(const PlanResult& r) {
 }  // namespace
 
 PlanResult LocalPlanner::plan(const PlanRequest& req) {
-  const double cpu0 = detail::thread_cpu_ms();
   const auto wall0 = Clock::now();
+  if (!impl_->reserved && req.map) {
+    // First plan: size the A* buffers for the largest box a horizon-long
+    // search can need on this map (a one-off; later plans do not allocate there).
+    const double side = config_.planning_horizon + 2.0 * config_.astar.margin;
+    const double zext = std::min(side, req.map->bounds().sizes().z());
+    const double r = config_.astar.resolution;
+    impl_->astar.reserve(static_cast<std::int64_t>(std::ceil(side / r) * std::ceil(side / r) * std::ceil(zext / r)));
+    impl_->reserved = true;
+  }
+  const double cpu0 = detail::thread_cpu_ms();  // the budget starts after the one-off sizing
   const double deadline = cpu0 + config_.time_budget_ms;
   auto out_of_time = [&] { return detail::thread_cpu_ms() >= deadline; };
   PlanResult best = plan_once(req, deadline);
@@ -479,6 +485,8 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, double cpu_deadline_m
     res.compute_ms = elapsed_ms();
     return res;
   };
+  m.optimizer.set_cpu_deadline(cpu_deadline_ms);
+  m.astar.set_cpu_deadline(cpu_deadline_ms);
   try {
     // ---------------- request validation (status, never throws) ----------
     if (!req.map) return fail(PlanFailure::kInvalidRequest, "PlanRequest.map: required");
@@ -504,6 +512,15 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, double cpu_deadline_m
     double z_lo = bounds.min().z(), z_hi = bounds.max().z();
     if (c.min_altitude) z_lo = std::max(z_lo, *c.min_altitude);
     if (c.max_altitude) z_hi = std::min(z_hi, *c.max_altitude);
+    // The floor and the ceiling are surfaces like any obstacle: inflated by
+    // the map's inflation (when the range leaves room for it).
+    {
+      const double infl = map.inflation();
+      if (z_hi - z_lo > 2.0 * infl + 2.0 * map.resolution()) {
+        z_lo += infl;
+        z_hi -= infl;
+      }
+    }
     // Planning treats positions outside the map (or the altitude range) as
     // obstacles: the drone must not leave the mapped volume.
     auto blocked = [&](const Vec3& x) {
@@ -511,11 +528,17 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, double cpu_deadline_m
     };
     if (!bounds.contains(req.start.position))
       return fail(PlanFailure::kInvalidRequest, "PlanRequest.start.position: outside the map bounds");
-    if (map.is_occupied(req.start.position))
-      return fail(PlanFailure::kStartInObstacle, "start position is occupied on the inflated map");
+    if (map.raw_state(req.start.position) == map::CellState::kOccupied)
+      return fail(PlanFailure::kStartInObstacle, "start position is occupied on the map (not only inflated)");
     if (!map.contains(req.local_goal)) return fail(PlanFailure::kGoalOutsideMap, "local goal outside map bounds");
-    if (req.start.position.z() < z_lo || req.start.position.z() > z_hi)
-      return fail(PlanFailure::kInvalidRequest, "PlanRequest.start.position: outside the altitude limits");
+    // A start inside the inflation (or the floor / ceiling margin) is
+    // allowed: the trajectory must leave it and be free from then on (the
+    // checks skip the first blocked stretch, nothing after it).
+    const bool start_blocked = blocked(req.start.position);
+    res.started_blocked = start_blocked;
+    // A goal beyond the floor or the ceiling: the nearest reachable altitude.
+    Vec3 goal = req.local_goal;
+    goal.z() = std::clamp(goal.z(), z_lo, z_hi);
 
     const int p = c.degree;
     const double vmax = req.max_vel > 0.0 ? req.max_vel : c.max_vel;
@@ -532,16 +555,16 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, double cpu_deadline_m
         req.previous->start_time() <= req.start_time && req.previous->end_time() > req.start_time) {
       // Follow the previous trajectory, but only while it does not lead away
       // from the goal (distance to the goal must decrease).
-      double last_d = (req.local_goal - req.start.position).norm();
+      double last_d = (goal - req.start.position).norm();
       for (double t = req.start_time + dt; t < req.previous->end_time(); t += dt) {
         const Vec3 x = req.previous->position(t);
-        const double d = (req.local_goal - x).norm();
+        const double d = (goal - x).norm();
         if (!x.allFinite() || d >= last_d) break;
         last_d = d;
         m.polyline.push_back(x);
       }
     }
-    m.polyline.push_back(req.local_goal);
+    m.polyline.push_back(goal);
     m.cum.assign(1, 0.0);
     for (std::size_t i = 1; i < m.polyline.size(); ++i)
       m.cum.push_back(m.cum.back() + (m.polyline[i] - m.polyline[i - 1]).norm());
@@ -634,6 +657,16 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, double cpu_deadline_m
     al.z_max = z_hi;
     al.margin = c.altitude_margin;
     m.altitude.set_limits(al);
+    // The first time the curve is free: before it, blocked samples belong
+    // to the start's own inflation (start_blocked) and are not collisions.
+    auto free_from = [&](const spline::UniformBSpline& tr, double step) {
+      if (!start_blocked) return tr.start_time();
+      // It must leave within a second; a curve that lingers is checked whole.
+      const double t_max = std::min(tr.end_time(), tr.start_time() + 1.0);
+      for (double t = tr.start_time(); t < t_max; t += step)
+        if (!blocked(tr.position(t))) return t;
+      return tr.start_time();
+    };
     double lambda_c = c.lambda_c;
     double lambda_d = c.lambda_d;
     auto build_terms = [&] {
@@ -654,14 +687,17 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, double cpu_deadline_m
     auto mark = [&](double cur_dt, bool only_new) {
       m.marked.assign(static_cast<std::size_t>(n), 0);
       bool any = false;
-      for (int i = first_free; i < n; ++i)
-        if (blocked(m.q.col(i))) m.marked[static_cast<std::size_t>(i)] = 1;
       const spline::UniformBSpline s(m.q, p, cur_dt, req.start_time);
+      const double t_free = free_from(s, 0.5 * res_map / vmax);
+      for (int i = first_free; i < n; ++i)
+        if (req.start_time + (i - 0.5 * (p - 1)) * cur_dt >= t_free && blocked(m.q.col(i)))
+          m.marked[static_cast<std::size_t>(i)] = 1;
       const int samples = std::max(3, static_cast<int>(std::ceil(2.0 * vmax * cur_dt / res_map)) + 1);
       for (int k = 0; k < s.num_segments(); ++k) {
         for (int a = 0; a < samples; ++a) {
           const double x = (a + 0.5) / samples;
-          if (!blocked(s.position(req.start_time + (k + x) * cur_dt))) continue;
+          const double ts = req.start_time + (k + x) * cur_dt;
+          if (ts < t_free || !blocked(s.position(ts))) continue;
           if (c.mark_segment_interior && p >= 2) {
             // Every interior control point of the segment shapes the curve here.
             for (int i = k + 1; i <= k + p - 1; ++i) m.marked[static_cast<std::size_t>(std::clamp(i, first_free, n - 1))] = 1;
@@ -772,7 +808,6 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, double cpu_deadline_m
       }
       checked = false;
       build_terms();
-      m.optimizer.set_cpu_deadline(cpu_deadline_ms);
       const SolveResult sr = m.optimizer.minimize(m.q, p, dt, req.start_time, first_free, 0, m.terms);
       charge(res.solve_cpu_ms);
       if (sr.detail == "time budget") res.budget_exhausted = true;
@@ -792,7 +827,7 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, double cpu_deadline_m
         continue;
       }
       const spline::UniformBSpline traj(m.q, p, dt, req.start_time);
-      coll = first_collision_in(traj, blocked, check_dist / (1.8 * vmax));
+      coll = first_collision_in(traj, blocked, check_dist / (1.8 * vmax), free_from(traj, check_dist / (1.8 * vmax)));
       checked = true;
       charge(res.check_cpu_ms);
       if (res.budget_exhausted) break;
@@ -832,7 +867,7 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, double cpu_deadline_m
     }
     if (!checked) {
       const spline::UniformBSpline traj(m.q, p, dt, req.start_time);
-      coll = first_collision_in(traj, blocked, check_dist / (1.8 * vmax));
+      coll = first_collision_in(traj, blocked, check_dist / (1.8 * vmax), free_from(traj, check_dist / (1.8 * vmax)));
       charge(res.check_cpu_ms);
     }
 

@@ -76,6 +76,13 @@ TermFixture make_term(const GradCase& c, const ControlPoints& q, std::mt19937& r
     }
     t->set_neighbours(&f.neighbours);
     f.term = std::move(t);
+  } else if (c.term == "altitude") {
+    // A band around the middle of the walk: points below and above it.
+    AltitudeCost::Limits l;
+    l.z_min = q.row(2).mean() - 0.1;
+    l.z_max = l.z_min + 0.5;
+    l.margin = 0.1;
+    f.term = std::make_unique<AltitudeCost>(l);
   } else if (c.term == "terminal") {
     TerminalCost::Target tg;
     tg.position = q.col(n - 1) + Vec3(u(rng), u(rng), u(rng));
@@ -133,7 +140,7 @@ namespace {
 std::vector<GradCase> grad_cases() {
   std::vector<GradCase> out;
   unsigned seed = 11;
-  for (const char* t : {"smoothness", "feasibility", "obstacle", "reciprocal", "terminal"})
+  for (const char* t : {"smoothness", "feasibility", "obstacle", "reciprocal", "terminal", "altitude"})
     for (int p : {2, 3, 5})
       for (double dt : {0.1, 0.3}) out.push_back({t, p, dt, seed++});
   return out;
@@ -210,4 +217,40 @@ TEST(ReciprocalCost, OnlyFirstFractionAndEllipsoid) {
   r.set_neighbours(&nz);
   g.setZero();
   EXPECT_NEAR(r.evaluate(SplineView{q, 3, 0.3, 0.0, 0}, g), 8 * 0.25 * 0.25, 1e-12);
+}
+
+TEST(AltitudeCost, ZeroInsideTheBandAndPushesInward) {
+  AltitudeCost a(AltitudeCost::Limits{0.0, 3.0, 0.3});
+  ControlPoints q(3, 6);
+  for (int i = 0; i < 6; ++i) q.col(i) = Vec3(i, 0, 1.5);
+  ControlPoints g = ControlPoints::Zero(3, 6);
+  EXPECT_EQ(a.evaluate(SplineView{q, 3, 0.3, 0.0, 0}, g), 0.0);
+  EXPECT_EQ(g.cwiseAbs().maxCoeff(), 0.0);
+  q(2, 4) = 0.1;  // 0.2 below the floor's margin
+  q(2, 5) = 2.9;  // 0.2 above the ceiling's margin
+  const double c = a.evaluate(SplineView{q, 3, 0.3, 0.0, 0}, g);
+  EXPECT_NEAR(c, 2 * 0.2 * 0.2, 1e-12);
+  EXPECT_LT(g(2, 4), 0.0);  // descending the cost raises it
+  EXPECT_GT(g(2, 5), 0.0);  // and lowers this one
+  // Fixed points (first_free) get no gradient.
+  ControlPoints g2 = ControlPoints::Zero(3, 6);
+  a.evaluate(SplineView{q, 3, 0.3, 0.0, 5}, g2);
+  EXPECT_EQ(g2(2, 4), 0.0);
+  EXPECT_GT(g2(2, 5), 0.0);
+}
+
+TEST(AltitudeCost, InvalidLimitsAreNamed) {
+  auto field_of = [](AltitudeCost::Limits l) {
+    try {
+      AltitudeCost a(l);
+    } catch (const ConfigError& e) {
+      return e.field();
+    }
+    return std::string();
+  };
+  EXPECT_EQ(field_of({-std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(), 0.3}), "");
+  EXPECT_EQ(field_of({std::nan(""), 3.0, 0.3}), "AltitudeCost.z_min");
+  EXPECT_EQ(field_of({0.0, std::nan(""), 0.3}), "AltitudeCost.z_max");
+  EXPECT_EQ(field_of({2.0, 1.0, 0.3}), "AltitudeCost.z_max");
+  EXPECT_EQ(field_of({0.0, 3.0, -0.1}), "AltitudeCost.margin");
 }

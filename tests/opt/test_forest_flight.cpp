@@ -59,9 +59,55 @@ TEST(ForestFlightControl, WithoutObstacleCostTheFlightFails) {
     pc.lambda_c = 0.0;
     pc.max_rebounds = 0;
     pc.max_weight_raises = 0;
+    pc.topology.max_detours = 0;  // detour guesses alone find ways round a sparse forest
+    pc.retry_with_astar_guess = false;
     LocalPlanner planner(pc);
     const test::FlightOutcome o = test::fly(trunks, grid, planner, fc);
     bad += (!o.reached || o.collided) ? 1 : 0;
   }
   EXPECT_EQ(bad, 3);
+}
+
+// Forests three times as dense as E3 (200 trunks, gaps down to 0.8 m
+// between trunk surfaces, 0.2 m between inflated ones): every flight
+// reaches the goal without a collision, on plans bounded by the budget.
+class DenseForestFlight : public ::testing::TestWithParam<unsigned> {};
+
+TEST_P(DenseForestFlight, ReachesTheGoalCollisionFreeInBoundedTime) {
+  const unsigned seed = GetParam();
+  test::FlightConfig fc;
+  fc.time_limit = 60.0;
+  const auto trunks = test::make_forest(seed, {fc.start, fc.goal}, 200);
+  map::VoxelGrid grid(test::forest_grid_config());
+  test::fill_grid(grid, trunks);
+  PlannerConfig pc;
+  LocalPlanner planner(pc);
+  const test::FlightOutcome o = test::fly(trunks, grid, planner, fc);
+  const std::string info = o.problem + " | plans " + std::to_string(o.plans) + " failed " +
+                           std::to_string(o.failed_plans);
+  EXPECT_TRUE(o.reached) << "seed " << seed << ": " << info;
+  EXPECT_FALSE(o.collided) << "seed " << seed << ": " << info;
+  EXPECT_LE(o.max_vel, pc.max_vel * 1.05) << info;
+}
+
+INSTANTIATE_TEST_SUITE_P(Seeds, DenseForestFlight, ::testing::Range(1u, 11u));
+
+// The control: without the topology front end (detours and the A* guess)
+// the same dense forests stop the drone on some seeds.
+TEST(DenseForestFlightControl, WithoutOtherTopologiesSomeFlightsFail) {
+  int bad = 0;
+  for (unsigned seed = 1; seed <= 20; ++seed) {
+    test::FlightConfig fc;
+    fc.time_limit = 40.0;
+    const auto trunks = test::make_forest(seed, {fc.start, fc.goal}, 200);
+    map::VoxelGrid grid(test::forest_grid_config());
+    test::fill_grid(grid, trunks);
+    PlannerConfig pc;
+    pc.topology.max_detours = 0;
+    pc.retry_with_astar_guess = false;
+    LocalPlanner planner(pc);
+    const test::FlightOutcome o = test::fly(trunks, grid, planner, fc);
+    bad += (!o.reached || o.collided) ? 1 : 0;
+  }
+  EXPECT_GE(bad, 2);
 }

@@ -174,6 +174,175 @@ TEST(PlannerConfig, InvalidFieldsAreNamed) {
   c = {};
   c.astar.resolution = 0.0;
   EXPECT_EQ(field_of(c), "AStarConfig.resolution");
+  c = {};
+  c.time_budget_ms = 0.0;
+  EXPECT_EQ(field_of(c), "PlannerConfig.time_budget_ms");
+  c.time_budget_ms = -1.0;
+  EXPECT_EQ(field_of(c), "PlannerConfig.time_budget_ms");
+  c.time_budget_ms = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(field_of(c), "PlannerConfig.time_budget_ms");
+  c = {};
+  c.min_altitude = std::nan("");
+  EXPECT_EQ(field_of(c), "PlannerConfig.min_altitude");
+  c = {};
+  c.max_altitude = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(field_of(c), "PlannerConfig.max_altitude");
+  c = {};
+  c.min_altitude = 2.0;
+  c.max_altitude = 1.0;
+  EXPECT_EQ(field_of(c), "PlannerConfig.max_altitude");
+  c = {};
+  c.topology.max_detours = 9;
+  EXPECT_EQ(field_of(c), "PlannerConfig.topology.max_detours");
+  c = {};
+  c.altitude_margin = -0.1;
+  EXPECT_EQ(field_of(c), "PlannerConfig.altitude_margin");
+}
+
+TEST(ProposeDetours, BothSidesOverAndUnderAFreeLineHasNone) {
+  const Box3 bounds(Vec3(-5, -15, 0), Vec3(45, 15, 6));
+  CylinderMap trunk({{3.0, 0.0, 0.4}}, bounds, 0.3);
+  PlannerConfig::Topology t;
+  // A cylinder spans the full height: sideways only (over and under are
+  // blocked up to max_detour_distance, the bounds end first).
+  auto d = propose_detours(trunk, Vec3(0, 0, 1), Vec3(6, 0, 1), t, 0.0, 6.0);
+  ASSERT_EQ(d.size(), 2u);
+  for (const Vec3List& g : d) {
+    ASSERT_EQ(g.size(), 1u);
+    EXPECT_FALSE(trunk.is_occupied(g[0]));
+    EXPECT_NEAR(std::abs(g[0].y()), 0.7 + t.detour_clearance, 0.1);  // first free + clearance
+    EXPECT_NEAR(g[0].x(), 3.0, 0.1);
+  }
+  EXPECT_GT(d[0][0].y() * d[1][0].y(), -1e9);
+  EXPECT_LT(d[0][0].y() * d[1][0].y(), 0.0);  // one each side
+  EXPECT_TRUE(propose_detours(trunk, Vec3(0, 2, 1), Vec3(6, 2, 1), t, 0.0, 6.0).empty());
+  // A box that leaves room above and below: four ways, the shortest first.
+  struct BoxMap final : map::OccupancyMap {
+    map::CellState state(const Vec3& p) const override {
+      if (!bounds().contains(p)) return map::CellState::kUnknown;
+      const bool in = std::abs(p.x() - 3) < 0.5 && std::abs(p.y()) < 1.5 && p.z() > 1.6 && p.z() < 3.4;
+      return in ? map::CellState::kOccupied : map::CellState::kFree;
+    }
+    map::CellState raw_state(const Vec3& p) const override { return state(p); }
+    double resolution() const override { return 0.1; }
+    Box3 bounds() const override { return Box3(Vec3(-5, -15, 0), Vec3(45, 15, 6)); }
+    double inflation() const override { return 0.0; }
+    map::RayHit raycast(const Vec3&, const Vec3& to, bool) const override { return {false, map::CellState::kFree, to, 0}; }
+  } box;
+  d = propose_detours(box, Vec3(0, 0, 2.5), Vec3(6, 0, 2.5), t, 0.0, 6.0);
+  ASSERT_EQ(d.size(), 4u);
+  EXPECT_GT(std::abs(d[0][0].z() - 2.5), 0.8);  // over or under (1.3 m) beats sideways (1.9 m)
+  t.vertical = false;
+  EXPECT_EQ(propose_detours(box, Vec3(0, 0, 2.5), Vec3(6, 0, 2.5), t, 0.0, 6.0).size(), 2u);
+  // Altitude limits remove the way under.
+  t.vertical = true;
+  d = propose_detours(box, Vec3(0, 0, 2.5), Vec3(6, 0, 2.5), t, 1.7, 6.0);
+  EXPECT_EQ(d.size(), 3u);
+  t.max_detours = 1;
+  EXPECT_EQ(propose_detours(box, Vec3(0, 0, 2.5), Vec3(6, 0, 2.5), t, 0.0, 6.0).size(), 1u);
+}
+
+TEST(LocalPlanner, ABlockedFirstGuessIsSavedByAnotherTopology) {
+  // A wall of trunks across the straight line with one 0.9 m gap off it:
+  // the first guess fails; a detour (or the A* guess) gets through.
+  std::vector<test::Cylinder> wall;
+  for (double y = -6.0; y <= 6.01; y += 1.2)
+    if (std::abs(y - 2.4) > 0.1) wall.push_back({4.0, y, 0.3});
+  CylinderMap map(wall, kBounds, 0.3);
+  PlannerConfig pc;
+  pc.time_budget_ms = 200.0;  // not the point here
+  LocalPlanner planner(pc);
+  const PlanResult r = planner.plan(request(map, Vec3(0, 0, 1), Vec3(8, 0, 1)));
+  ASSERT_EQ(r.status, PlanStatus::kSafe) << r.detail;
+  EXPECT_GE(r.guesses, 1);
+  for (double t = r.trajectory.start_time(); t <= r.trajectory.end_time(); t += 0.01)
+    ASSERT_FALSE(map.is_occupied(r.trajectory.position(t))) << t;
+}
+
+TEST(LocalPlanner, TheTimeBudgetBoundsEveryPlan) {
+  // Dense forest requests with a tiny budget: plan() returns within the
+  // budget plus one solve's overrun, never unbounded, and says so.
+  test::FlightConfig fc;
+  const auto trunks = test::make_forest(3, {fc.start, fc.goal}, 200);
+  map::VoxelGrid grid(test::forest_grid_config());
+  test::fill_grid(grid, trunks);
+  PlannerConfig pc;
+  pc.time_budget_ms = 0.2;
+  LocalPlanner planner(pc);
+  {
+    // The first plan sizes the A* buffers (a one-off, bounded by the
+    // search box, not by the budget): warm them as a flight's first plan does.
+    PlanRequest warm;
+    warm.start.position = Vec3(0, 0, 1);
+    warm.local_goal = Vec3(7.5, 0, 1);
+    warm.map = &grid;
+    LocalPlanner(PlannerConfig{}).plan(warm);
+    planner.plan(warm);
+  }
+  int exhausted = 0;
+  for (double x = 0.0; x < 30.0; x += 1.5) {
+    PlanRequest q;
+    q.start.position = Vec3(x, 0, 1);
+    if (grid.is_occupied(q.start.position)) continue;
+    q.local_goal = fc.goal;
+    q.map = &grid;
+    const PlanResult r = planner.plan(q);
+    EXPECT_LT(r.cpu_ms, pc.time_budget_ms + 2.0) << "x " << x << ": " << r.detail << " guess " << r.guess_cpu_ms
+                                                 << " solve " << r.solve_cpu_ms << " check " << r.check_cpu_ms
+                                                 << " front end " << r.front_end_ms << " guesses " << r.guesses;
+    if (r.budget_exhausted) ++exhausted;
+    if (r.status == PlanStatus::kFailed && r.budget_exhausted) {
+      EXPECT_EQ(r.reason, PlanFailure::kTimeBudget) << r.detail;
+    }
+    EXPECT_NEAR(r.guess_cpu_ms + r.solve_cpu_ms + r.check_cpu_ms, r.cpu_ms, 0.2 + 0.2 * r.cpu_ms);
+  }
+  EXPECT_GT(exhausted, 0);
+}
+
+TEST(LocalPlanner, FloorAndCeilingHoldThePlan) {
+  // A goal just above the floor and one just under the ceiling: the plan
+  // keeps between them (map z in [0, 3], inflation 0.3: hard band [0.3, 2.7]).
+  CylinderMap map({}, kBounds, 0.3);
+  PlannerConfig pc;
+  LocalPlanner planner(pc);
+  for (double gz : {0.05, 2.95}) {
+    const PlanResult r = planner.plan(request(map, Vec3(0, 0, 1.5), Vec3(6, 0, gz)));
+    ASSERT_NE(r.status, PlanStatus::kFailed) << gz << ": " << r.detail;
+    for (double t = r.trajectory.start_time(); t <= r.trajectory.end_time(); t += 0.01) {
+      EXPECT_GE(r.trajectory.position(t).z(), 0.3 - 1e-6) << gz;
+      EXPECT_LE(r.trajectory.position(t).z(), 2.7 + 1e-6) << gz;
+    }
+  }
+  // Integrator's limits tighten the band; a start below it climbs out.
+  pc.min_altitude = 1.0;
+  pc.max_altitude = 2.0;
+  planner.set_config(pc);
+  const PlanResult r = planner.plan(request(map, Vec3(0, 0, 1.1), Vec3(6, 0, 0.5)));
+  ASSERT_NE(r.status, PlanStatus::kFailed) << r.detail;
+  EXPECT_GE(r.trajectory.position(r.trajectory.end_time()).z(), 1.3 - 0.05);
+  // A drone that sank into the floor's margin plans its way up and out.
+  pc = {};
+  planner.set_config(pc);
+  const PlanResult up = planner.plan(request(map, Vec3(0, 0, 0.15), Vec3(6, 0, 1.0)));
+  ASSERT_NE(up.status, PlanStatus::kFailed) << up.detail;
+  EXPECT_TRUE(up.started_blocked);
+  EXPECT_GE(up.trajectory.position(up.trajectory.end_time()).z(), 0.3);
+}
+
+TEST(BrakingTrajectory, StopsWithinTheAccelerationLimit) {
+  State s;
+  s.position = Vec3(1, 2, 1);
+  s.velocity = Vec3(1.5, -0.5, 0.2);
+  const spline::UniformBSpline b = braking_trajectory(s, 4.0, 3.0);
+  ASSERT_FALSE(b.empty());
+  EXPECT_NEAR((b.position(4.0) - s.position).norm(), 0.0, 1e-6);
+  EXPECT_NEAR((b.velocity(4.0) - s.velocity).norm(), 0.0, 1e-6);
+  EXPECT_LT(b.velocity(b.end_time()).norm(), 1e-6);
+  EXPECT_LE(b.max_control_acceleration(), 3.0 * (1.0 + 1e-9));
+  State bad = s;
+  bad.velocity.x() = std::nan("");
+  EXPECT_TRUE(braking_trajectory(bad, 0.0, 3.0).empty());
+  EXPECT_TRUE(braking_trajectory(s, 0.0, 0.0).empty());
 }
 
 TEST(FirstCollision, FindsTheFirstOccupiedTime) {

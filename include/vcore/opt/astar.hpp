@@ -4,7 +4,9 @@
 /// {p, v} anchors a path around a colliding run of control points
 /// (EGO-Planner / EGO-Swarm). Searches a bounded box around start and goal
 /// at a fixed resolution; reuses its buffers.
+#include <cstdint>
 #include <iosfwd>
+#include <limits>
 #include <vector>
 
 #include "vcore/core/types.hpp"
@@ -37,6 +39,12 @@ class AStar {
   /// A blocked start or goal cell is moved to the nearest free cell within
   /// 2 cells when possible. Never throws.
   AStarStatus search(const map::OccupancyMap& map, const Vec3& start, const Vec3& goal, Vec3List& path);
+  /// Give up (kLimitReached) once the calling thread's CPU time passes
+  /// `cpu_ms` (the planner's budget clock); +inf or NaN = no deadline.
+  void set_cpu_deadline(double cpu_ms) noexcept;
+  /// Size the search buffers for boxes of up to `cells` cells (capped at
+  /// 4M), so that later searches do not allocate. Never throws.
+  void reserve(std::int64_t cells) noexcept;
   int last_expansions() const noexcept { return expansions_; }
 
  private:
@@ -52,6 +60,7 @@ class AStar {
   unsigned generation_ = 0;
   std::vector<std::pair<float, int>> heap_;
   int expansions_ = 0;
+  double cpu_deadline_ms_ = std::numeric_limits<double>::infinity();
 };
 
 }  // namespace vcore::opt

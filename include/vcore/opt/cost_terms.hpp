@@ -144,7 +144,7 @@ class ReciprocalCost final : public CostTerm {
   mutable const std::vector<Neighbour>* cache_owner_ = nullptr;
 };
 
-/// Floor and ceiling: per control point, the cubic penalty e^3 of how far
+/// Floor and ceiling: per control point, the quadratic penalty e^2 of how far
 /// its z is below z_min + margin or above z_max - margin (e > 0), so the
 /// curve (inside the convex hull of its control points) keeps between the
 /// altitude limits with room to spare. Limits of +-infinity switch a side off.

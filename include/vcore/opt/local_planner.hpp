@@ -61,10 +61,12 @@ struct PlannerConfig {
   /// braking_trajectory()). Default from the replan times measured in
   /// docs/performance.md: p99 ~2 ms, the worst repairs beside walls 40 ms.
   double time_budget_ms = 20.0;
-  /// Altitude limits of the drone [m] (unset: none), finite when set,
-  /// min_altitude < max_altitude. The map's z bounds always apply too; the
-  /// tighter of the two enters the optimization as AltitudeCost and the
-  /// final check as a hard limit.
+  /// Altitude limits of the drone's centre [m] (unset: none), finite when
+  /// set, min_altitude < max_altitude. The map's z bounds always apply too.
+  /// The tighter of the two, moved inward by the map's inflation (floor and
+  /// ceiling are surfaces like any obstacle) when the range leaves room,
+  /// is a hard limit of every check; AltitudeCost pushes the control points
+  /// a further altitude_margin inside it.
   std::optional<double> min_altitude;
   std::optional<double> max_altitude;
   double lambda_altitude = 10.0;  ///< weight of AltitudeCost, finite and >= 0
@@ -122,7 +124,7 @@ std::ostream& operator<<(std::ostream& os, PlanStatus s);
 enum class PlanFailure {
   kNone,
   kInvalidRequest,    ///< NaN, missing map, bad override
-  kStartInObstacle,   ///< start position occupied (inflated)
+  kStartInObstacle,   ///< start position occupied on the raw (not inflated) map
   kGoalOutsideMap,    ///< local goal outside map bounds
   kGoalInObstacle,    ///< local goal occupied and no free point near it
   kNoPath,            ///< the A* front end found no way round
@@ -165,6 +167,10 @@ struct PlanResult {
   /// straight line), 1.. a detour, -1 the A* path.
   int guess = 0;
   bool budget_exhausted = false;  ///< time_budget_ms ran out during this plan
+  /// The start lay inside the inflation or the floor / ceiling margin (not
+  /// in a raw obstacle): the trajectory leaves it first; the checks start
+  /// where the curve is first free.
+  bool started_blocked = false;
   // ---- CPU time split [ms] (thread CPU time) ----
   double cpu_ms = 0.0;        ///< all of plan()
   double guess_cpu_ms = 0.0;  ///< building initial guesses (polylines, profile, fit, detours)
