@@ -3,7 +3,9 @@
 //    requests a drone issues while flying through the 30 seeded E3 forests of
 //    tests/opt/test_forest_flight.cpp (recorded once with the default
 //    planner, so both solvers see identical requests). Counters: median,
-//    p90, worst (wall and thread CPU time), share of safe plans, mean cost.
+//    p90, p99, worst (wall and thread CPU time), the planner's CPU split
+//    (initial guess / optimizer / checks, median and p99), share of safe
+//    plans, median cost.
 //  BM_Optimizer/<solver>/<N>: minimize() alone on a fixed problem with N
 //    control points (J_s + J_d + J_c anchors + terminal).
 //  BM_AStar: the front end's search around one trunk.
@@ -42,7 +44,7 @@ double percentile(std::vector<double> v, double q) {
 
 void BM_Replan(benchmark::State& state) {
   const SolverKind kind = static_cast<SolverKind>(state.range(0));
-  std::vector<double> wall, cpu, cost;
+  std::vector<double> wall, cpu, cost, guess, solve, check;
   int safe = 0, approx = 0, failed = 0;
   double total_s = 0.0;
   for (auto _ : state) {
@@ -74,6 +76,9 @@ void BM_Replan(benchmark::State& state) {
         wall.push_back(w);
         total_s += w * 1e-3;
         cost.push_back(r.total_cost);
+        guess.push_back(r.guess_ms);
+        solve.push_back(r.solve_ms);
+        check.push_back(r.check_ms);
         if (r.status == PlanStatus::kSafe) ++safe;
         else if (r.status == PlanStatus::kApproximate) ++approx;
         else ++failed;
@@ -89,6 +94,14 @@ void BM_Replan(benchmark::State& state) {
   state.counters["worst_ms"] = percentile(wall, 1.0);
   state.counters["cpu_median_ms"] = percentile(cpu, 0.5);
   state.counters["cpu_p90_ms"] = percentile(cpu, 0.9);
+  state.counters["cpu_p99_ms"] = percentile(cpu, 0.99);
+  // The planner's own split (steady clock): initial guesses, optimizer, checks.
+  state.counters["guess_median_ms"] = percentile(guess, 0.5);
+  state.counters["solve_median_ms"] = percentile(solve, 0.5);
+  state.counters["check_median_ms"] = percentile(check, 0.5);
+  state.counters["guess_p99_ms"] = percentile(guess, 0.99);
+  state.counters["solve_p99_ms"] = percentile(solve, 0.99);
+  state.counters["check_p99_ms"] = percentile(check, 0.99);
   state.counters["cpu_worst_ms"] = percentile(cpu, 1.0);
   state.counters["safe_pct"] = 100.0 * safe / n;
   state.counters["approx_pct"] = 100.0 * approx / n;

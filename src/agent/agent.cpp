@@ -766,12 +766,14 @@ struct Agent::Impl {
       req.extra_terms.push_back(opt::WeightedTerm{cfg.lambda_core, &*laplacian});
     const double t0 = now_ms();
     opt::PlanResult pr = planner.plan(req);
+    const double budget_left = planner.config().time_budget_ms - pr.cpu_ms;
     if (pr.status == opt::PlanStatus::kFailed && pr.reason == opt::PlanFailure::kLimitsExceeded &&
-        !req.extra_terms.empty()) {
+        !req.extra_terms.empty() && budget_left > 0.0) {
       // The formation term asks for more than this drone can fly (a slow
       // drone behind its slot): fly the feasible plan toward the slot and
-      // let the speed allocation close the gap.
+      // let the speed allocation close the gap. One budget for both plans.
       req.extra_terms.clear();
+      req.time_budget_ms = budget_left;
       pr = planner.plan(req);
     }
     r.timings.plan_ms += now_ms() - t0;

@@ -6,7 +6,6 @@
 #include <limits>
 #include <ostream>
 
-#include "../core/cpu_clock.hpp"
 #include "vcore/core/error.hpp"
 
 namespace vcore::opt {
@@ -50,9 +49,7 @@ void AStar::reserve(std::int64_t cells) noexcept {
   }
 }
 
-void AStar::set_cpu_deadline(double cpu_ms) noexcept {
-  cpu_deadline_ms_ = std::isnan(cpu_ms) ? std::numeric_limits<double>::infinity() : cpu_ms;
-}
+
 
 namespace {
 constexpr std::int64_t kMaxCells = 4'000'000;  // ~ 60 MB of buffers at most
@@ -174,8 +171,7 @@ AStarStatus AStar::search(const map::OccupancyMap& map, const Vec3& start, const
       break;
     }
     if (++expansions_ > config_.max_expansions) return AStarStatus::kLimitReached;
-    if ((expansions_ & 255) == 0 && std::isfinite(cpu_deadline_ms_) && detail::thread_cpu_ms() > cpu_deadline_ms_)
-      return AStarStatus::kLimitReached;
+    if ((expansions_ & 255) == 0 && budget_ && budget_->expired()) return AStarStatus::kLimitReached;
     const int cz = cur / nxy, cy = (cur - cz * nxy) / nx, cx = cur - cz * nxy - cy * nx;
     const float gcur = g_[ucur];
     for (int dz = -1; dz <= 1; ++dz) {

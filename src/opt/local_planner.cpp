@@ -6,7 +6,6 @@
 #include <cmath>
 #include <ostream>
 
-#include "../core/cpu_clock.hpp"
 #include "vcore/spline/fit.hpp"
 
 namespace vcore::opt {
@@ -227,6 +226,41 @@ spline::UniformBSpline braking_trajectory(const State& s, double t0, double max_
 
 using Clock = std::chrono::steady_clock;
 
+namespace {
+
+/// Samples a uniform B-spline S times per segment, at local x = (a + o) / S
+/// (a = 0..S-1, offset o in [0, 1)), through a table of basis weights: a
+/// sample costs p + 1 multiply-adds of control points instead of a de Boor
+/// evaluation. The table is rebuilt only when (p, S, o) change.
+class CurveSampler {
+ public:
+  void set(int p, int S, double offset) {
+    if (p == p_ && S == S_ && offset == o_) return;
+    p_ = p;
+    S_ = S;
+    o_ = offset;
+    w_.resize(static_cast<std::size_t>(S) * (p + 1));
+    for (int a = 0; a < S; ++a) spline::UniformBSpline::basis(p, (a + offset) / S, 0, 1.0, &w_[a * (p + 1)]);
+  }
+  int samples() const { return S_; }
+  double x(int a) const { return (a + o_) / S_; }
+  /// Position of sample a on segment k of the control points q.
+  Vec3 at(const ControlPoints& q, int k, int a) const {
+    const double* w = &w_[static_cast<std::size_t>(a) * (p_ + 1)];
+    Vec3 x = w[0] * q.col(k);
+    for (int j = 1; j <= p_; ++j) x += w[j] * q.col(k + j);
+    return x;
+  }
+
+ private:
+  int p_ = -1, S_ = 0;
+  double o_ = -1.0;
+  std::vector<double> w_;
+};
+
+}  // namespace
+
+
 struct LocalPlanner::Impl {
   explicit Impl(const PlannerConfig& c)
       : smooth(3), feas(FeasibilityLimits{c.max_vel, c.max_acc, c.max_jerk}), obs(c.obstacle_clearance),
@@ -238,6 +272,8 @@ struct LocalPlanner::Impl {
   TerminalCost terminal;
   AltitudeCost altitude;
   bool reserved = false;  // A* buffers sized for this planner's boxes
+  CurveSampler mark_sampler, check_sampler;
+  std::vector<double> scratch;  // tridiagonal solve
   Optimizer optimizer;
   AStar astar;
   std::vector<WeightedTerm> terms;
@@ -265,9 +301,51 @@ void LocalPlanner::set_config(const PlannerConfig& config) {
 
 namespace {
 
+/// Cubic B-spline through waypoints W_0..W_K at the knots t_0 + k dt with
+/// velocities v0 at the first and v1 at the last: K + 3 control points from
+/// the tridiagonal system (Q_k + 4 Q_{k+1} + Q_{k+2}) / 6 = W_k after
+/// eliminating Q_0 = Q_2 - 2 dt v0 and Q_{K+2} = Q_K + 2 dt v1 (Thomas
+/// algorithm; O(K), no allocation once `scratch` has grown).
+void interpolate_cubic(const Vec3List& W, double dt, const Vec3& v0, const Vec3& v1, ControlPoints& q,
+                       std::vector<double>& scratch) {
+  const int K = static_cast<int>(W.size()) - 1;  // >= 1
+  const int m = K + 1;                           // unknowns Q_1 .. Q_{K+1}
+  q.resize(3, K + 3);
+  scratch.resize(static_cast<std::size_t>(m));
+  double* c = scratch.data();  // modified super-diagonal
+  // Row 0: 4 Q_1 + 2 Q_2 = 6 W_0 + 2 dt v0; rows 1..K-1: Q_k + 4 Q_{k+1} + Q_{k+2} = 6 W_k;
+  // row K: 2 Q_K + 4 Q_{K+1} = 6 W_K - 2 dt v1. Forward sweep into q's columns 1..K+1.
+  for (int r = 0; r < m; ++r) {
+    const double a = r == 0 ? 0.0 : (r == K ? 2.0 : 1.0);  // sub-diagonal
+    const double b = 4.0;
+    const double sup = r == 0 ? 2.0 : 1.0;  // super-diagonal (unused on the last row)
+    Vec3 d = 6.0 * W[static_cast<std::size_t>(r)];
+    if (r == 0) d += 2.0 * dt * v0;
+    if (r == K) d -= 2.0 * dt * v1;
+    const double den = b - (r > 0 ? a * c[r - 1] : 0.0);
+    c[r] = sup / den;
+    if (r > 0) d -= a * q.col(r);  // q.col(r) holds d'_{r-1}
+    q.col(r + 1) = d / den;
+  }
+  for (int r = m - 2; r >= 0; --r) q.col(r + 1) -= c[r] * q.col(r + 2);
+  q.col(0) = q.col(2) - 2.0 * dt * v0;
+  q.col(K + 2) = q.col(K) + 2.0 * dt * v1;
+}
+
 /// Overwrite the first p control points so that derivatives 0..p-1 at t_0
 /// match the start state (orders 0..2) and the current spline (orders >= 3).
 void pin_start_state(ControlPoints& q, int p, double dt, const State& st) {
+  if (p == 3) {
+    // Closed form: (Q0 + 4 Q1 + Q2) / 6 = x, (Q2 - Q0) / (2 dt) = v, (Q0 - 2 Q1 + Q2) / dt^2 = a.
+    const double dt2 = dt * dt;
+    const Vec3 q1 = st.position - st.acceleration * (dt2 / 6.0);
+    const Vec3 sum = 2.0 * st.position + st.acceleration * (2.0 * dt2 / 3.0);
+    const Vec3 diff = 2.0 * dt * st.velocity;
+    q.col(0) = 0.5 * (sum - diff);
+    q.col(1) = q1;
+    q.col(2) = 0.5 * (sum + diff);
+    return;
+  }
   double w[spline::kMaxDegree + 1];
   Eigen::MatrixXd A(p, p);
   Eigen::MatrixXd b(p, 3);
@@ -288,18 +366,6 @@ void pin_start_state(ControlPoints& q, int p, double dt, const State& st) {
   }
   const Eigen::MatrixXd x = A.fullPivLu().solve(b);
   for (int j = 0; j < p; ++j) q.col(j) = x.row(j).transpose();
-}
-
-/// The planner's own final check: the first sampled time (every `step`, and
-/// the end) whose position is blocked (map, bounds or altitude limits).
-template <class Blocked>
-std::optional<double> first_collision_in(const spline::UniformBSpline& traj, const Blocked& blocked, double step,
-                                         double t0) {
-  const double t1 = traj.end_time();
-  for (double t = t0; t < t1; t += step)
-    if (blocked(traj.position(t))) return t;
-  if (blocked(traj.position(t1))) return t1;
-  return std::nullopt;
 }
 
 /// Largest ratio of control-point |v| / v_max and sqrt(|a| / a_max) per axis
@@ -357,10 +423,13 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
     impl_->astar.reserve(static_cast<std::int64_t>(std::ceil(side / r) * std::ceil(side / r) * std::ceil(zext / r)));
     impl_->reserved = true;
   }
-  const double cpu0 = detail::thread_cpu_ms();  // the budget starts after the one-off sizing
-  const double deadline = cpu0 + config_.time_budget_ms;
-  auto out_of_time = [&] { return detail::thread_cpu_ms() >= deadline; };
-  PlanResult best = plan_once(req, deadline);
+  // The budget starts after the one-off sizing.
+  const CpuBudget budget(req.time_budget_ms > 0.0 ? req.time_budget_ms : config_.time_budget_ms);
+  auto out_of_time = [&] { return budget.expired(); };
+  auto wall_ms = [](Clock::time_point a) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - a).count();
+  };
+  PlanResult best = plan_once(req, budget);
   best.guesses = 1;
   best.guess = 0;
   PlanResult sum;  // accumulates the work of every attempt
@@ -369,9 +438,9 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
     sum.evaluations += r.evaluations;
     sum.solves += r.solves;
     sum.front_end_ms += r.front_end_ms;
-    sum.guess_cpu_ms += r.guess_cpu_ms;
-    sum.solve_cpu_ms += r.solve_cpu_ms;
-    sum.check_cpu_ms += r.check_cpu_ms;
+    sum.guess_ms += r.guess_ms;
+    sum.solve_ms += r.solve_ms;
+    sum.check_ms += r.check_ms;
     sum.rebounds += r.rebounds;
     sum.weight_raises += r.weight_raises;
     sum.budget_exhausted = sum.budget_exhausted || r.budget_exhausted;
@@ -387,7 +456,7 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
     double z_lo = b.min().z(), z_hi = b.max().z();
     if (config_.min_altitude) z_lo = std::max(z_lo, *config_.min_altitude);
     if (config_.max_altitude) z_hi = std::min(z_hi, *config_.max_altitude);
-    const double g0 = detail::thread_cpu_ms();
+    const auto g0 = Clock::now();
     std::vector<Vec3List> guides;
     if (best.reason != PlanFailure::kInvalidRequest && best.local_goal.allFinite() &&
         (best.local_goal - req.start.position).norm() > 1e-6) {
@@ -396,7 +465,7 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
       // followed the previous trajectory or given via points.
       if (req.previous || !req.via_points.empty()) guides.insert(guides.begin(), Vec3List{});
     }
-    sum.guess_cpu_ms += detail::thread_cpu_ms() - g0;
+    sum.guess_ms += wall_ms(g0);
     // A retry starts at another topology (rotation by the attempt number).
     const std::size_t k0 = guides.empty() ? 0 : static_cast<std::size_t>(std::max(0, req.attempt)) % guides.size();
     for (std::size_t a = 0; a < guides.size() && !out_of_time(); ++a) {
@@ -404,7 +473,7 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
       again.previous = nullptr;
       again.local_goal = best.local_goal;
       again.via_points = guides[(k0 + a) % guides.size()];
-      PlanResult r = plan_once(again, deadline);
+      PlanResult r = plan_once(again, budget);
       ++guesses;
       account(r);
       r.guess = static_cast<int>((k0 + a) % guides.size()) + 1;
@@ -417,9 +486,10 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
       (best.reason == PlanFailure::kCollision || best.reason == PlanFailure::kNoPath) && !out_of_time()) {
     // Last topology: the initial guess along an A* path to the local goal.
     Impl& m = *impl_;
-    const double f0 = detail::thread_cpu_ms();
+    const auto f0 = Clock::now();
+    m.astar.set_budget(&budget);
     const AStarStatus st = m.astar.search(*req.map, req.start.position, best.local_goal, m.path);
-    sum.check_cpu_ms += detail::thread_cpu_ms() - f0;
+    sum.check_ms += wall_ms(f0);
     if (st == AStarStatus::kFound && m.path.size() >= 2) {
       PlanRequest again = req;
       again.previous = nullptr;
@@ -434,7 +504,7 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
           acc = 0.0;
         }
       }
-      PlanResult r = plan_once(again, deadline);
+      PlanResult r = plan_once(again, budget);
       ++guesses;
       account(r);
       r.guess = -1;
@@ -448,32 +518,35 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
   best.evaluations = sum.evaluations;
   best.solves = sum.solves;
   best.front_end_ms = sum.front_end_ms;
-  best.guess_cpu_ms = sum.guess_cpu_ms;
-  best.solve_cpu_ms = sum.solve_cpu_ms;
-  best.check_cpu_ms = sum.check_cpu_ms;
+  best.guess_ms = sum.guess_ms;
+  best.solve_ms = sum.solve_ms;
+  best.check_ms = sum.check_ms;
   best.budget_exhausted = sum.budget_exhausted || out_of_time();
   if (best.status == PlanStatus::kFailed && best.budget_exhausted && best.reason != PlanFailure::kInvalidRequest &&
       best.reason != PlanFailure::kStartInObstacle && best.reason != PlanFailure::kGoalOutsideMap) {
-    best.detail = "time budget of " + std::to_string(config_.time_budget_ms) + " ms spent after " +
+    best.detail = "time budget of " + std::to_string(budget.budget_ms()) + " ms spent after " +
                   std::to_string(guesses) + " guess(es); best: " + to_string(best.reason) +
                   (best.detail.empty() ? "" : ": " + best.detail);
     best.reason = PlanFailure::kTimeBudget;
   }
-  best.cpu_ms = detail::thread_cpu_ms() - cpu0;
+  best.cpu_ms = budget.elapsed_cpu_ms();
+  impl_->optimizer.set_budget(nullptr);  // the budget dies with this call
+  impl_->astar.set_budget(nullptr);
   best.compute_ms = std::chrono::duration<double, std::milli>(Clock::now() - wall0).count();
   return best;
 }
 
-PlanResult LocalPlanner::plan_once(const PlanRequest& req, double cpu_deadline_ms) {
+PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budget) {
   const auto t_start = Clock::now();
-  double mark_cpu = detail::thread_cpu_ms();
-  // CPU time split: charge the time since the last mark to one bucket.
+  auto mark_t = t_start;
+  // Time split (steady clock: no system call): charge the time since the
+  // last mark to one bucket.
   auto charge = [&](double& bucket) {
-    const double now = detail::thread_cpu_ms();
-    bucket += now - mark_cpu;
-    mark_cpu = now;
+    const auto now = Clock::now();
+    bucket += std::chrono::duration<double, std::milli>(now - mark_t).count();
+    mark_t = now;
   };
-  auto out_of_time = [&] { return detail::thread_cpu_ms() >= cpu_deadline_ms; };
+  auto out_of_time = [&] { return budget.expired(); };
   PlanResult res;
   Impl& m = *impl_;
   const PlannerConfig& c = config_;
@@ -485,8 +558,8 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, double cpu_deadline_m
     res.compute_ms = elapsed_ms();
     return res;
   };
-  m.optimizer.set_cpu_deadline(cpu_deadline_ms);
-  m.astar.set_cpu_deadline(cpu_deadline_ms);
+  m.optimizer.set_budget(&budget);
+  m.astar.set_budget(&budget);
   try {
     // ---------------- request validation (status, never throws) ----------
     if (!req.map) return fail(PlanFailure::kInvalidRequest, "PlanRequest.map: required");
@@ -497,6 +570,8 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, double cpu_deadline_m
       return fail(PlanFailure::kInvalidRequest, "PlanRequest.goal_velocity: not finite");
     if (!finite_nonneg(req.max_vel))
       return fail(PlanFailure::kInvalidRequest, "PlanRequest.max_vel: must be finite and >= 0 (0 = config)");
+    if (!finite_nonneg(req.time_budget_ms))
+      return fail(PlanFailure::kInvalidRequest, "PlanRequest.time_budget_ms: must be finite and >= 0 (0 = config)");
     if (!finite_nonneg(req.knot_span))
       return fail(PlanFailure::kInvalidRequest, "PlanRequest.knot_span: must be finite and >= 0 (0 = auto)");
     for (std::size_t i = 0; i < req.via_points.size(); ++i)
@@ -597,7 +672,7 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, double cpu_deadline_m
     const double v0 = std::clamp(L > 1e-9 ? req.start.velocity.dot((point_at(std::min(L, 0.05)) - req.start.position).normalized()) : 0.0,
                                  0.0, vmax);
     const double v_end = std::min(vmax, end_vel.norm());
-    const double ds = std::max(0.02, L / 400.0);
+    const double ds = std::max(0.05, L / 150.0);
     m.prof_s.assign(1, 0.0);
     m.prof_t.assign(1, 0.0);
     for (double s = 0.0; s < L - 1e-12;) {
@@ -631,9 +706,10 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, double cpu_deadline_m
     fc.start_acceleration = req.start.acceleration;
     fc.end_velocity = Vec3(end_vel * std::min(1.0, tscale));
     fc.end_acceleration = Vec3::Zero();
-    m.q = spline::fit_waypoints(m.waypoints, fc).control_points();
+    if (p == 3) interpolate_cubic(m.waypoints, dt, req.start.velocity, *fc.end_velocity, m.q, m.scratch);
+    else m.q = spline::fit_waypoints(m.waypoints, fc).control_points();
     pin_start_state(m.q, p, dt, req.start);
-    charge(res.guess_cpu_ms);
+    charge(res.guess_ms);
     const int first_free = p;
     const int n = static_cast<int>(m.q.cols());
 
@@ -659,13 +735,44 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, double cpu_deadline_m
     m.altitude.set_limits(al);
     // The first time the curve is free: before it, blocked samples belong
     // to the start's own inflation (start_blocked) and are not collisions.
-    auto free_from = [&](const spline::UniformBSpline& tr, double step) {
-      if (!start_blocked) return tr.start_time();
-      // It must leave within a second; a curve that lingers is checked whole.
-      const double t_max = std::min(tr.end_time(), tr.start_time() + 1.0);
-      for (double t = tr.start_time(); t < t_max; t += step)
-        if (!blocked(tr.position(t))) return t;
-      return tr.start_time();
+    // Samples of the final check: spaced at most check_dist at 1.8 v_max
+    // (a curve a little over its limits still skips no cell).
+    auto check_samples = [&](double cur_dt) {
+      return std::max(2, static_cast<int>(std::ceil(cur_dt * 1.8 * vmax / check_dist)));
+    };
+    // The first sample time at which the curve is free (start_blocked only;
+    // it must leave within a second, a curve that lingers is checked whole).
+    auto free_from = [&](const ControlPoints& q, double cur_dt, const CurveSampler& smp) {
+      if (!start_blocked) return req.start_time;
+      const int segs = static_cast<int>(q.cols()) - p;
+      for (int k = 0; k < segs; ++k)
+        for (int a = 0; a < smp.samples(); ++a) {
+          const double t = req.start_time + (k + smp.x(a)) * cur_dt;
+          if (t > req.start_time + 1.0) return req.start_time;
+          if (!blocked(smp.at(q, k, a))) return t;
+        }
+      return req.start_time;
+    };
+    // The final check: the first blocked sample time after free_from, or none.
+    auto first_blocked = [&](const ControlPoints& q, double cur_dt) -> std::optional<double> {
+      m.check_sampler.set(p, check_samples(cur_dt), 0.0);
+      const CurveSampler& smp = m.check_sampler;
+      const double t_free = free_from(q, cur_dt, smp);
+      const int segs = static_cast<int>(q.cols()) - p;
+      for (int k = 0; k < segs; ++k)
+        for (int a = 0; a < smp.samples(); ++a) {
+          const double t = req.start_time + (k + smp.x(a)) * cur_dt;
+          if (t >= t_free && blocked(smp.at(q, k, a))) return t;
+        }
+      // The end point (x = 1 of the last segment).
+      Vec3 e = Vec3::Zero();
+      {
+        double w[spline::kMaxDegree + 1];
+        spline::UniformBSpline::basis(p, 1.0, 0, 1.0, w);
+        for (int jj = 0; jj <= p; ++jj) e += w[jj] * q.col(segs - 1 + jj);
+      }
+      if (blocked(e)) return req.start_time + segs * cur_dt;
+      return std::nullopt;
     };
     double lambda_c = c.lambda_c;
     double lambda_d = c.lambda_d;
@@ -687,17 +794,18 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, double cpu_deadline_m
     auto mark = [&](double cur_dt, bool only_new) {
       m.marked.assign(static_cast<std::size_t>(n), 0);
       bool any = false;
-      const spline::UniformBSpline s(m.q, p, cur_dt, req.start_time);
-      const double t_free = free_from(s, 0.5 * res_map / vmax);
+      m.mark_sampler.set(p, std::max(3, static_cast<int>(std::ceil(2.0 * vmax * cur_dt / res_map)) + 1), 0.5);
+      const CurveSampler& smp = m.mark_sampler;
+      const double t_free = free_from(m.q, cur_dt, smp);
       for (int i = first_free; i < n; ++i)
         if (req.start_time + (i - 0.5 * (p - 1)) * cur_dt >= t_free && blocked(m.q.col(i)))
           m.marked[static_cast<std::size_t>(i)] = 1;
-      const int samples = std::max(3, static_cast<int>(std::ceil(2.0 * vmax * cur_dt / res_map)) + 1);
-      for (int k = 0; k < s.num_segments(); ++k) {
-        for (int a = 0; a < samples; ++a) {
-          const double x = (a + 0.5) / samples;
+      const int segs = n - p;
+      for (int k = 0; k < segs; ++k) {
+        for (int a = 0; a < smp.samples(); ++a) {
+          const double x = smp.x(a);
           const double ts = req.start_time + (k + x) * cur_dt;
-          if (ts < t_free || !blocked(s.position(ts))) continue;
+          if (ts < t_free || !blocked(smp.at(m.q, k, a))) continue;
           if (c.mark_segment_interior && p >= 2) {
             // Every interior control point of the segment shapes the curve here.
             for (int i = k + 1; i <= k + p - 1; ++i) m.marked[static_cast<std::size_t>(std::clamp(i, first_free, n - 1))] = 1;
@@ -788,10 +896,10 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, double cpu_deadline_m
 
     m.obs.reset(n);
     if (mark(dt, false) && !anchor_runs()) {
-      charge(res.check_cpu_ms);
+      charge(res.check_ms);
       return fail(PlanFailure::kNoPath, "A* found no path around a colliding run of control points");
     }
-    charge(res.check_cpu_ms);
+    charge(res.check_ms);
 
     // ---------------- optimize / rebound / raise / re-allocate ----------
     // Every repair (rebound, weight raise, re-allocation) is one more solve;
@@ -809,7 +917,7 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, double cpu_deadline_m
       checked = false;
       build_terms();
       const SolveResult sr = m.optimizer.minimize(m.q, p, dt, req.start_time, first_free, 0, m.terms);
-      charge(res.solve_cpu_ms);
+      charge(res.solve_ms);
       if (sr.detail == "time budget") res.budget_exhausted = true;
       ++res.solves;
       res.iterations += sr.iterations;
@@ -822,21 +930,21 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, double cpu_deadline_m
       if (res.rebounds < c.max_rebounds && !res.budget_exhausted && mark(dt, true)) {
         ++res.rebounds;
         const bool ok = anchor_runs();
-        charge(res.check_cpu_ms);
+        charge(res.check_ms);
         if (!ok) return fail(PlanFailure::kNoPath, "A* found no path during rebound");
         continue;
       }
       const spline::UniformBSpline traj(m.q, p, dt, req.start_time);
-      coll = first_collision_in(traj, blocked, check_dist / (1.8 * vmax), free_from(traj, check_dist / (1.8 * vmax)));
+      coll = first_blocked(m.q, dt);
       checked = true;
-      charge(res.check_cpu_ms);
+      charge(res.check_ms);
       if (res.budget_exhausted) break;
       if (coll) {
         if (res.weight_raises < c.max_weight_raises) {
           ++res.weight_raises;
           lambda_c *= 2.0;
           if (mark(dt, true)) anchor_runs();
-          charge(res.check_cpu_ms);
+          charge(res.check_ms);
           continue;
         }
         break;
@@ -854,21 +962,21 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, double cpu_deadline_m
         rf.knot_span = new_dt;
         rf.end_velocity = traj.velocity(traj.end_time()) / ratio;
         rf.end_acceleration = traj.acceleration(traj.end_time()) / (ratio * ratio);
-        m.q = spline::fit_waypoints(m.waypoints, rf).control_points();
+        if (p == 3) interpolate_cubic(m.waypoints, new_dt, req.start.velocity, *rf.end_velocity, m.q, m.scratch);
+        else m.q = spline::fit_waypoints(m.waypoints, rf).control_points();
         pin_start_state(m.q, p, new_dt, req.start);
         dt = new_dt;
         m.obs.reset(n);
         const bool bad = mark(dt, false) && !anchor_runs();
-        charge(res.check_cpu_ms);
+        charge(res.check_ms);
         if (bad) return fail(PlanFailure::kNoPath, "A* found no path after time re-allocation");
         continue;
       }
       break;
     }
     if (!checked) {
-      const spline::UniformBSpline traj(m.q, p, dt, req.start_time);
-      coll = first_collision_in(traj, blocked, check_dist / (1.8 * vmax), free_from(traj, check_dist / (1.8 * vmax)));
-      charge(res.check_cpu_ms);
+      coll = first_blocked(m.q, dt);
+      charge(res.check_ms);
     }
 
     // ---------------- result ---------------------------------------------
@@ -907,7 +1015,7 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, double cpu_deadline_m
       res.status = PlanStatus::kSafe;
       res.reason = PlanFailure::kNone;
     }
-    charge(res.check_cpu_ms);
+    charge(res.check_ms);
     res.compute_ms = elapsed_ms();
     return res;
   } catch (const std::exception& e) {

@@ -8,7 +8,6 @@
 #include <nlopt.hpp>
 #include <ostream>
 
-#include "../core/cpu_clock.hpp"
 #include "vcore/core/error.hpp"
 
 namespace vcore::opt {
@@ -106,16 +105,13 @@ struct Optimizer::Impl {
     return f;
   }
 
-  double cpu_deadline_ms = std::numeric_limits<double>::infinity();
-  int time_checks = 0;
+  const CpuBudget* budget = nullptr;
 
   bool out_of_time() {
     if (timed_out) return true;
     if (max_seconds > 0.0 && std::chrono::duration<double>(Clock::now() - start).count() > max_seconds)
       timed_out = true;
-    // The CPU clock is a system call: read it every other check.
-    if (std::isfinite(cpu_deadline_ms) && (time_checks++ & 1) == 0 && detail::thread_cpu_ms() > cpu_deadline_ms)
-      timed_out = true;
+    if (budget && budget->expired()) timed_out = true;
     return timed_out;
   }
 
@@ -148,9 +144,7 @@ Optimizer::~Optimizer() = default;
 Optimizer::Optimizer(Optimizer&&) noexcept = default;
 Optimizer& Optimizer::operator=(Optimizer&&) noexcept = default;
 
-void Optimizer::set_cpu_deadline(double cpu_ms) noexcept {
-  impl_->cpu_deadline_ms = std::isnan(cpu_ms) ? std::numeric_limits<double>::infinity() : cpu_ms;
-}
+void Optimizer::set_budget(const CpuBudget* budget) noexcept { impl_->budget = budget; }
 
 void Optimizer::set_config(const SolverConfig& config) {
   config.validate();
@@ -221,7 +215,6 @@ SolveResult Optimizer::minimize(ControlPoints& q, int degree, double knot_span, 
   m.max_seconds = config_.max_seconds;
   m.start = t_start;
   m.timed_out = false;
-  m.time_checks = 0;
   m.gtol = config_.gradient_tolerance;
   m.grad_converged = false;
 

@@ -287,14 +287,14 @@ TEST(LocalPlanner, TheTimeBudgetBoundsEveryPlan) {
     q.local_goal = fc.goal;
     q.map = &grid;
     const PlanResult r = planner.plan(q);
-    EXPECT_LT(r.cpu_ms, pc.time_budget_ms + 2.0) << "x " << x << ": " << r.detail << " guess " << r.guess_cpu_ms
-                                                 << " solve " << r.solve_cpu_ms << " check " << r.check_cpu_ms
+    EXPECT_LT(r.cpu_ms, pc.time_budget_ms + 2.0) << "x " << x << ": " << r.detail << " guess " << r.guess_ms
+                                                 << " solve " << r.solve_ms << " check " << r.check_ms
                                                  << " front end " << r.front_end_ms << " guesses " << r.guesses;
     if (r.budget_exhausted) ++exhausted;
     if (r.status == PlanStatus::kFailed && r.budget_exhausted) {
       EXPECT_EQ(r.reason, PlanFailure::kTimeBudget) << r.detail;
     }
-    EXPECT_NEAR(r.guess_cpu_ms + r.solve_cpu_ms + r.check_cpu_ms, r.cpu_ms, 0.2 + 0.2 * r.cpu_ms);
+    EXPECT_NEAR(r.guess_ms + r.solve_ms + r.check_ms, r.compute_ms, 0.05 + 0.2 * r.compute_ms);
   }
   EXPECT_GT(exhausted, 0);
 }

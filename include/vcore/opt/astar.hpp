@@ -9,6 +9,7 @@
 #include <limits>
 #include <vector>
 
+#include "vcore/core/cpu_budget.hpp"
 #include "vcore/core/types.hpp"
 #include "vcore/map/occupancy_map.hpp"
 
@@ -39,9 +40,9 @@ class AStar {
   /// A blocked start or goal cell is moved to the nearest free cell within
   /// 2 cells when possible. Never throws.
   AStarStatus search(const map::OccupancyMap& map, const Vec3& start, const Vec3& goal, Vec3List& path);
-  /// Give up (kLimitReached) once the calling thread's CPU time passes
-  /// `cpu_ms` (the planner's budget clock); +inf or NaN = no deadline.
-  void set_cpu_deadline(double cpu_ms) noexcept;
+  /// Give up (kLimitReached) once `budget` (not owned; nullptr = none)
+  /// expires; polled every 256 expansions.
+  void set_budget(const CpuBudget* budget) noexcept { budget_ = budget; }
   /// Size the search buffers for boxes of up to `cells` cells (capped at
   /// 4M), so that later searches do not allocate. Never throws.
   void reserve(std::int64_t cells) noexcept;
@@ -60,7 +61,7 @@ class AStar {
   unsigned generation_ = 0;
   std::vector<std::pair<float, int>> heap_;
   int expansions_ = 0;
-  double cpu_deadline_ms_ = std::numeric_limits<double>::infinity();
+  const CpuBudget* budget_ = nullptr;
 };
 
 }  // namespace vcore::opt

@@ -107,6 +107,9 @@ struct PlanRequest {
   /// no via_points are given, the initial guess follows it (sampled every
   /// knot span) to its end and then goes straight to the goal, as [14] does.
   const spline::UniformBSpline* previous = nullptr;
+  /// > 0 overrides PlannerConfig::time_budget_ms for this call [ms] (a
+  /// caller that plans twice in one step gives the second the remainder).
+  double time_budget_ms = 0.0;
   /// How many times in a row the caller's plans for this situation failed
   /// (>= 0). The planner starts its topologies at a different one for every
   /// attempt, so a retry never repeats the failed problem exactly.
@@ -171,11 +174,11 @@ struct PlanResult {
   /// in a raw obstacle): the trajectory leaves it first; the checks start
   /// where the curve is first free.
   bool started_blocked = false;
-  // ---- CPU time split [ms] (thread CPU time) ----
-  double cpu_ms = 0.0;        ///< all of plan()
-  double guess_cpu_ms = 0.0;  ///< building initial guesses (polylines, profile, fit, detours)
-  double solve_cpu_ms = 0.0;  ///< the optimizer
-  double check_cpu_ms = 0.0;  ///< collision marks, anchors (A*), final checks
+  double cpu_ms = 0.0;    ///< thread CPU time of all of plan() [ms] (what the budget counts)
+  // ---- where the time went [ms] (steady clock, this thread) ----
+  double guess_ms = 0.0;  ///< building initial guesses (polylines, profile, fit, detours)
+  double solve_ms = 0.0;  ///< the optimizer
+  double check_ms = 0.0;  ///< collision marks, anchors (A*), final checks
 };
 
 /// The local planner. Reuses its buffers; never throws in plan() (an
@@ -194,7 +197,7 @@ class LocalPlanner {
   PlanResult plan(const PlanRequest& request);
 
  private:
-  PlanResult plan_once(const PlanRequest& request, double cpu_deadline_ms);
+  PlanResult plan_once(const PlanRequest& request, const CpuBudget& budget);
   struct Impl;
   PlannerConfig config_;
   std::unique_ptr<Impl> impl_;

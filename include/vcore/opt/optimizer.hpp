@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "vcore/core/cpu_budget.hpp"
 #include "vcore/opt/cost_term.hpp"
 
 namespace vcore::opt {
@@ -76,11 +77,10 @@ class Optimizer {
 
   const SolverConfig& config() const noexcept { return config_; }
   void set_config(const SolverConfig& config);
-  /// Stop minimize() once the calling thread's CPU time (POSIX
-  /// CLOCK_THREAD_CPUTIME_ID, in ms, as the planner's budget reads it)
-  /// passes `cpu_ms`; +inf or NaN = no deadline. The best point so far is
-  /// returned with detail "time budget". Applies to every later call.
-  void set_cpu_deadline(double cpu_ms) noexcept;
+  /// Stop minimize() once `budget` (not owned; nullptr = none) expires:
+  /// the best point so far is returned with detail "time budget". Applies
+  /// to every later call; the budget must outlive them or be reset.
+  void set_budget(const CpuBudget* budget) noexcept;
 
   /// @param q 3 x N control points: start point in, best point out.
   /// @param degree spline degree p >= 1.

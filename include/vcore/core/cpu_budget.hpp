@@ -1,0 +1,38 @@
+#pragma once
+/// @file cpu_budget.hpp
+/// A CPU-time budget of the calling thread (POSIX CLOCK_THREAD_CPUTIME_ID
+/// where it exists, a steady clock elsewhere), cheap to poll: the thread's
+/// CPU time never runs ahead of the wall clock, so expired() reads the
+/// (system-call) CPU clock only once the steady clock says the budget could
+/// be spent. On a loaded computer a preempted computation is therefore not
+/// charged the other processes' time.
+#include <chrono>
+#include <limits>
+
+namespace vcore {
+
+/// Milliseconds of CPU time of the calling thread (arbitrary origin).
+double thread_cpu_ms() noexcept;
+
+class CpuBudget {
+ public:
+  /// No limit: never expires.
+  CpuBudget() noexcept = default;
+  /// `budget_ms` of the calling thread's CPU time, starting now; +inf = no limit.
+  explicit CpuBudget(double budget_ms) noexcept;
+
+  /// True once the calling thread spent the budget since construction.
+  /// Must be polled from the thread that constructed it.
+  bool expired() const noexcept;
+  /// CPU time spent since construction [ms] (one system call).
+  double elapsed_cpu_ms() const noexcept;
+  double budget_ms() const noexcept { return budget_ms_; }
+
+ private:
+  double budget_ms_ = std::numeric_limits<double>::infinity();
+  double cpu0_ms_ = 0.0;
+  std::chrono::steady_clock::time_point wall0_{};
+  mutable bool expired_ = false;
+};
+
+}  // namespace vcore

@@ -1,0 +1,41 @@
+#include "vcore/core/cpu_budget.hpp"
+
+#include <time.h>
+#include <unistd.h>
+
+#include <cmath>
+
+namespace vcore {
+
+double thread_cpu_ms() noexcept {
+#if defined(_POSIX_THREAD_CPUTIME) && _POSIX_THREAD_CPUTIME >= 0
+  timespec ts{};
+  if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) == 0) return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+#endif
+  using namespace std::chrono;
+  return duration<double, std::milli>(steady_clock::now().time_since_epoch()).count();
+}
+
+CpuBudget::CpuBudget(double budget_ms) noexcept
+    : budget_ms_(std::isnan(budget_ms) ? std::numeric_limits<double>::infinity() : budget_ms) {
+  if (std::isfinite(budget_ms_)) {
+    cpu0_ms_ = thread_cpu_ms();
+    wall0_ = std::chrono::steady_clock::now();
+  }
+}
+
+bool CpuBudget::expired() const noexcept {
+  if (expired_) return true;
+  if (!std::isfinite(budget_ms_)) return false;
+  const double wall = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall0_).count();
+  if (wall < budget_ms_) return false;  // CPU time <= wall time on one thread
+  expired_ = thread_cpu_ms() - cpu0_ms_ >= budget_ms_;
+  return expired_;
+}
+
+double CpuBudget::elapsed_cpu_ms() const noexcept {
+  if (!std::isfinite(budget_ms_)) return 0.0;
+  return thread_cpu_ms() - cpu0_ms_;
+}
+
+}  // namespace vcore
