@@ -188,6 +188,7 @@ struct Agent::Impl {
     odom.position = c.starts[id];
     // Work buffers up front: no first-use allocation inside a solution.
     if (large_obstacles_on()) detector.reserve(m);
+    planner.reserve(m);
   }
 
   static obstacle::DetectorConfig make_detector_config(const AgentConfig& c) {

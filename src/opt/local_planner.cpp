@@ -412,17 +412,18 @@ bool try_another(const PlanResult& r) {
 
 }  // namespace
 
+void LocalPlanner::reserve(const map::OccupancyMap& map) {
+  // The largest box a horizon-long search can need on this map.
+  const double side = config_.planning_horizon + 2.0 * config_.astar.margin;
+  const double zext = std::min(side, map.bounds().sizes().z());
+  const double r = config_.astar.resolution;
+  impl_->astar.reserve(static_cast<std::int64_t>(std::ceil(side / r) * std::ceil(side / r) * std::ceil(zext / r)));
+  impl_->reserved = true;
+}
+
 PlanResult LocalPlanner::plan(const PlanRequest& req) {
   const auto wall0 = Clock::now();
-  if (!impl_->reserved && req.map) {
-    // First plan: size the A* buffers for the largest box a horizon-long
-    // search can need on this map (a one-off; later plans do not allocate there).
-    const double side = config_.planning_horizon + 2.0 * config_.astar.margin;
-    const double zext = std::min(side, req.map->bounds().sizes().z());
-    const double r = config_.astar.resolution;
-    impl_->astar.reserve(static_cast<std::int64_t>(std::ceil(side / r) * std::ceil(side / r) * std::ceil(zext / r)));
-    impl_->reserved = true;
-  }
+  if (!impl_->reserved && req.map) reserve(*req.map);
   // The budget starts after the one-off sizing.
   const CpuBudget budget(req.time_budget_ms > 0.0 ? req.time_budget_ms : config_.time_budget_ms);
   auto out_of_time = [&] { return budget.expired(); };

@@ -254,6 +254,42 @@ TEST(Metrics, InconsistentRecordIsRefused) {
   EXPECT_THROW(vs::compute_metrics(two_drone_line(), c), vcore::ConfigError);
 }
 
+TEST(Metrics, MaxStallIsTheLongestSlowStretchBeforeArrival) {
+  vs::TrialRecord r = two_drone_line();
+  // Drone 1 hovers 3 s at x = 5 (t in [5, 8]), then flies on; it arrives at
+  // t = 13. Drone 0 arrives at rest and sits there: after arrival it counts not.
+  r.drones[1] = sample(
+      [](double t) { return Vec3(t < 5 ? t : (t < 8 ? 5.0 : std::min(t - 3.0, 10.0)), 1.3, 1); }, 0.0, 20.0, 0.01);
+  r.failed_replans = 7;
+  vs::TrialMetrics m = vs::compute_metrics(r);
+  EXPECT_NEAR(m.max_stall_s, 3.0, 0.03);
+  EXPECT_EQ(m.failed_replans, 7);
+  // Without velocities the same from finite differences.
+  r.drones[1].velocity.clear();
+  EXPECT_NEAR(vs::compute_metrics(r).max_stall_s, 3.0, 0.03);
+  // A drone that never arrives stalls until the record ends.
+  r = two_drone_line();
+  r.drones[1] = sample([](double t) { return Vec3(std::min(t, 4.0), 1.3, 1); }, 0.0, 10.5, 0.01);
+  EXPECT_NEAR(vs::compute_metrics(r).max_stall_s, 6.5, 0.03);
+  // Median and max over all trials, failed ones included.
+  std::vector<vs::TrialMetrics> ms;
+  for (double stop : {1.0, 2.0, 6.0}) {
+    vs::TrialRecord x = two_drone_line();
+    x.drones[1] = sample([stop](double t) { return Vec3(t < 2 ? t : (t < 2 + stop ? 2.0 : std::min(t - stop, 10.0)), 1.3, 1); },
+                         0.0, 20.0, 0.01);
+    x.failed_replans = static_cast<int>(stop);
+    ms.push_back(vs::compute_metrics(x));
+    ms.back().trial = static_cast<int>(ms.size());
+  }
+  ms[2].success = false;
+  const vs::Summary s = vs::aggregate(ms);
+  EXPECT_NEAR(s.max_stall_s.median, 2.0, 0.03);
+  EXPECT_NEAR(s.max_stall_s.max, 6.0, 0.03);
+  EXPECT_EQ(s.max_stall_s.count, 3);
+  EXPECT_DOUBLE_EQ(s.failed_replans.median, 2.0);
+  EXPECT_DOUBLE_EQ(s.failed_replans.max, 6.0);
+}
+
 TEST(Metrics, FailureNamesRoundTrip) {
   for (vs::Failure f : {vs::Failure::kNone, vs::Failure::kObstacleCollision, vs::Failure::kDroneCollision,
                         vs::Failure::kOutOfBounds, vs::Failure::kTimeout, vs::Failure::kPlannerError})
@@ -391,8 +427,10 @@ TEST(Results, JsonHasEveryContractField) {
   EXPECT_EQ(j["seed"], 1);
   const auto& js = j["summary"];
   for (const char* k : {"success_rate", "traj_length", "e_dev", "e_dev_centroid", "traj_time", "replan_ms",
-                        "solution_ms", "failures"})
+                        "solution_ms", "failures", "max_stall_s", "failed_replans"})
     EXPECT_TRUE(js.contains(k)) << k;
+  for (const char* k : {"median", "max"}) EXPECT_TRUE(js["max_stall_s"].contains(k)) << k;
+  for (const char* k : {"median", "max"}) EXPECT_TRUE(js["failed_replans"].contains(k)) << k;
   for (const char* k : {"median", "p99", "max"}) EXPECT_TRUE(js["replan_ms"].contains(k)) << k;
   for (const char* k : {"median", "max"}) EXPECT_TRUE(js["solution_ms"].contains(k)) << k;
   EXPECT_DOUBLE_EQ(js["success_rate"].get<double>(), 0.5);
@@ -407,7 +445,8 @@ TEST(Results, JsonHasEveryContractField) {
   ASSERT_EQ(j["runs"].size(), 2u);
   const auto& a = j["runs"][0];  // sorted by trial
   for (const char* k : {"trial", "seed", "success", "failure", "traj_length", "e_dev", "traj_time", "core_replans",
-                        "min_obstacle_clearance", "min_inter_drone_distance", "e_dev_centroid"})
+                        "min_obstacle_clearance", "min_inter_drone_distance", "e_dev_centroid", "max_stall_s",
+                        "failed_replans"})
     EXPECT_TRUE(a.contains(k)) << k;
   EXPECT_EQ(a["trial"], 0);
   EXPECT_EQ(a["seed"], 1);

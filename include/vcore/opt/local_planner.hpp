@@ -196,6 +196,11 @@ class LocalPlanner {
 
   PlanResult plan(const PlanRequest& request);
 
+  /// Size the work buffers (the A* search box of a horizon-long plan on
+  /// `map`'s z extent) now, so that no plan() allocates them. plan() does it
+  /// itself on its first call otherwise (outside the time budget).
+  void reserve(const map::OccupancyMap& map);
+
  private:
   PlanResult plan_once(const PlanRequest& request, const CpuBudget& budget);
   struct Impl;
