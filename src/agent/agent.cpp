@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "vcore/comm/validate.hpp"
+#include "vcore/core/cpu_budget.hpp"
 #include "vcore/core/error.hpp"
 #include "vcore/core/log.hpp"
 #include "vcore/formation/core_penalty.hpp"
@@ -86,6 +87,7 @@ void AgentConfig::validate() const {
   require(nonneg(deviation_tau), "AgentConfig.deviation_tau", deviation_tau, "must be >= 0");
   require(pos(check_horizon), "AgentConfig.check_horizon", check_horizon, "must be > 0");
   require(pos(large_obstacle_delta), "AgentConfig.large_obstacle_delta", large_obstacle_delta, "must be > 0");
+  require(pos(progress_timeout), "AgentConfig.progress_timeout", progress_timeout, "must be > 0");
   require(core_planner >= 0 && core_planner < num_drones, "AgentConfig.core_planner", core_planner,
           "must be a drone id");
 }
@@ -163,6 +165,22 @@ struct Agent::Impl {
   std::uint32_t planned_core_version = 0;
   DroneId planned_core_issuer = -1;
   int consecutive_failures = 0;  // plan failures in a row (retry back-off)
+  // Progress toward the goal and the detour that restores it.
+  double best_goal_dist = std::numeric_limits<double>::infinity();
+  double best_goal_time = 0.0;
+  opt::AStar detour_astar{detour_astar_config()};
+  Vec3List detour;              // thinned path to the final goal
+  double detour_until = -std::numeric_limits<double>::infinity();
+
+  static opt::AStarConfig detour_astar_config() {
+    opt::AStarConfig a;
+    a.resolution = 0.2;        // coarse: the detour only needs the topology
+    a.margin = 6.0;
+    a.max_expansions = 150000;
+    a.unknown_is_free = true;
+    a.heuristic_weight = 1.2;
+    return a;
+  }
 
   Impl(const AgentConfig& c, DroneId i, const map::OccupancyMap& m)
       : cfg(c),
@@ -299,6 +317,29 @@ struct Agent::Impl {
       gv = guide_direction * std::min(v_alloc, cfg.core_speed);
       return;
     }
+    if (!detour.empty() && now < detour_until) {
+      // Follow the detour: from its point nearest to the drone, one horizon along it.
+      std::size_t k0 = 0;
+      double best = std::numeric_limits<double>::infinity();
+      for (std::size_t k = 0; k < detour.size(); ++k)
+        if ((detour[k] - s.position).squaredNorm() < best) {
+          best = (detour[k] - s.position).squaredNorm();
+          k0 = k;
+        }
+      double acc = (detour[k0] - s.position).norm();
+      std::size_t k = k0;
+      while (k + 1 < detour.size() && acc + (detour[k + 1] - detour[k]).norm() < horizon) {
+        acc += (detour[k + 1] - detour[k]).norm();
+        ++k;
+        if (k > k0) via.push_back(detour[k]);
+      }
+      if (!via.empty()) via.pop_back();
+      g = detour[k];
+      const Vec3 d = k + 1 < detour.size() ? Vec3(detour[k + 1] - detour[k]) : Vec3(final_goal - g);
+      gv = d.norm() > 1e-9 ? Vec3(d.normalized() * std::min(v_alloc, cfg.max_speed)) : Vec3::Zero();
+      if (k + 1 >= detour.size()) gv.setZero();
+      return;
+    }
     if (cfg.mode == FormationMode::kVirtualCore && core) {
       const Vec3 off = tmpl.offset(id);
       const double t_end = core->end_time();
@@ -357,10 +398,18 @@ struct Agent::Impl {
     std::vector<Cand> cands;
     const Box3 b = map->bounds();
     const double step = 0.5 * map->resolution();
+    // Known free along the line; a start inside the inflation may cross it
+    // first (on raw-free cells) until the line leaves it.
     auto free_line = [&](const Vec3& a, const Vec3& c) {
       const double l = (c - a).norm();
-      for (double u = 0.0; u <= l; u += step)
-        if (map->state(a + (u / std::max(l, 1e-9)) * (c - a)) != map::CellState::kFree) return false;
+      bool leaving = map->is_occupied(a);
+      for (double u = 0.0; u <= l; u += step) {
+        const Vec3 x = a + (u / std::max(l, 1e-9)) * (c - a);
+        const map::CellState st = map->state(x);
+        if (leaving && st == map::CellState::kOccupied && map->raw_state(x) != map::CellState::kOccupied) continue;
+        leaving = false;
+        if (st != map::CellState::kFree) return false;
+      }
       return true;
     };
     constexpr int kDirs = 16;
@@ -699,6 +748,7 @@ struct Agent::Impl {
     }
     if (large_obstacles_on()) handle_large_obstacles(now, s, r);
     if (guide && (now > guide_until || (s.position - *guide).dot(guide_direction) > -0.5)) guide.reset();
+    track_progress(now, s, r);
     safety_check(now);
     maybe_allocate_speed(now);
     bool periodic_only = false;
@@ -717,6 +767,43 @@ struct Agent::Impl {
     if (replan_requested) replan(now, s, r);
     r.timings.total_ms = now_ms() - t_start;
     return r;
+  }
+
+  /// A drone that has not come 0.5 m closer to its goal for
+  /// progress_timeout searches a detour to the goal on its own map and
+  /// follows it (for 2 progress timeouts, or until it makes progress again).
+  void track_progress(double now, const State& s, StepResult& r) {
+    const double d = (goal() - s.position).norm();
+    if (!std::isfinite(best_goal_dist) || d < best_goal_dist - 0.5) {
+      best_goal_dist = d;
+      best_goal_time = now;
+      return;
+    }
+    if (now - best_goal_time < cfg.progress_timeout || guide) return;
+    best_goal_time = now;  // at most one search per timeout
+    best_goal_dist = d;
+    const double t0 = now_ms();
+    const CpuBudget budget(20.0);
+    detour_astar.set_budget(&budget);
+    Vec3List path;
+    const opt::AStarStatus st = detour_astar.search(*map, s.position, goal(), path);
+    detour_astar.set_budget(nullptr);
+    r.timings.detour_ms += now_ms() - t0;
+    if (st != opt::AStarStatus::kFound || path.size() < 2) {
+      if (log_enabled(LogLevel::kInfo)) log_event(now, std::string("no detour to the goal: ") + opt::to_string(st));
+      return;
+    }
+    detour.clear();
+    detour.push_back(path.front());
+    for (std::size_t k = 1; k + 1 < path.size(); ++k)
+      if ((path[k] - detour.back()).norm() >= 0.6) detour.push_back(path[k]);
+    detour.push_back(path.back());
+    detour_until = now + 2.0 * cfg.progress_timeout;
+    ++stats.detours;
+    replan_requested = true;
+    replan_reason = "detour after no progress";
+    if (log_enabled(LogLevel::kInfo))
+      log_event(now, "detour of " + std::to_string(detour.size()) + " points to the goal");
   }
 
   /// Retry after 0.1 s, doubling with every further failure up to the
@@ -745,6 +832,7 @@ struct Agent::Impl {
         req.goal_velocity.setZero();
         req.via_points.clear();
         escaping = true;
+        ++stats.escapes;
         replan_reason = "escape from a stall";
       }
     }
@@ -761,7 +849,8 @@ struct Agent::Impl {
     }
     // A drone that failed twice in a row plans without J_v until it has a
     // plan again: the core pulls it toward a slot the obstacle blocks.
-    if (cfg.mode == FormationMode::kVirtualCore && core && cfg.lambda_core > 0 && consecutive_failures < 2 && !escaping)
+    if (cfg.mode == FormationMode::kVirtualCore && core && cfg.lambda_core > 0 && consecutive_failures < 2 && !escaping &&
+        !(now < detour_until && !detour.empty()))
       req.extra_terms.push_back(opt::WeightedTerm{cfg.lambda_core, &core_penalty});
     if (cfg.mode == FormationMode::kLaplacian && laplacian && cfg.lambda_core > 0 && !escaping)
       req.extra_terms.push_back(opt::WeightedTerm{cfg.lambda_core, &*laplacian});

@@ -203,6 +203,38 @@ std::vector<Vec3List> propose_detours(const map::OccupancyMap& map, const Vec3& 
   return out;
 }
 
+std::optional<Vec3> exit_point(const map::OccupancyMap& map, const Vec3& start, const Vec3& goal, double z_lo,
+                               double z_hi) {
+  const Box3 b = map.bounds();
+  auto blocked = [&](const Vec3& x) { return !b.contains(x) || x.z() < z_lo || x.z() > z_hi || map.is_occupied(x); };
+  if (!blocked(start)) return start;
+  const double step = 0.5 * map.resolution();
+  const double reach = map.inflation() + 1.0;
+  const Vec3 to_goal = (goal - start).norm() > 1e-9 ? Vec3((goal - start).normalized()) : Vec3::UnitX();
+  constexpr int kDirs = 24;
+  std::optional<Vec3> best;
+  double best_score = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < kDirs + 2; ++k) {
+    const Vec3 u = k < kDirs ? Vec3(std::cos(2.0 * M_PI * k / kDirs), std::sin(2.0 * M_PI * k / kDirs), 0.0)
+                             : Vec3(0.0, 0.0, k == kDirs ? 1.0 : -1.0);
+    for (double r = step; r <= reach; r += step) {
+      const Vec3 x = start + r * u;
+      if (map.raw_state(x) == map::CellState::kOccupied) break;  // through a real obstacle: no way out here
+      if (blocked(x)) continue;
+      // Out of the inflation at distance r, one more step of margin; toward the goal preferred.
+      const Vec3 w = start + (r + 2.0 * step) * u;
+      if (blocked(w)) break;
+      const double score = r - 0.25 * step * u.dot(to_goal);
+      if (score < best_score) {
+        best_score = score;
+        best = w;
+      }
+      break;
+    }
+  }
+  return best;
+}
+
 spline::UniformBSpline braking_trajectory(const State& s, double t0, double max_acc) {
   if (!all_finite(s) || !std::isfinite(t0) || !(max_acc > 0.0) || !std::isfinite(max_acc)) return {};
   // x(tau) = x0 + v tau + a tau^2 / 2 until rest at T (a multiple of the
@@ -457,11 +489,19 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
     double z_lo = b.min().z(), z_hi = b.max().z();
     if (config_.min_altitude) z_lo = std::max(z_lo, *config_.min_altitude);
     if (config_.max_altitude) z_hi = std::min(z_hi, *config_.max_altitude);
+    if (z_hi - z_lo > 2.0 * req.map->inflation() + 2.0 * req.map->resolution()) {
+      z_lo += req.map->inflation();
+      z_hi -= req.map->inflation();
+    }
     const auto g0 = Clock::now();
     std::vector<Vec3List> guides;
     if (best.reason != PlanFailure::kInvalidRequest && best.local_goal.allFinite() &&
         (best.local_goal - req.start.position).norm() > 1e-6) {
       guides = propose_detours(*req.map, req.start.position, best.local_goal, config_.topology, z_lo, z_hi);
+      // A start inside the inflation: first the way out, to the nearest free point.
+      if (best.started_blocked)
+        if (auto e = exit_point(*req.map, req.start.position, best.local_goal, z_lo, z_hi))
+          guides.insert(guides.begin(), Vec3List{*e});
       // The straight line itself is another guess when the first one
       // followed the previous trajectory or given via points.
       if (req.previous || !req.via_points.empty()) guides.insert(guides.begin(), Vec3List{});

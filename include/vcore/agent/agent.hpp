@@ -67,6 +67,11 @@ struct AgentConfig {
   double check_horizon = 3.0;         ///< T_d [s]
   bool large_obstacle_handling = true;   ///< section III
   double large_obstacle_delta = 4.0;  ///< delta [m]
+  /// A drone that has not come 0.5 m closer to its goal for this long [s]
+  /// searches a detour to the goal on its own map (coarse A*, unknown space
+  /// free) and follows it; > 0. Covers dead ends that the local horizon
+  /// cannot see past (clusters of trunks, concave obstacles).
+  double progress_timeout = 6.0;
   DroneId core_planner = 0;           ///< the drone that plans the initial core
   /// Throws ConfigError naming the field.
   void validate() const;
@@ -98,6 +103,9 @@ struct StepTimings {
   /// The ALAS guide-point part of search_ms (every drone computes its own,
   /// in parallel with the others).
   double alas_ms = 0;
+  /// Detour search of a drone that stopped getting closer to its goal (a
+  /// coarse A* to the final goal on its own map), 0 when none ran.
+  double detour_ms = 0;
   double total_ms = 0;
 };
 
@@ -122,6 +130,8 @@ struct AgentStats {
   std::uint64_t core_updates = 0, core_updates_refused = 0, core_replans = 0;
   std::uint64_t speed_allocations = 0;
   std::uint64_t large_obstacles = 0;
+  std::uint64_t detours = 0;        ///< detour paths adopted after progress stalled
+  std::uint64_t escapes = 0;        ///< escape-point plans of a hovering drone
 };
 
 class Agent {

@@ -228,6 +228,15 @@ std::optional<double> first_collision(const spline::UniformBSpline& trajectory,
 std::vector<Vec3List> propose_detours(const map::OccupancyMap& map, const Vec3& start, const Vec3& goal,
                                       const PlannerConfig::Topology& t, double z_lo, double z_hi);
 
+/// The way out for a start inside the inflation (or the floor / ceiling
+/// margin, between z_lo and z_hi): the nearest point, within the map's
+/// inflation + 1 m, that is free with one cell of margin and reached
+/// without crossing a raw obstacle (24 horizontal directions, up, down; a
+/// slight preference toward `goal`). `start` itself when it is free; none
+/// when no direction leads out.
+std::optional<Vec3> exit_point(const map::OccupancyMap& map, const Vec3& start, const Vec3& goal, double z_lo,
+                               double z_hi);
+
 /// A trajectory that brakes from `s` to rest at constant deceleration
 /// (<= max_acc per axis) starting at `t0`, degree 3: the safe stop when no
 /// plan is usable. Empty on invalid input (non-finite state, max_acc <= 0).
