@@ -88,6 +88,7 @@ void AgentConfig::validate() const {
   require(pos(check_horizon), "AgentConfig.check_horizon", check_horizon, "must be > 0");
   require(pos(large_obstacle_delta), "AgentConfig.large_obstacle_delta", large_obstacle_delta, "must be > 0");
   require(pos(progress_timeout), "AgentConfig.progress_timeout", progress_timeout, "must be > 0");
+  require(pos(plan_time_budget_ms), "AgentConfig.plan_time_budget_ms", plan_time_budget_ms, "must be > 0");
   require(core_planner >= 0 && core_planner < num_drones, "AgentConfig.core_planner", core_planner,
           "must be a drone id");
 }
@@ -234,6 +235,7 @@ struct Agent::Impl {
     p.max_vel = c.max_speed;
     p.max_acc = c.max_acc;
     p.planning_horizon = c.planning_horizon;
+    p.time_budget_ms = c.plan_time_budget_ms;
     p.validate();
     return p;
   }
@@ -783,7 +785,7 @@ struct Agent::Impl {
     best_goal_time = now;  // at most one search per timeout
     best_goal_dist = d;
     const double t0 = now_ms();
-    const CpuBudget budget(20.0);
+    const CpuBudget budget(cfg.plan_time_budget_ms);
     detour_astar.set_budget(&budget);
     Vec3List path;
     const opt::AStarStatus st = detour_astar.search(*map, s.position, goal(), path);
@@ -867,6 +869,14 @@ struct Agent::Impl {
       pr = planner.plan(req);
     }
     r.timings.plan_ms += now_ms() - t0;
+    if (r.timings.plan_ms > cfg.plan_time_budget_ms + 1.0 && log_enabled(LogLevel::kWarn)) {
+      std::ostringstream os;
+      os << "t=" << now << " drone " << id << ": replan took " << r.timings.plan_ms << " ms CPU (budget "
+         << cfg.plan_time_budget_ms << "): planner cpu " << pr.cpu_ms << " guess " << pr.guess_ms << " solve "
+         << pr.solve_ms << " check " << pr.check_ms << " (front end " << pr.front_end_ms << ") ms, " << pr.guesses << " guesses, " << pr.solves
+         << " solves, " << pr.rebounds << " rebounds";
+      log(LogLevel::kWarn, os.str());
+    }
     r.replanned = true;
     ++stats.replans;
     last_replan = now;

@@ -35,7 +35,10 @@ AStar::AStar(const AStarConfig& config) : config_(config) { config_.validate(); 
 
 void AStar::reserve(std::int64_t cells) noexcept {
   const std::size_t total = static_cast<std::size_t>(std::clamp<std::int64_t>(cells, 0, 4'000'000));
-  if (stamp_.size() >= total) return;
+  if (stamp_.size() >= total) {
+    reserved_ = std::max<std::int64_t>(reserved_, static_cast<std::int64_t>(stamp_.size()));
+    return;
+  }
   try {
     g_.resize(total);
     parent_.resize(total);
@@ -44,6 +47,7 @@ void AStar::reserve(std::int64_t cells) noexcept {
     closed_.resize(total);
     generation_ = 1;
     dims_ = Eigen::Vector3i::Zero();
+    reserved_ = static_cast<std::int64_t>(total);
   } catch (const std::bad_alloc&) {
     // Searches size the buffers themselves later.
   }
@@ -84,12 +88,15 @@ AStarStatus AStar::search(const map::OccupancyMap& map, const Vec3& start, const
   box = box.intersection(mb);
   if (box.isEmpty()) return AStarStatus::kStartBlocked;
   Eigen::Vector3i dims = ((box.max() - box.min()) / res).array().ceil().cast<int>().max(1);
-  if (static_cast<std::int64_t>(dims.x()) * dims.y() * dims.z() > kMaxCells) {
+  // After reserve() the buffers never grow inside a search: a larger box
+  // first loses margin, then the search gives up.
+  const std::int64_t cap = reserved_ > 0 ? reserved_ : kMaxCells;
+  if (static_cast<std::int64_t>(dims.x()) * dims.y() * dims.z() > cap) {
     // Too big: keep it around the segment, thinner margin.
     const double m2 = std::max(res * 4, config_.margin * 0.5);
     box = Box3(start.cwiseMin(goal) - Vec3::Constant(m2), start.cwiseMax(goal) + Vec3::Constant(m2)).intersection(mb);
     dims = ((box.max() - box.min()) / res).array().ceil().cast<int>().max(1);
-    if (static_cast<std::int64_t>(dims.x()) * dims.y() * dims.z() > kMaxCells) return AStarStatus::kLimitReached;
+    if (static_cast<std::int64_t>(dims.x()) * dims.y() * dims.z() > cap) return AStarStatus::kLimitReached;
   }
   origin_ = box.min();
   const std::size_t total = static_cast<std::size_t>(dims.x()) * dims.y() * dims.z();
@@ -171,7 +178,8 @@ AStarStatus AStar::search(const map::OccupancyMap& map, const Vec3& start, const
       break;
     }
     if (++expansions_ > config_.max_expansions) return AStarStatus::kLimitReached;
-    if ((expansions_ & 255) == 0 && budget_ && budget_->expired()) return AStarStatus::kLimitReached;
+    // Poll the budget every 32 expansions (~15 us).
+    if ((expansions_ & 31) == 0 && budget_ && budget_->expired()) return AStarStatus::kLimitReached;
     const int cz = cur / nxy, cy = (cur - cz * nxy) / nx, cx = cur - cz * nxy - cy * nx;
     const float gcur = g_[ucur];
     for (int dz = -1; dz <= 1; ++dz) {

@@ -449,7 +449,9 @@ void LocalPlanner::reserve(const map::OccupancyMap& map) {
   const double side = config_.planning_horizon + 2.0 * config_.astar.margin;
   const double zext = std::min(side, map.bounds().sizes().z());
   const double r = config_.astar.resolution;
-  impl_->astar.reserve(static_cast<std::int64_t>(std::ceil(side / r) * std::ceil(side / r) * std::ceil(zext / r)));
+  // (+2 cells per axis: a box's edges need not fall on cell boundaries)
+  const double nxy = std::ceil(side / r) + 2.0, nz = std::ceil(zext / r) + 2.0;
+  impl_->astar.reserve(static_cast<std::int64_t>(nxy * nxy * nz));
   impl_->reserved = true;
 }
 

@@ -72,6 +72,15 @@ struct Optimizer::Impl {
 
   double objective(const double* xv, double* g) {
     const int nfree = last - first;
+    // Out of time inside a line search: an infinite cost ends it at once
+    // (the best point so far is what minimize() returns).
+    if (budget && (timed_out || ((evaluations & 3) == 3 && budget->expired()))) {
+      timed_out = true;
+      ++evaluations;
+      if (g)
+        for (int i = 0; i < 3 * nfree; ++i) g[i] = 0.0;
+      return std::numeric_limits<double>::infinity();
+    }
     for (int c = 0; c < nfree; ++c)
       for (int k = 0; k < 3; ++k) work(k, first + c) = xv[3 * c + k];
     grad.setZero();
@@ -297,6 +306,7 @@ SolveResult Optimizer::minimize(ControlPoints& q, int degree, double knot_span, 
       r.detail = std::string("nlopt: ") + e.what();  // generic failure: often a line-search breakdown
     }
   }
+  if (m.timed_out) r.detail = "time budget";
   if (m.grad_converged && !converged) {
     converged = true;
     r.detail += " (gradient tolerance met at best point)";

@@ -86,6 +86,7 @@ agent::AgentConfig agent_config(const Scenario& sc, int i) {
   ac.speed_allocation_start = sc.planner.speed_allocation_start;
   ac.deviation_tau = sc.planner.deviation_tau;
   ac.check_horizon = sc.planner.check_horizon;
+  ac.plan_time_budget_ms = sc.planner.time_budget_ms;
   ac.large_obstacle_handling = sc.planner.large_obstacle_handling;
   ac.large_obstacle_delta = sc.planner.large_obstacle_delta;
   return ac;

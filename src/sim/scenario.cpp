@@ -454,7 +454,7 @@ Scenario parse_root(const YAML::Node& root, const std::string& file_name) {
   if (auto pl = Parser::child(root, "planner")) {
     P.check_map(*pl, P.key_line("planner"), "planner",
                 {"lambda", "large_obstacle_delta", "deviation_tau", "check_horizon", "speed_allocation",
-                 "speed_allocation_start", "large_obstacle_handling"});
+                 "speed_allocation_start", "large_obstacle_handling", "time_budget_ms"});
     if (auto lam = Parser::child(*pl, "lambda")) {
       const std::string lp = "planner.lambda";
       P.check_map(*lam, P.key_line(lp), lp, {"smooth", "feasibility", "collision", "swarm", "core"});
@@ -482,6 +482,9 @@ Scenario parse_root(const YAML::Node& root, const std::string& file_name) {
     P.check(p.speed_allocation_start >= 0, "planner.speed_allocation_start",
             "speed_allocation_start " + num(p.speed_allocation_start) + " must be >= 0");
     P.opt_bool(*pl, "planner", "large_obstacle_handling", p.large_obstacle_handling);
+    P.opt_double(*pl, "planner", "time_budget_ms", p.time_budget_ms);
+    P.check(std::isfinite(p.time_budget_ms) && p.time_budget_ms > 0, "planner.time_budget_ms",
+            "time_budget_ms " + num(p.time_budget_ms) + " must be finite and > 0");
   }
 
   // sim (extension) -----------------------------------------------------------

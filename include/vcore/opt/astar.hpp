@@ -41,10 +41,11 @@ class AStar {
   /// 2 cells when possible. Never throws.
   AStarStatus search(const map::OccupancyMap& map, const Vec3& start, const Vec3& goal, Vec3List& path);
   /// Give up (kLimitReached) once `budget` (not owned; nullptr = none)
-  /// expires; polled every 256 expansions.
+  /// expires; polled every 32 expansions.
   void set_budget(const CpuBudget* budget) noexcept { budget_ = budget; }
   /// Size the search buffers for boxes of up to `cells` cells (capped at
-  /// 4M), so that later searches do not allocate. Never throws.
+  /// 4M). From then on searches never allocate: a larger box is searched
+  /// with half the margin, or given up (kLimitReached). Never throws.
   void reserve(std::int64_t cells) noexcept;
   int last_expansions() const noexcept { return expansions_; }
 
@@ -62,6 +63,7 @@ class AStar {
   std::vector<std::pair<float, int>> heap_;
   int expansions_ = 0;
   const CpuBudget* budget_ = nullptr;
+  std::int64_t reserved_ = 0;  ///< capacity fixed by reserve() (0: grow as needed)
 };
 
 }  // namespace vcore::opt

@@ -140,6 +140,8 @@ struct PlannerSpec {
   /// (extension) allocation switches on this long after the start [s], >= 0 (E1 uses 2).
   double speed_allocation_start = 0.0;
   bool large_obstacle_handling = true;
+  /// (extension) CPU-time budget of one local replan [ms], > 0 (opt::PlannerConfig::time_budget_ms).
+  double time_budget_ms = 20.0;
 };
 
 /// (extension) `sim`: simulation step and tracking model.
