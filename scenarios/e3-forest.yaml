@@ -1,8 +1,13 @@
-# E3 forest (paper Table I; docs/scenarios.md, "The paper's experiments").
+# E3 forest (paper Table I; docs/scenarios.md "The paper's experiments"),
+# calibrated to be as hard as the paper's forest: the density at which
+# ego_swarm flies about 15 % more than the 36 m straight line (the paper's
+# EGO-Swarm flew 42-47 m). 140 trunks per trial drawn from the trial seed
+# (seed + k), min gap 0.3 m between trunk surfaces, so gaps narrower than
+# the inflated body (0.6 m) are closed and drones must go round clusters.
+# Calibration runs: docs/experiments.md, "E3 calibration".
 # "Linear 4", drone speed = core speed; 1.5 m/s here, the other rows with
 #   vcore-sim run scenarios/e3-forest.yaml --speed 1.0   (and --speed 2.0)
 # and the baselines with --method ego_swarm / ego_formation.
-# 70 trunks drawn per trial from the trial seed (seed + k).
 name: e3-forest
 seed: 1
 trials: 30
@@ -14,10 +19,10 @@ world:
   generators:
     - type: forest
       region: {min: [4, -12], max: [32, 12]}
-      count: 70
+      count: 140
       radius: [0.25, 0.45]
       height: 3
-      min_gap: 0.8
+      min_gap: 0.3
       keep_clear: 1.5
 
 swarm:

@@ -21,6 +21,13 @@ for v in 1.0 1.5 2.0; do
     run "e3-$m-$v" e3-forest.yaml --method "$m" --speed "$v" --trials 30
   done
 done
+for m in ego_swarm ego_formation vcore; do
+  run "e3dense-$m-1.5" e3-forest-dense.yaml --method "$m" --trials 30
+  run "e3sparse-$m-1.5" e3-forest-sparse.yaml --method "$m" --trials 10
+done
+for v in 1.0 2.0; do
+  run "e3dense-vcore-$v" e3-forest-dense.yaml --speed "$v" --trials 30
+done
 run e1-alloc e1-formation-maintenance.yaml
 run e1-no-alloc e1-no-allocation.yaml
 run e2-vcore e2-cylinder.yaml
@@ -43,3 +50,6 @@ for m in ego_swarm ego_formation; do
     done
   done
 done
+# Replan CPU time pooled over every replan of E3, E3-dense, E4, E5 and E6 (N = 4).
+python3 "$here/scripts/replan_stats.py" "$out"/e3-*/results.json "$out"/e3dense-*/results.json \
+  "$out"/e4-*/results.json "$out"/e5-*/results.json "$out"/e6-*/results.json | tee "$out/replan_stats.txt"

@@ -32,6 +32,7 @@ const char* to_string(PlanFailure f) noexcept {
     case PlanFailure::kCollision: return "collision";
     case PlanFailure::kLimitsExceeded: return "limits_exceeded";
     case PlanFailure::kTimeBudget: return "time_budget";
+    case PlanFailure::kDroneConflict: return "drone_conflict";
   }
   return "?";
 }
@@ -71,6 +72,8 @@ void PlannerConfig::validate() const {
           "must be in (0, 1]");
   require(finite_pos(anchor_relevance), "PlannerConfig.anchor_relevance", anchor_relevance, "must be finite and > 0");
   require(finite_pos(time_budget_ms), "PlannerConfig.time_budget_ms", time_budget_ms, "must be finite and > 0");
+  require(finite_nonneg(conflict_distance), "PlannerConfig.conflict_distance", conflict_distance,
+          "must be finite and >= 0 (0 = off)");
   if (min_altitude)
     require(std::isfinite(*min_altitude), "PlannerConfig.min_altitude", *min_altitude, "must be finite when set");
   if (max_altitude)
@@ -437,6 +440,7 @@ bool try_another(const PlanResult& r) {
     case PlanFailure::kNoPath:
     case PlanFailure::kLimitsExceeded:
     case PlanFailure::kOptimizerFailed:
+    case PlanFailure::kDroneConflict:
     case PlanFailure::kTimeBudget: return true;
     default: return false;
   }
@@ -1057,6 +1061,18 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budg
     } else {
       res.status = PlanStatus::kSafe;
       res.reason = PlanFailure::kNone;
+    }
+    // The other drones: J_w is a soft term; a usable plan must also keep
+    // conflict_distance from every neighbour over the part J_w checks.
+    if (res.status != PlanStatus::kFailed && req.neighbours && !req.neighbours->empty()) {
+      const double t1 = req.start_time + c.swarm_check_fraction * dur;
+      if (const auto cf = first_conflict(res.trajectory, *req.neighbours, req.start_time, t1, 0.05,
+                                         c.conflict_distance)) {
+        res.status = PlanStatus::kFailed;
+        res.reason = PlanFailure::kDroneConflict;
+        res.detail = "final check: " + std::to_string(cf->distance) + " m from drone " +
+                     std::to_string(cf->neighbour) + " at t = " + std::to_string(cf->time) + " s";
+      }
     }
     charge(res.check_ms);
     res.compute_ms = elapsed_ms();

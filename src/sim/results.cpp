@@ -192,6 +192,7 @@ std::string results_json(const RunInfo& run, const Summary& s, const std::vector
     r["e_dev_samples"] = t->e_dev_samples;
     r["arrival_time"] = list_exact(t->arrival_time);
     r["replan_ms"] = stats_json(stats_of(t->replan_ms), true);
+    r["replan_ms_samples"] = list_exact(t->replan_ms);  // every replan, for pooling across runs
     r["solution_ms"] = list_exact(t->solution_ms);
     r["solution_chain_ms"] = list_exact(t->solution_chain_ms);
     r["solution_latency_s"] = num(t->solution_latency_s);

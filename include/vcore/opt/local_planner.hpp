@@ -61,6 +61,11 @@ struct PlannerConfig {
   /// braking_trajectory()). Default from the replan times measured in
   /// docs/performance.md: p99 ~2 ms, the worst repairs beside walls 40 ms.
   double time_budget_ms = 20.0;
+  /// A plan that comes closer than this to a neighbour's broadcast
+  /// trajectory (centre to centre, same time, over the swarm_check_fraction
+  /// part) is not usable (kDroneConflict; another topology is tried) [m],
+  /// finite, >= 0 (0 = off). J_w alone is a soft term.
+  double conflict_distance = 0.5;
   /// Altitude limits of the drone's centre [m] (unset: none), finite when
   /// set, min_altitude < max_altitude. The map's z bounds always apply too.
   /// The tighter of the two, moved inward by the map's inflation (floor and
@@ -135,6 +140,7 @@ enum class PlanFailure {
   kCollision,         ///< the final check found a collision after all restarts
   kLimitsExceeded,    ///< over v_max / a_max after all re-allocations
   kTimeBudget,        ///< PlannerConfig::time_budget_ms ran out before a usable plan
+  kDroneConflict,     ///< closer than conflict_distance to a neighbour's trajectory
 };
 const char* to_string(PlanFailure f) noexcept;
 std::ostream& operator<<(std::ostream& os, PlanFailure f);
