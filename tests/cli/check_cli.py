@@ -43,7 +43,7 @@ for m in ("vcore", "ego_swarm", "ego_formation"):
     if p.returncode != 0 or m not in p.stdout:
         failures.append(f"list-methods lacks {m}: {p.stdout}")
 
-TIMING = {"replan_ms", "solution_ms", "version"}
+TIMING = {"replan_ms", "replan_ms_samples", "solution_ms", "version"}
 
 
 def strip(x):
