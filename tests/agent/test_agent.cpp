@@ -186,3 +186,72 @@ INSTANTIATE_TEST_SUITE_P(Modes, AgentFlight,
                          ::testing::Values(FormationMode::kVirtualCore, FormationMode::kNone,
                                            FormationMode::kLaplacian),
                          [](const auto& p) { return std::string(to_string(p.param)); });
+
+namespace {
+
+/// A cup open toward the start: a wall across the line at x = 6 for
+/// |y| <= 4 and side walls along y = +-4 from x = 3 to 6, floor to ceiling;
+/// fully known. The straight line, the local horizon (7.5 m) and the local
+/// planner's A* box (3 m round start and local goal) all end inside it.
+map::VoxelGrid cup_map() {
+  map::VoxelGridConfig g;
+  g.bounds = Box3(Vec3(-3, -9, 0), Vec3(16, 9, 3));
+  g.resolution = 0.1;
+  g.inflation = 0.3;
+  map::VoxelGrid m(g);
+  m.fill(map::CellState::kFree);
+  for (double z = 0.05; z < 3.0; z += 0.1) {
+    for (double y = -4.0; y <= 4.0; y += 0.05) m.set_occupied(Vec3(6.0, y, z));
+    for (double x = 3.0; x <= 6.0; x += 0.05) {
+      m.set_occupied(Vec3(x, -4.0, z));
+      m.set_occupied(Vec3(x, 4.0, z));
+    }
+  }
+  return m;
+}
+
+/// One drone flies from (0, 0, 1) to (12, 0, 1), perfect tracking; returns
+/// whether it arrived within `limit` s, and the agent's stats.
+std::pair<bool, agent::AgentStats> fly_cup(double progress_timeout, double limit) {
+  const auto m = cup_map();
+  AgentConfig c = line_config(1, FormationMode::kNone);
+  c.starts = {Vec3(0, 0, 1)};
+  c.goals = {Vec3(12, 0, 1)};
+  c.progress_timeout = progress_timeout;
+  Agent a(c, 0, m);
+  State st;
+  st.position = c.starts[0];
+  std::optional<spline::UniformBSpline> exec;
+  const double dt = 0.02;
+  for (double t = 0; t < limit; t += dt) {
+    a.on_odometry(st, t);
+    auto r = a.step(t);
+    if (r.trajectory) exec = *r.trajectory;
+    if (exec) {
+      const double te = std::min(t + dt, exec->end_time());
+      st = State{exec->position(te), t + dt < exec->end_time() ? exec->velocity(te) : Vec3::Zero(), Vec3::Zero()};
+    }
+    EXPECT_FALSE(m.raw_state(st.position) == map::CellState::kOccupied) << "t " << t << " in the wall";
+    if ((st.position - c.goals[0]).norm() < 0.5) return {true, a.stats()};
+  }
+  return {false, a.stats()};
+}
+
+}  // namespace
+
+// A dead end the local horizon cannot see past: the drone stops getting
+// closer, searches a detour on its own map and flies round the cup.
+TEST(AgentStall, ADeadEndIsLeftByADetour) {
+  const auto [arrived, stats] = fly_cup(6.0, 90.0);
+  EXPECT_TRUE(arrived) << "detours " << stats.detours << " escapes " << stats.escapes << " failures "
+                       << stats.plan_failures;
+  EXPECT_GE(stats.detours, 1u);
+}
+
+// The control: without the detour (a progress timeout longer than the
+// flight) the same drone stays in the cup.
+TEST(AgentStall, WithoutTheDetourTheCupHoldsTheDrone) {
+  const auto [arrived, stats] = fly_cup(1e6, 60.0);
+  EXPECT_FALSE(arrived);
+  EXPECT_EQ(stats.detours, 0u);
+}
