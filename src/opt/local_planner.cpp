@@ -886,10 +886,20 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budg
         }
         int b = a;
         while (b + 1 < n && m.marked[static_cast<std::size_t>(b + 1)]) ++b;
-        Vec3 from = m.q.col(a - 1);
-        if (blocked(from)) from = req.start.position;
-        Vec3 to = b + 1 < n ? Vec3(m.q.col(b + 1)) : target;
-        if (blocked(to)) to = target;
+        // Ends of the A* search: the nearest free control points before and
+        // after the run (the start or the local goal when none is free).
+        Vec3 from = req.start.position;
+        for (int k = a - 1; k >= 0; --k)
+          if (!blocked(m.q.col(k))) {
+            from = m.q.col(k);
+            break;
+          }
+        Vec3 to = target;
+        for (int k = b + 1; k < n; ++k)
+          if (!blocked(m.q.col(k))) {
+            to = m.q.col(k);
+            break;
+          }
         const AStarStatus st = m.astar.search(map, from, to, m.path);
         if (st != AStarStatus::kFound) {
           ok = false;
@@ -976,9 +986,11 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budg
       // Rebound: control points that met new obstacles during the solve.
       if (res.rebounds < c.max_rebounds && !res.budget_exhausted && mark(dt, true)) {
         ++res.rebounds;
+        // A run A* finds no way round keeps the anchors it has; the final
+        // check judges the result (and other topologies follow if it fails).
         const bool ok = anchor_runs();
         charge(res.check_ms);
-        if (!ok) return fail(PlanFailure::kNoPath, "A* found no path during rebound");
+        if (!ok) res.rebound_without_path = true;
         continue;
       }
       const spline::UniformBSpline traj(m.q, p, dt, req.start_time);

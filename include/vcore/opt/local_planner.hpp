@@ -180,6 +180,9 @@ struct PlanResult {
   /// in a raw obstacle): the trajectory leaves it first; the checks start
   /// where the curve is first free.
   bool started_blocked = false;
+  /// A rebound met a colliding run A* found no way round (the solve went on
+  /// with the anchors it had).
+  bool rebound_without_path = false;
   double cpu_ms = 0.0;    ///< thread CPU time of all of plan() [ms] (what the budget counts)
   // ---- where the time went [ms] (steady clock, this thread) ----
   double guess_ms = 0.0;  ///< building initial guesses (polylines, profile, fit, detours)
