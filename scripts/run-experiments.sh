@@ -22,11 +22,11 @@ for v in 1.0 1.5 2.0; do
   done
 done
 for m in ego_swarm ego_formation vcore; do
-  run "e3dense-$m-1.5" e3-forest-dense.yaml --method "$m" --trials 30
+  run "e3dense-$m-1.5" e3-forest-dense.yaml --method "$m" --trials 10
   run "e3sparse-$m-1.5" e3-forest-sparse.yaml --method "$m" --trials 10
 done
 for v in 1.0 2.0; do
-  run "e3dense-vcore-$v" e3-forest-dense.yaml --speed "$v" --trials 30
+  run "e3dense-vcore-$v" e3-forest-dense.yaml --speed "$v" --trials 10
 done
 run e1-alloc e1-formation-maintenance.yaml
 run e1-no-alloc e1-no-allocation.yaml
