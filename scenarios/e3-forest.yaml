@@ -1,10 +1,10 @@
 # E3 forest (paper Table I; docs/scenarios.md "The paper's experiments"),
 # calibrated to be as hard as the paper's forest: the density at which
-# ego_swarm flies 15-25 % more than the 36 m straight line (the paper's
-# EGO-Swarm flew 42-47 m; ours 43.9 m in the calibration runs). 200 trunks
-# per trial drawn from the trial seed (seed + k), min gap 0.5 m between
-# trunk surfaces: gaps narrower than the inflated body (0.6 m) are closed,
-# so drones must go round clusters.
+# ego_swarm flies about 15 % more than the 36 m straight line and still
+# succeeds in 90-100 % of the trials, as the paper's EGO-Swarm did (42-47 m,
+# 93-100 %). 140 trunks per trial drawn from the trial seed (seed + k),
+# min gap 0.3 m between trunk surfaces: gaps narrower than the inflated
+# body (0.6 m) are closed, so drones must go round clusters.
 # Calibration runs: docs/experiments.md, "E3 calibration".
 # "Linear 4", drone speed = core speed; 1.5 m/s here, the other rows with
 #   vcore-sim run scenarios/e3-forest.yaml --speed 1.0   (and --speed 2.0)
@@ -20,10 +20,10 @@ world:
   generators:
     - type: forest
       region: {min: [4, -12], max: [32, 12]}
-      count: 200
+      count: 140
       radius: [0.25, 0.45]
       height: 3
-      min_gap: 0.5
+      min_gap: 0.3
       keep_clear: 1.5
 
 swarm:

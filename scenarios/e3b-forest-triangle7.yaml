@@ -1,5 +1,5 @@
 # E3b: seven drones in a triangle at 1.5 m/s in the calibrated E3 forest
-# (200 trunks, min gap 0.5 m; paper: 86.67 % success, e_dev 0.87 m). Vertices (0, 0), (-4, -2.5), (-4, 2.5); edge
+# (140 trunks, min gap 0.3 m; paper: 86.67 % success, e_dev 0.87 m). Vertices (0, 0), (-4, -2.5), (-4, 2.5); edge
 # midpoints (-2, -1.25), (-2, 1.25), (-4, 0); centroid (-2.67, 0); z = 1.
 name: e3b-forest-triangle7
 seed: 1
@@ -12,10 +12,10 @@ world:
   generators:
     - type: forest
       region: {min: [4, -12], max: [32, 12]}
-      count: 200
+      count: 140
       radius: [0.25, 0.45]
       height: 3
-      min_gap: 0.5
+      min_gap: 0.3
       keep_clear: 1.5
 
 swarm:

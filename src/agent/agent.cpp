@@ -172,6 +172,7 @@ struct Agent::Impl {
   opt::AStar detour_astar{detour_astar_config()};
   Vec3List detour;              // thinned path to the final goal
   double detour_until = -std::numeric_limits<double>::infinity();
+  double last_detour_check = -std::numeric_limits<double>::infinity();
 
   static opt::AStarConfig detour_astar_config() {
     opt::AStarConfig a;
@@ -781,7 +782,31 @@ struct Agent::Impl {
       best_goal_time = now;
       return;
     }
-    if (now - best_goal_time < cfg.progress_timeout || guide) return;
+    // A detour laid through unknown space that the map now shows blocked
+    // ahead (within a horizon) is searched again at once, not after the timeout.
+    bool blocked_ahead = false;
+    if (!detour.empty() && now < detour_until && now - last_detour_check >= 0.5) {
+      last_detour_check = now;
+      std::size_t k0 = 0;
+      double best = std::numeric_limits<double>::infinity();
+      for (std::size_t k = 0; k < detour.size(); ++k)
+        if ((detour[k] - s.position).squaredNorm() < best) {
+          best = (detour[k] - s.position).squaredNorm();
+          k0 = k;
+        }
+      double acc = 0.0;
+      for (std::size_t k = k0; k + 1 < detour.size() && acc < cfg.planning_horizon && !blocked_ahead; ++k) {
+        const Vec3 a = detour[k], b = detour[k + 1];
+        const double l = (b - a).norm();
+        for (double u = 0.0; u <= l; u += 0.5 * map->resolution())
+          if (map->is_occupied(a + (u / std::max(l, 1e-9)) * (b - a))) {
+            blocked_ahead = true;
+            break;
+          }
+        acc += l;
+      }
+    }
+    if (!blocked_ahead && (now - best_goal_time < cfg.progress_timeout || guide)) return;
     best_goal_time = now;  // at most one search per timeout
     best_goal_dist = d;
     const double t0 = now_ms();
