@@ -89,6 +89,7 @@ void AgentConfig::validate() const {
   require(pos(large_obstacle_delta), "AgentConfig.large_obstacle_delta", large_obstacle_delta, "must be > 0");
   require(pos(progress_timeout), "AgentConfig.progress_timeout", progress_timeout, "must be > 0");
   require(pos(plan_time_budget_ms), "AgentConfig.plan_time_budget_ms", plan_time_budget_ms, "must be > 0");
+  require(pos(detour_budget_ms), "AgentConfig.detour_budget_ms", detour_budget_ms, "must be > 0");
   require(core_planner >= 0 && core_planner < num_drones, "AgentConfig.core_planner", core_planner,
           "must be a drone id");
 }
@@ -810,7 +811,7 @@ struct Agent::Impl {
     best_goal_time = now;  // at most one search per timeout
     best_goal_dist = d;
     const double t0 = now_ms();
-    const CpuBudget budget(cfg.plan_time_budget_ms);
+    const CpuBudget budget(cfg.detour_budget_ms);
     detour_astar.set_budget(&budget);
     Vec3List path;
     const opt::AStarStatus st = detour_astar.search(*map, s.position, goal(), path);

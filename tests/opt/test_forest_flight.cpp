@@ -24,7 +24,12 @@ TEST_P(ForestFlight, ReachesTheGoalCollisionFreeWithinLimits) {
   ASSERT_GE(trunks.size(), 60u) << "seed " << seed;
   map::VoxelGrid grid(test::forest_grid_config());
   test::fill_grid(grid, trunks);
-  LocalPlanner planner;  // paper defaults: 2 m/s, 3 m/s^2, horizon 7.5 m
+  // Paper defaults (2 m/s, 3 m/s^2, horizon 7.5 m); a generous budget so
+  // that the outcome does not depend on this machine's speed (the budget
+  // itself is tested in test_local_planner.cpp).
+  PlannerConfig pc;
+  pc.time_budget_ms = 20.0;
+  LocalPlanner planner(pc);
   const test::FlightOutcome o = test::fly(trunks, grid, planner, fc);
   std::vector<double> ms = o.plan_ms;
   std::sort(ms.begin(), ms.end());
@@ -81,6 +86,7 @@ TEST_P(DenseForestFlight, ReachesTheGoalCollisionFreeInBoundedTime) {
   map::VoxelGrid grid(test::forest_grid_config());
   test::fill_grid(grid, trunks);
   PlannerConfig pc;
+  pc.time_budget_ms = 20.0;  // machine-independent outcome (see ForestFlight)
   LocalPlanner planner(pc);
   const test::FlightOutcome o = test::fly(trunks, grid, planner, fc);
   const std::string info = o.problem + " | plans " + std::to_string(o.plans) + " failed " +
@@ -103,6 +109,7 @@ TEST(DenseForestFlightControl, WithoutOtherTopologiesSomeFlightsFail) {
     map::VoxelGrid grid(test::forest_grid_config());
     test::fill_grid(grid, trunks);
     PlannerConfig pc;
+    pc.time_budget_ms = 20.0;
     pc.topology.max_detours = 0;
     pc.retry_with_astar_guess = false;
     LocalPlanner planner(pc);

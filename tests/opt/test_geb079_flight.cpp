@@ -25,6 +25,7 @@ TEST(Geb079Flight, FliesTheCorridorEndToEndCollisionFree) {
   ASSERT_FALSE(plan_map.is_occupied(fc.start));
   ASSERT_FALSE(plan_map.is_occupied(fc.goal));
   PlannerConfig pc;
+  pc.time_budget_ms = 20.0;  // outcome independent of this machine's speed
   pc.astar.unknown_is_free = true;  // unobserved cells in the corridor
   LocalPlanner planner(pc);
   const test::FlightOutcome o = test::fly({}, plan_map, planner, fc);

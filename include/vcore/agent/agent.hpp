@@ -73,7 +73,9 @@ struct AgentConfig {
   /// cannot see past (clusters of trunks, concave obstacles).
   double progress_timeout = 6.0;
   /// CPU-time budget of one local replan [ms], > 0 (opt::PlannerConfig::time_budget_ms).
-  double plan_time_budget_ms = 20.0;
+  double plan_time_budget_ms = 2.0;
+  /// CPU-time budget of one detour search (progress_timeout) [ms], > 0.
+  double detour_budget_ms = 20.0;
   DroneId core_planner = 0;           ///< the drone that plans the initial core
   /// Throws ConfigError naming the field.
   void validate() const;

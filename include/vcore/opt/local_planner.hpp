@@ -58,9 +58,11 @@ struct PlannerConfig {
   /// (thread CPU time where POSIX offers it) [ms], finite and > 0. When it
   /// runs out, plan() returns the best usable result found so far, or
   /// kFailed / kTimeBudget (the caller keeps a safe trajectory or brakes:
-  /// braking_trajectory()). Default from the replan times measured in
-  /// docs/performance.md: p99 ~2 ms, the worst repairs beside walls 40 ms.
-  double time_budget_ms = 20.0;
+  /// braking_trajectory()). Default from the runs in docs/performance.md
+  /// ("Choosing the budget"): 2, 3, 8 and 20 ms gave the same success in E3,
+  /// E4, E5 and E6; 2 ms bounds the tail (a failing plan retries soon with
+  /// another problem instead of repairing one for 20 ms).
+  double time_budget_ms = 2.0;
   /// A plan that comes closer than this to a neighbour's broadcast
   /// trajectory (centre to centre, same time, over the swarm_check_fraction
   /// part) is not usable (kDroneConflict; another topology is tried) [m],

@@ -141,7 +141,7 @@ struct PlannerSpec {
   double speed_allocation_start = 0.0;
   bool large_obstacle_handling = true;
   /// (extension) CPU-time budget of one local replan [ms], > 0 (opt::PlannerConfig::time_budget_ms).
-  double time_budget_ms = 20.0;
+  double time_budget_ms = 2.0;
 };
 
 /// (extension) `sim`: simulation step and tracking model.
