@@ -27,8 +27,12 @@ CpuBudget::CpuBudget(double budget_ms) noexcept
 bool CpuBudget::expired() const noexcept {
   if (expired_) return true;
   if (!std::isfinite(budget_ms_)) return false;
+  // A thread's CPU time cannot outrun the wall clock, but on a virtual
+  // machine the two clocks come from different sources and the CPU clock
+  // was measured to jump by up to 1 ms at once: read it (a system call)
+  // once half the budget has passed on the steady clock.
   const double wall = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall0_).count();
-  if (wall < budget_ms_) return false;  // CPU time <= wall time on one thread
+  if (wall < 0.5 * budget_ms_) return false;
   expired_ = thread_cpu_ms() - cpu0_ms_ >= budget_ms_;
   return expired_;
 }

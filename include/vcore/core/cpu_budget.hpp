@@ -1,11 +1,12 @@
 #pragma once
 /// @file cpu_budget.hpp
 /// A CPU-time budget of the calling thread (POSIX CLOCK_THREAD_CPUTIME_ID
-/// where it exists, a steady clock elsewhere), cheap to poll: the thread's
-/// CPU time never runs ahead of the wall clock, so expired() reads the
-/// (system-call) CPU clock only once the steady clock says the budget could
-/// be spent. On a loaded computer a preempted computation is therefore not
-/// charged the other processes' time.
+/// where it exists, a steady clock elsewhere), cheap to poll: expired()
+/// reads the (system-call) CPU clock only once half the budget has passed
+/// on the steady clock (a thread's CPU time cannot outrun the wall clock;
+/// the half leaves room for a virtual machine's clocks, which disagree by
+/// up to about 1 ms). On a loaded computer a preempted computation is
+/// therefore not charged the other processes' time.
 #include <chrono>
 #include <limits>
 
