@@ -12,3 +12,7 @@ swarm:
   start: [[0, -1, 1], [0, 1, 1]]
   goal_offset: [14, 0, 0]
   max_speed: 2.0
+planner:
+  # Results must not depend on how fast this machine is (the determinism
+  # check compares --jobs 1 with --jobs 3): a budget no replan here reaches.
+  time_budget_ms: 200
