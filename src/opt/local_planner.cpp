@@ -336,6 +336,22 @@ void LocalPlanner::set_config(const PlannerConfig& config) {
 
 namespace {
 
+/// The hard altitude band of a plan: the map's z bounds tightened by the
+/// configured altitude limits, then moved in by the map's inflation (floor
+/// and ceiling are surfaces like any obstacle) when the range leaves room.
+void altitude_band(const map::OccupancyMap& map, const PlannerConfig& c, double& z_lo, double& z_hi) {
+  const Box3 b = map.bounds();
+  z_lo = b.min().z();
+  z_hi = b.max().z();
+  if (c.min_altitude) z_lo = std::max(z_lo, *c.min_altitude);
+  if (c.max_altitude) z_hi = std::min(z_hi, *c.max_altitude);
+  const double infl = map.inflation();
+  if (z_hi - z_lo > 2.0 * infl + 2.0 * map.resolution()) {
+    z_lo += infl;
+    z_hi -= infl;
+  }
+}
+
 /// Cubic B-spline through waypoints W_0..W_K at the knots t_0 + k dt with
 /// velocities v0 at the first and v1 at the last: K + 3 control points from
 /// the tridiagonal system (Q_k + 4 Q_{k+1} + Q_{k+2}) / 6 = W_k after
@@ -489,16 +505,8 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
   if (try_another(best) && best.reason != PlanFailure::kTimeBudget && !out_of_time()) {
     // Other topologies: detours past the first obstacle on the straight line
     // to the local goal (the one the first guess used after horizon clipping).
-    const Impl& m = *impl_;
-    (void)m;
-    const Box3 b = req.map->bounds();
-    double z_lo = b.min().z(), z_hi = b.max().z();
-    if (config_.min_altitude) z_lo = std::max(z_lo, *config_.min_altitude);
-    if (config_.max_altitude) z_hi = std::min(z_hi, *config_.max_altitude);
-    if (z_hi - z_lo > 2.0 * req.map->inflation() + 2.0 * req.map->resolution()) {
-      z_lo += req.map->inflation();
-      z_hi -= req.map->inflation();
-    }
+    double z_lo, z_hi;
+    altitude_band(*req.map, config_, z_lo, z_hi);
     const auto g0 = Clock::now();
     std::vector<Vec3List> guides;
     if (best.reason != PlanFailure::kInvalidRequest && best.local_goal.allFinite() &&
@@ -564,6 +572,8 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
   best.iterations = sum.iterations;
   best.evaluations = sum.evaluations;
   best.solves = sum.solves;
+  best.rebounds = sum.rebounds;
+  best.weight_raises = sum.weight_raises;
   best.front_end_ms = sum.front_end_ms;
   best.guess_ms = sum.guess_ms;
   best.solve_ms = sum.solve_ms;
@@ -630,19 +640,8 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budg
                     "PlanRequest.extra_terms[" + std::to_string(i) + "]: null term or invalid weight");
     const map::OccupancyMap& map = *req.map;
     const Box3 bounds = map.bounds();
-    // Floor and ceiling: the map's z bounds, tightened by the altitude limits.
-    double z_lo = bounds.min().z(), z_hi = bounds.max().z();
-    if (c.min_altitude) z_lo = std::max(z_lo, *c.min_altitude);
-    if (c.max_altitude) z_hi = std::min(z_hi, *c.max_altitude);
-    // The floor and the ceiling are surfaces like any obstacle: inflated by
-    // the map's inflation (when the range leaves room for it).
-    {
-      const double infl = map.inflation();
-      if (z_hi - z_lo > 2.0 * infl + 2.0 * map.resolution()) {
-        z_lo += infl;
-        z_hi -= infl;
-      }
-    }
+    double z_lo, z_hi;
+    altitude_band(map, c, z_lo, z_hi);
     // Planning treats positions outside the map (or the altitude range) as
     // obstacles: the drone must not leave the mapped volume.
     auto blocked = [&](const Vec3& x) {

@@ -213,7 +213,6 @@ TEST(ProposeDetours, BothSidesOverAndUnderAFreeLineHasNone) {
     EXPECT_NEAR(std::abs(g[0].y()), 0.7 + t.detour_clearance, 0.1);  // first free + clearance
     EXPECT_NEAR(g[0].x(), 3.0, 0.1);
   }
-  EXPECT_GT(d[0][0].y() * d[1][0].y(), -1e9);
   EXPECT_LT(d[0][0].y() * d[1][0].y(), 0.0);  // one each side
   EXPECT_TRUE(propose_detours(trunk, Vec3(0, 2, 1), Vec3(6, 2, 1), t, 0.0, 6.0).empty());
   // A box that leaves room above and below: four ways, the shortest first.

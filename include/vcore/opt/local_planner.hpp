@@ -165,8 +165,8 @@ struct PlanResult {
   int evaluations = 0;
   int solves = 0;
   bool retried = false;                     ///< the A* guess retry ran (retry_with_astar_guess)
-  int rebounds = 0;
-  int weight_raises = 0;
+  int rebounds = 0;                         ///< summed over all guesses
+  int weight_raises = 0;                    ///< summed over all guesses
   bool time_reallocated = false;
   double knot_span = 0.0;                   ///< of the result [s]
   std::optional<double> collision_time;     ///< first collision found by the final check [s]
