@@ -1,7 +1,5 @@
 #include "vcore/agent/agent.hpp"
 
-#include <time.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -99,14 +97,7 @@ namespace {
 // Compute timings (StepTimings) are CPU time of the calling thread where
 // POSIX offers it: on a shared or loaded computer a preempted step would
 // otherwise count the other processes' time as ours.
-double now_ms() {
-#if defined(_POSIX_THREAD_CPUTIME) && _POSIX_THREAD_CPUTIME >= 0
-  timespec ts{};
-  if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) == 0) return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-#endif
-  using namespace std::chrono;
-  return duration<double, std::milli>(steady_clock::now().time_since_epoch()).count();
-}
+double now_ms() { return thread_cpu_ms(); }
 
 comm::SplineData to_data(const spline::UniformBSpline& s) {
   return comm::SplineData{s.degree(), s.knot_span(), s.start_time(), s.control_points()};
@@ -323,13 +314,7 @@ struct Agent::Impl {
     }
     if (!detour.empty() && now < detour_until) {
       // Follow the detour: from its point nearest to the drone, one horizon along it.
-      std::size_t k0 = 0;
-      double best = std::numeric_limits<double>::infinity();
-      for (std::size_t k = 0; k < detour.size(); ++k)
-        if ((detour[k] - s.position).squaredNorm() < best) {
-          best = (detour[k] - s.position).squaredNorm();
-          k0 = k;
-        }
+      const std::size_t k0 = nearest_detour_point(s.position);
       double acc = (detour[k0] - s.position).norm();
       std::size_t k = k0;
       while (k + 1 < detour.size() && acc + (detour[k + 1] - detour[k]).norm() < horizon) {
@@ -773,6 +758,18 @@ struct Agent::Impl {
     return r;
   }
 
+  /// Index of the detour point nearest to p (detour not empty).
+  std::size_t nearest_detour_point(const Vec3& p) const {
+    std::size_t k0 = 0;
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0; k < detour.size(); ++k)
+      if ((detour[k] - p).squaredNorm() < best) {
+        best = (detour[k] - p).squaredNorm();
+        k0 = k;
+      }
+    return k0;
+  }
+
   /// A drone that has not come 0.5 m closer to its goal for
   /// progress_timeout searches a detour to the goal on its own map and
   /// follows it (for 2 progress timeouts, or until it makes progress again).
@@ -788,13 +785,7 @@ struct Agent::Impl {
     bool blocked_ahead = false;
     if (!detour.empty() && now < detour_until && now - last_detour_check >= 0.5) {
       last_detour_check = now;
-      std::size_t k0 = 0;
-      double best = std::numeric_limits<double>::infinity();
-      for (std::size_t k = 0; k < detour.size(); ++k)
-        if ((detour[k] - s.position).squaredNorm() < best) {
-          best = (detour[k] - s.position).squaredNorm();
-          k0 = k;
-        }
+      const std::size_t k0 = nearest_detour_point(s.position);
       double acc = 0.0;
       for (std::size_t k = k0; k + 1 < detour.size() && acc < cfg.planning_horizon && !blocked_ahead; ++k) {
         const Vec3 a = detour[k], b = detour[k + 1];

@@ -33,6 +33,14 @@ void AStarConfig::validate() const {
 
 AStar::AStar(const AStarConfig& config) : config_(config) { config_.validate(); }
 
+void AStar::resize_buffers(std::size_t cells) {
+  g_.resize(cells);
+  parent_.resize(cells);
+  stamp_.assign(cells, 0u);  // every cell invalid
+  state_.resize(cells);
+  closed_.resize(cells);
+}
+
 void AStar::reserve(std::int64_t cells) noexcept {
   const std::size_t total = static_cast<std::size_t>(std::clamp<std::int64_t>(cells, 0, 4'000'000));
   if (stamp_.size() >= total) {
@@ -40,11 +48,7 @@ void AStar::reserve(std::int64_t cells) noexcept {
     return;
   }
   try {
-    g_.resize(total);
-    parent_.resize(total);
-    stamp_.assign(total, 0u);
-    state_.resize(total);
-    closed_.resize(total);
+    resize_buffers(total);
     generation_ = 1;
     dims_ = Eigen::Vector3i::Zero();
     reserved_ = static_cast<std::int64_t>(total);
@@ -105,11 +109,7 @@ AStarStatus AStar::search(const map::OccupancyMap& map, const Vec3& start, const
       // Grow by half again: a flight's boxes vary, few re-allocations.
       const std::size_t grown = std::min<std::size_t>(static_cast<std::size_t>(kMaxCells),
                                                       std::max(total, stamp_.size() + stamp_.size() / 2));
-      g_.resize(grown);
-      parent_.resize(grown);
-      stamp_.assign(grown, 0u);
-      state_.resize(grown);
-      closed_.resize(grown);
+      resize_buffers(grown);
       generation_ = 0;
     }
     dims_ = dims;

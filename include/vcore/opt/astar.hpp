@@ -51,6 +51,7 @@ class AStar {
 
  private:
   bool blocked(const map::OccupancyMap& map, int x, int y, int z);
+  void resize_buffers(std::size_t cells);  ///< every buffer to `cells`, all stamps invalid
   AStarConfig config_;
   Vec3 origin_ = Vec3::Zero();
   Eigen::Vector3i dims_ = Eigen::Vector3i::Zero();
