@@ -1,6 +1,5 @@
 #include "vcore/agent/agent.hpp"
 
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
