@@ -76,19 +76,26 @@ TEST(ForestFlightControl, WithoutObstacleCostTheFlightFails) {
 // Forests three times as dense as E3 (200 trunks, gaps down to 0.8 m
 // between trunk surfaces, 0.2 m between inflated ones): every flight
 // reaches the goal without a collision, on plans bounded by the budget.
+namespace {
+/// One drone through a 200-trunk forest of `seed`, planner `pc`.
+test::FlightOutcome fly_dense(unsigned seed, PlannerConfig pc, double time_limit) {
+  test::FlightConfig fc;
+  fc.time_limit = time_limit;
+  const auto trunks = test::make_forest(seed, {fc.start, fc.goal}, 200);
+  map::VoxelGrid grid(test::forest_grid_config());
+  test::fill_grid(grid, trunks);
+  pc.time_budget_ms = 20.0;  // machine-independent outcome (see ForestFlight)
+  LocalPlanner planner(pc);
+  return test::fly(trunks, grid, planner, fc);
+}
+}  // namespace
+
 class DenseForestFlight : public ::testing::TestWithParam<unsigned> {};
 
 TEST_P(DenseForestFlight, ReachesTheGoalCollisionFreeInBoundedTime) {
   const unsigned seed = GetParam();
-  test::FlightConfig fc;
-  fc.time_limit = 60.0;
-  const auto trunks = test::make_forest(seed, {fc.start, fc.goal}, 200);
-  map::VoxelGrid grid(test::forest_grid_config());
-  test::fill_grid(grid, trunks);
-  PlannerConfig pc;
-  pc.time_budget_ms = 20.0;  // machine-independent outcome (see ForestFlight)
-  LocalPlanner planner(pc);
-  const test::FlightOutcome o = test::fly(trunks, grid, planner, fc);
+  const PlannerConfig pc;
+  const test::FlightOutcome o = fly_dense(seed, pc, 60.0);
   const std::string info = o.problem + " | plans " + std::to_string(o.plans) + " failed " +
                            std::to_string(o.failed_plans);
   EXPECT_TRUE(o.reached) << "seed " << seed << ": " << info;
@@ -101,19 +108,12 @@ INSTANTIATE_TEST_SUITE_P(Seeds, DenseForestFlight, ::testing::Range(1u, 11u));
 // The control: without the topology front end (detours and the A* guess)
 // the same dense forests stop the drone on some seeds.
 TEST(DenseForestFlightControl, WithoutOtherTopologiesSomeFlightsFail) {
+  PlannerConfig pc;
+  pc.topology.max_detours = 0;
+  pc.retry_with_astar_guess = false;
   int bad = 0;
   for (unsigned seed = 1; seed <= 20; ++seed) {
-    test::FlightConfig fc;
-    fc.time_limit = 40.0;
-    const auto trunks = test::make_forest(seed, {fc.start, fc.goal}, 200);
-    map::VoxelGrid grid(test::forest_grid_config());
-    test::fill_grid(grid, trunks);
-    PlannerConfig pc;
-    pc.time_budget_ms = 20.0;
-    pc.topology.max_detours = 0;
-    pc.retry_with_astar_guess = false;
-    LocalPlanner planner(pc);
-    const test::FlightOutcome o = test::fly(trunks, grid, planner, fc);
+    const test::FlightOutcome o = fly_dense(seed, pc, 40.0);
     bad += (!o.reached || o.collided) ? 1 : 0;
   }
   EXPECT_GE(bad, 2);
