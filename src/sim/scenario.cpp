@@ -54,7 +54,9 @@ struct Parser {
     if (!n.IsMap()) fail(line, path, "expected a mapping (key: value pairs)");
     std::set<std::string> seen;
     for (auto it = n.begin(); it != n.end(); ++it) {
-      const YAML::Node& k = it->first;
+      // A copy: `it->first` lives in the iterator's temporary value (binding a
+      // reference to it was a stack-use-after-scope under ASan).
+      const YAML::Node k = it->first;
       const int kl = line_of(k);
       if (!k.IsScalar()) fail(kl, path, "a key must be a plain name");
       const std::string key = k.Scalar();
