@@ -185,7 +185,12 @@ std::vector<vcore::sim::TrialMetrics> run_trials_dds(const vcore::sim::Scenario&
           } else if (last_seen[i] < 0.0 && t > join[i] + opt.lost_after_s * opt.time_scale) {
             why = "drone " + std::to_string(i) + " lost (never joined)";
           }
-          if (!why.empty()) {
+          if (!why.empty() && killed[i]) {
+            // A fault we injected (--kill, or a `down` fault): exempt from
+            // the goal condition (TrialRecord::faults), not a failure.
+            lost[i] = true;
+            outcome[i].lost = true;
+          } else if (!why.empty()) {
             lost[i] = true;
             outcome[i].lost = true;
             recorder.mark_lost(i, std::isfinite(last_t) ? last_t : std::max(0.0, join[i]), why);
@@ -267,6 +272,8 @@ std::vector<vcore::sim::TrialMetrics> run_trials_dds(const vcore::sim::Scenario&
     vcore::sim::SolutionTracker solutions(n);
     for (const auto& ss : steps) solutions.add(ss);
     vcore::sim::TrialRecord rec = recorder.finish(std::move(replan_ms), core_replans);
+    for (const auto& [d, tk] : opt.kills)
+      if (d >= 0 && d < n) rec.faults.push_back(vcore::sim::TrialFault{d, tk, "down"});
     rec.solution_ms = solutions.solution_ms();
     rec.solution_chain_ms = solutions.chain_ms();
     rec.solution_latency_s = solutions.latency_s();

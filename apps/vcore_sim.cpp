@@ -200,6 +200,17 @@ int main(int argc, char** argv) {
       if (*o_method) d.forward.insert(d.forward.end(), {"--method", method});
       if (*o_speed) d.forward.insert(d.forward.end(), {"--speed", std::to_string(speed)});
       for (const auto& k : kills) d.kills.push_back(parse_at("--kill", k));
+      // Over DDS a `down` fault is its node killed at that time; `silent`
+      // and clock skew are simulated by the in-process bus only.
+      for (std::size_t i = 0; i < sc.faults.size(); ++i) {
+        const vcore::sim::FaultSpec& f = sc.faults[i];
+        if (f.kind != vcore::sim::FaultSpec::Kind::kDown)
+          sc.fail("faults[" + std::to_string(i) + "].kind",
+                  "kind silent is simulated in-process only (--transport inproc); over DDS use down");
+        d.kills.emplace_back(f.drone, f.at);
+      }
+      if (sc.comms.clock_skew_ms > 0)
+        sc.fail("comms.clock_skew_ms", "clock skew is simulated in-process only (--transport inproc)");
       for (const auto& l : lates) d.late.push_back(parse_at("--late", l));
       std::signal(SIGINT, on_stop_signal);
       std::signal(SIGTERM, on_stop_signal);

@@ -89,6 +89,14 @@ void AgentConfig::validate() const {
   require(pos(detour_budget_ms), "AgentConfig.detour_budget_ms", detour_budget_ms, "must be > 0");
   require(core_planner >= 0 && core_planner < num_drones, "AgentConfig.core_planner", core_planner,
           "must be a drone id");
+  require(pos(rebroadcast_period), "AgentConfig.rebroadcast_period", rebroadcast_period, "must be > 0");
+  require(pos(core_relay_period), "AgentConfig.core_relay_period", core_relay_period, "must be > 0");
+  require(pos(core_wait_timeout), "AgentConfig.core_wait_timeout", core_wait_timeout, "must be > 0");
+  require(pos(neighbour_stale_age), "AgentConfig.neighbour_stale_age", neighbour_stale_age, "must be > 0");
+  require(nonneg(stale_growth), "AgentConfig.stale_growth", stale_growth, "must be >= 0");
+  require(nonneg(stale_margin_max), "AgentConfig.stale_margin_max", stale_margin_max, "must be >= 0");
+  require(std::isfinite(neighbour_lost_age) && neighbour_lost_age > neighbour_stale_age,
+          "AgentConfig.neighbour_lost_age", neighbour_lost_age, "must be > neighbour_stale_age");
 }
 
 namespace {
@@ -129,6 +137,26 @@ struct Agent::Impl {
   std::vector<std::optional<spline::UniformBSpline>> others;  // by drone id
   std::vector<opt::Neighbour> neighbours;
   bool neighbours_dirty = true;
+
+  // Delivery (docs/integration.md, "Delivery"): what this drone knows of
+  // each neighbour's messages, and what it re-sends.
+  struct Peer {
+    std::uint32_t seq = 0;        // sequence of the trajectory held
+    double stamp = -std::numeric_limits<double>::infinity();  // its latest confirmation
+    std::uint32_t core_version = 0;  // the core it flies on (issuer -1: none)
+    DroneId core_issuer = -1;
+    double last_relay = -std::numeric_limits<double>::infinity();
+    double margin = 0.0;          // stale allowance [m]
+    bool stale = false, lost = false;
+  };
+  std::vector<Peer> heard;
+  std::vector<DroneId> relay_to;  // drones to send our core to this step
+  double last_traj_sent = -std::numeric_limits<double>::infinity();
+  double last_core_sent = -std::numeric_limits<double>::infinity();
+  double core_since = 0.0;        // when the core held was applied
+  double first_step = std::numeric_limits<double>::quiet_NaN();
+  std::optional<spline::UniformBSpline> hold;  // announced while waiting for a core
+  std::optional<comm::BoundaryResolvedMsg> last_resolution;  // ours, re-sent with our core
 
   State odom;
   bool have_odom = false;
@@ -196,6 +224,7 @@ struct Agent::Impl {
     limits.num_drones = c.num_drones;
     comm::check_limits(limits);
     others.resize(c.num_drones);
+    heard.resize(c.num_drones);
     odom.position = c.starts[id];
     // Work buffers up front: no first-use allocation inside a solution.
     if (large_obstacles_on()) detector.reserve(m);
@@ -238,22 +267,77 @@ struct Agent::Impl {
     if (!neighbours_dirty) return;
     neighbours.clear();
     for (int j = 0; j < cfg.num_drones; ++j)
-      if (j != id && others[j]) neighbours.push_back(opt::Neighbour{j, *others[j]});
+      if (j != id && others[j] && !heard[j].lost) neighbours.push_back(opt::Neighbour{j, *others[j], heard[j].margin});
     neighbours_dirty = false;
   }
 
-  bool apply_core(const spline::UniformBSpline& s, std::uint32_t version, DroneId issuer) {
-    // Ordered by (version, issuer); a stale or duplicate update never rolls back.
-    if (core_track.update(version, issuer, s) != formation::CoreUpdateStatus::kApplied) {
-      ++stats.core_updates_refused;
-      return false;
+  /// Ages of the neighbours' trajectories: stale ones get a growing margin,
+  /// lost ones leave the neighbour list (both counted and logged).
+  void update_peers(double now) {
+    for (int j = 0; j < cfg.num_drones; ++j) {
+      if (j == id || !others[j]) continue;
+      Peer& p = heard[j];
+      const double age = std::max(0.0, now - p.stamp);
+      const bool stale = age > cfg.neighbour_stale_age;
+      const bool lost = age > cfg.neighbour_lost_age;
+      double margin = 0.0;
+      if (stale) {
+        // Quantized to 5 cm: the neighbour list is rebuilt when it moves, not every step.
+        margin = std::ceil(cfg.stale_growth * (age - cfg.neighbour_stale_age) / 0.05) * 0.05;
+        margin = std::min(margin, cfg.stale_margin_max);
+      }
+      if (stale && !p.stale) {
+        ++stats.neighbours_stale;
+        log_event(now, "neighbour " + std::to_string(j) + " stale (last heard " + std::to_string(age) + " s ago)");
+      }
+      if (lost && !p.lost) {
+        ++stats.neighbours_lost;
+        if (log_enabled(LogLevel::kWarn)) {
+          std::ostringstream os;
+          os << "t=" << now << " drone " << id << ": neighbour " << j << " lost (not heard for " << age
+             << " s); flying on without it";
+          log(LogLevel::kWarn, os.str());
+        }
+      }
+      if (lost != p.lost || margin != p.margin) neighbours_dirty = true;
+      p.stale = stale;
+      p.lost = lost;
+      p.margin = margin;
     }
+  }
+
+  /// (version, issuer) order of formation::CoreTrack; issuer -1 = no core.
+  static bool core_key_less(std::uint32_t va, DroneId ia, std::uint32_t vb, DroneId ib) {
+    if (ia < 0 || ib < 0) return ia < 0 && ib >= 0;
+    return va < vb || (va == vb && ia < ib);
+  }
+
+  /// A neighbour flying on an older core than ours (or none) gets ours,
+  /// addressed, once our own broadcast has had its chance.
+  void maybe_relay(DroneId j, double now) {
+    if (cfg.mode != FormationMode::kVirtualCore || !core) return;
+    Peer& p = heard[j];
+    if (!core_key_less(p.core_version, p.core_issuer, core_track.version(), core_track.issuer())) return;
+    if (now - core_since < cfg.core_relay_period || now - p.last_relay < cfg.core_relay_period) return;
+    p.last_relay = now;
+    relay_to.push_back(j);
+  }
+
+  formation::CoreUpdateStatus apply_core(const spline::UniformBSpline& s, std::uint32_t version, DroneId issuer,
+                                         double now) {
+    // Ordered by (version, issuer); a stale or duplicate update never rolls back.
+    const formation::CoreUpdateStatus st = core_track.update(version, issuer, s);
+    if (st != formation::CoreUpdateStatus::kApplied) {
+      ++stats.core_updates_refused;
+      return st;
+    }
+    core_since = now;
     core = &core_track.core();
     core_penalty.set_core(core);
     ++stats.core_updates;
     replan_requested = true;
     replan_reason = "new core";
-    return true;
+    return st;
   }
 
   // Search messages are handled in step() (they may trigger map work).
@@ -263,27 +347,56 @@ struct Agent::Impl {
     return cfg.mode == FormationMode::kVirtualCore && cfg.large_obstacle_handling;
   }
 
-  void on_message(const comm::Message& msg, double /*now*/) {
-    if (msg_stats.check(msg, limits) != comm::Rejection::kNone || comm::sender_of(msg) == id) {
+  void refuse(const comm::Message& msg, comm::Rejection r) {
+    msg_stats.record(msg, r);
+    ++stats.messages_refused;
+    if (r == comm::Rejection::kStale) ++stats.messages_stale;
+  }
+
+  void on_message(const comm::Message& msg, double now) {
+    const comm::Rejection rj = comm::validate(msg, limits);
+    if (rj != comm::Rejection::kNone) return refuse(msg, rj);
+    if (comm::sender_of(msg) == id) {
+      // Our own message echoed back: well-formed, never applied.
+      msg_stats.record(msg, comm::Rejection::kNone);
       ++stats.messages_refused;
       return;
     }
     try {
       if (const auto* t = std::get_if<comm::TrajectoryMsg>(&msg)) {
-        others[t->sender] = from_data(t->spline);
+        Peer& p = heard[t->sender];
+        // Reordered by the link: an older trajectory than the one held.
+        if (others[t->sender] && t->sequence < p.seq) return refuse(msg, comm::Rejection::kStale);
+        if (!others[t->sender] || t->sequence != p.seq) {
+          others[t->sender] = from_data(t->spline);
+          if (laplacian) laplacian->set_trajectory(t->sender, &*others[t->sender]);
+        }
         neighbours_dirty = true;
-        if (laplacian) laplacian->set_trajectory(t->sender, &*others[t->sender]);
+        p.seq = t->sequence;
+        const double stamp = t->stamp != 0.0 ? t->stamp : t->spline.start_time;
+        if (stamp > now + 0.2) ++stats.stamps_ahead;
+        p.stamp = std::max(p.stamp, std::min(stamp, now));  // a stamp from our future counts as now
+        p.core_version = t->core_version;
+        p.core_issuer = t->core_issuer;
+        if (p.lost) log_event(now, "neighbour " + std::to_string(t->sender) + " heard again");
+        p.lost = p.stale = false;
+        p.margin = 0.0;
+        maybe_relay(t->sender, now);
       } else if (const auto* c = std::get_if<comm::CoreTrajectoryMsg>(&msg)) {
-        if (cfg.mode == FormationMode::kVirtualCore) apply_core(from_data(c->spline), c->version, c->sender);
+        if (cfg.mode == FormationMode::kVirtualCore &&
+            apply_core(from_data(c->spline), c->version, comm::issuer_of(*c), now) ==
+                formation::CoreUpdateStatus::kStale)
+          return refuse(msg, comm::Rejection::kStale);
       } else if (const auto* a = std::get_if<comm::ActivationMsg>(&msg)) {
         if (large_obstacles_on()) inbox_search.emplace_back(*a);
       } else if (const auto* b = std::get_if<comm::BoundaryResolvedMsg>(&msg)) {
         if (large_obstacles_on()) inbox_search.emplace_back(*b);
       }
+      msg_stats.record(msg, comm::Rejection::kNone);
       ++stats.messages_accepted;
     } catch (const Error&) {
       // validate() accepted it, but the spline constructor refused: count, drop.
-      ++stats.messages_refused;
+      refuse(msg, comm::Rejection::kBadSize);
     }
   }
 
@@ -416,7 +529,10 @@ struct Agent::Impl {
     return cands[static_cast<std::size_t>(attempt) % cands.size()].p;
   }
 
-  void plan_initial_core(double now, StepResult& r) {
+  /// The initial core (eq. 1-2) from the template. The core planner
+  /// publishes version 1; a drone that plans it after core_wait_timeout
+  /// publishes version 0, so the core planner's, when it is heard, wins.
+  void plan_initial_core(double now, StepResult& r, std::uint32_t version) {
     const double t0 = now_ms();
     formation::CoreRequest req;
     req.start = tmpl.core_start();
@@ -428,7 +544,7 @@ struct Agent::Impl {
       r.detail = "core planning failed";
       return;
     }
-    apply_core(cr.trajectory, core_track.next_version(), id);
+    if (apply_core(cr.trajectory, version, id, now) != formation::CoreUpdateStatus::kApplied) return;
     r.outbox.emplace_back(comm::CoreTrajectoryMsg{id, core_track.version(), to_data(*core)});
   }
 
@@ -479,7 +595,7 @@ struct Agent::Impl {
   search::PeerPositions peer_positions(double now) const {
     search::PeerPositions peers;
     for (int j = 0; j < cfg.num_drones; ++j)
-      if (j != id && others[j]) peers.emplace_back(j, others[j]->position(now));
+      if (j != id && others[j] && !heard[j].lost) peers.emplace_back(j, others[j]->position(now));
     return peers;
   }
 
@@ -503,7 +619,7 @@ struct Agent::Impl {
     Vec3 c = odom.position - tmpl.offset(id);
     int k = 1;
     for (int j = 0; j < cfg.num_drones; ++j)
-      if (j != id && others[j]) {
+      if (j != id && others[j] && !heard[j].lost) {
         c += others[j]->position(now) - tmpl.offset(j);
         ++k;
       }
@@ -555,7 +671,7 @@ struct Agent::Impl {
       log_event(now, "core re-planned from " + fmt(req.start) + " through g_c " + fmt(g_c) + " (speed x" +
                        std::to_string(speed_factor) + ", " + std::to_string(ms) + " ms)");
     const std::uint32_t v = core_track.next_version();
-    if (!apply_core(cr.trajectory, v, id)) return false;
+    if (apply_core(cr.trajectory, v, id, now) != formation::CoreUpdateStatus::kApplied) return false;
     r.outbox.emplace_back(comm::CoreTrajectoryMsg{id, v, to_data(*core)});
     r.core_replanned = true;
     ++stats.core_replans;
@@ -587,7 +703,7 @@ struct Agent::Impl {
     for (int j = 0; j < cfg.num_drones; ++j) {
       slots.push_back(centre + tmpl.offset(j));
       if (j == id) positions.push_back(odom.position);
-      else if (others[j]) positions.push_back(others[j]->position(now));
+      else if (others[j] && !heard[j].lost) positions.push_back(others[j]->position(now));
       else positions.push_back(tmpl.starts()[j] + (odom.position - tmpl.starts()[id]));
     }
     assign::AlasConfig ac;
@@ -630,7 +746,10 @@ struct Agent::Impl {
       log_event(now, std::string("search event ") + search::to_string(out.event) + ", action " +
                          search::to_string(out.action.kind) + ", state " + search::to_string(fsm.state()));
     for (const auto& a : out.activations) r.outbox.emplace_back(a);
-    if (out.broadcast) r.outbox.emplace_back(*out.broadcast);
+    if (out.broadcast) {
+      r.outbox.emplace_back(*out.broadcast);
+      last_resolution = *out.broadcast;  // re-sent with our core (announce)
+    }
     const search::SearchAction& a = out.action;
     switch (a.kind) {
       case search::ActionKind::kNone: break;
@@ -713,6 +832,83 @@ struct Agent::Impl {
   }
 
   StepResult step(double now) {
+    if (std::isnan(first_step)) first_step = now;
+    update_peers(now);
+    StepResult r = step_planning(now);
+    const double t0 = now_ms();
+    announce(now, r);
+    r.timings.total_ms += now_ms() - t0;
+    return r;
+  }
+
+  /// A rest trajectory at p from t0 (what a drone waiting for its core announces).
+  static spline::UniformBSpline rest_at(const Vec3& p, double t0) {
+    ControlPoints q(3, 4);
+    q.colwise() = p;
+    return spline::UniformBSpline(q, 3, 1.0, t0);
+  }
+
+  /// Stamp what this step sends, and add the re-sends of the delivery
+  /// protocol (docs/integration.md, "Delivery").
+  void announce(double now, StepResult& r) {
+    const bool with_core = cfg.mode == FormationMode::kVirtualCore && core;
+    auto stamp_traj = [&](comm::TrajectoryMsg& t) {
+      t.stamp = now;
+      t.core_version = with_core ? core_track.version() : 0u;
+      t.core_issuer = with_core ? core_track.issuer() : -1;
+      last_traj_sent = now;
+    };
+    for (auto& m : r.outbox) {
+      if (auto* t = std::get_if<comm::TrajectoryMsg>(&m)) stamp_traj(*t);
+      else if (auto* c = std::get_if<comm::CoreTrajectoryMsg>(&m)) {
+        c->stamp = now;
+        if (c->receiver == comm::kBroadcast) last_core_sent = now;
+      }
+    }
+    if (cfg.mode == FormationMode::kVirtualCore && !core && !traj) {
+      // Waiting for a core: say where we hold (the others avoid us, and a
+      // drone that has the core sees that we lack it and relays it).
+      if (now - last_traj_sent >= 0.5 * cfg.rebroadcast_period) {
+        if (!hold || (hold->position(hold->start_time()) - odom.position).norm() > 0.05) {
+          hold = rest_at(odom.position, now);
+          ++seq;
+        }
+        comm::TrajectoryMsg t{id, seq, to_data(*hold)};
+        stamp_traj(t);
+        r.outbox.emplace_back(std::move(t));
+        ++stats.trajectory_resends;
+      }
+    } else if (traj && now - last_traj_sent >= cfg.rebroadcast_period) {
+      comm::TrajectoryMsg t{id, seq, to_data(*traj)};
+      stamp_traj(t);
+      r.outbox.emplace_back(std::move(t));
+      ++stats.trajectory_resends;
+    }
+    if (!with_core) return;
+    auto core_msg = [&](DroneId to) {
+      comm::CoreTrajectoryMsg c{id, core_track.version(), to_data(*core)};
+      c.issuer = core_track.issuer();
+      c.receiver = to;
+      c.stamp = now;
+      r.outbox.emplace_back(std::move(c));
+      // The resolution that made this core goes with it while it is fresh.
+      if (last_resolution && last_resolution->core_version == core_track.version() &&
+          core_track.issuer() == id && now < last_resolution->resolution_time + 3.0 * cfg.rebroadcast_period)
+        r.outbox.emplace_back(*last_resolution);
+    };
+    if (core_track.issuer() == id && now - last_core_sent >= cfg.rebroadcast_period) {
+      core_msg(comm::kBroadcast);
+      last_core_sent = now;
+      ++stats.core_resends;
+    }
+    for (DroneId j : relay_to) {
+      core_msg(j);
+      ++stats.core_relays;
+    }
+    relay_to.clear();
+  }
+
+  StepResult step_planning(double now) {
     StepResult r;
     const double t_start = now_ms();
     if (arrived) {
@@ -720,7 +916,23 @@ struct Agent::Impl {
       return r;
     }
     if (cfg.mode == FormationMode::kVirtualCore && !core) {
-      if (id == cfg.core_planner) plan_initial_core(now, r);
+      const int rank = (id - cfg.core_planner + cfg.num_drones) % cfg.num_drones;
+      if (id == cfg.core_planner) {
+        plan_initial_core(now, r, 1);
+      } else if (now - first_step >= cfg.core_wait_timeout + 0.25 * rank) {
+        // Nobody has sent us a core: the core planner may be lost. Plan the
+        // initial core ourselves (version 0: the core planner's wins).
+        plan_initial_core(now, r, 0);
+        if (core) {
+          ++stats.core_timeouts;
+          if (log_enabled(LogLevel::kWarn)) {
+            std::ostringstream os;
+            os << "t=" << now << " drone " << id << ": no core after " << now - first_step
+               << " s; planned the initial core itself";
+            log(LogLevel::kWarn, os.str());
+          }
+        }
+      }
       if (!core) {
         r.status = AgentStatus::kWaitingForCore;
         r.timings.total_ms = now_ms() - t_start;
@@ -972,6 +1184,7 @@ StepResult Agent::step(double now) {
 
 DroneId Agent::id() const noexcept { return impl_->id; }
 const AgentStats& Agent::stats() const noexcept { return impl_->stats; }
+const comm::MessageStats& Agent::message_stats() const noexcept { return impl_->msg_stats; }
 const std::optional<spline::UniformBSpline>& Agent::trajectory() const noexcept { return impl_->traj; }
 const spline::UniformBSpline* Agent::core() const noexcept { return impl_->core; }
 std::uint32_t Agent::core_version() const noexcept { return impl_->core_track.version(); }

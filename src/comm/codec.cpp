@@ -11,7 +11,11 @@ constexpr std::uint8_t kMagic0 = 0x56;  // 'V'
 constexpr std::uint8_t kMagic1 = 0x43;  // 'C'
 
 constexpr std::size_t kSplineFixed = 4 + 8 + 8 + 4;           // degree, dt, t0, N
-constexpr std::size_t kTrajFixed = 4 + 4 + kSplineFixed;      // sender, sequence/version
+// Trajectory: sender, sequence, stamp, core_version, core_issuer, spline.
+// Core: sender, version, stamp, issuer, receiver, spline. Both 20 bytes
+// before the spline, so one layout rule finds N.
+constexpr std::size_t kTrajHead = 4 + 4 + 8 + 4 + 4;
+constexpr std::size_t kTrajFixed = kTrajHead + kSplineFixed;
 constexpr std::size_t kActivationSize = 3 * 4 + 8 + 12 * 8 + 4;
 constexpr std::size_t kResolvedSize = 2 * 4 + 8 + 9 * 8 + 4 + 8;
 constexpr std::size_t kStateSize = 4 + 8 + 9 * 8 + 1;
@@ -75,11 +79,17 @@ struct Encoder {
   void operator()(const TrajectoryMsg& m) const {
     o.i32(m.sender);
     o.u32(m.sequence);
+    o.f64(m.stamp);
+    o.u32(m.core_version);
+    o.i32(m.core_issuer);
     o.spline(m.spline);
   }
   void operator()(const CoreTrajectoryMsg& m) const {
     o.i32(m.sender);
     o.u32(m.version);
+    o.f64(m.stamp);
+    o.i32(m.issuer);
+    o.i32(m.receiver);
     o.spline(m.spline);
   }
   void operator()(const ActivationMsg& m) const {
@@ -219,6 +229,9 @@ DecodeResult decode(const std::uint8_t* data, std::size_t size, const Validation
         TrajectoryMsg m;
         m.sender = in.i32();
         m.sequence = in.u32();
+        m.stamp = in.f64();
+        m.core_version = in.u32();
+        m.core_issuer = in.i32();
         read_spline(in, n, m.spline);
         out = std::move(m);
         break;
@@ -227,6 +240,9 @@ DecodeResult decode(const std::uint8_t* data, std::size_t size, const Validation
         CoreTrajectoryMsg m;
         m.sender = in.i32();
         m.version = in.u32();
+        m.stamp = in.f64();
+        m.issuer = in.i32();
+        m.receiver = in.i32();
         read_spline(in, n, m.spline);
         out = std::move(m);
         break;

@@ -8,6 +8,7 @@ DroneId sender_of(const Message& m) noexcept {
 
 DroneId receiver_of(const Message& m) noexcept {
   if (const auto* a = std::get_if<ActivationMsg>(&m)) return a->receiver;
+  if (const auto* c = std::get_if<CoreTrajectoryMsg>(&m)) return c->receiver;
   return kBroadcast;
 }
 

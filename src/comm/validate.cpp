@@ -35,6 +35,7 @@ const char* to_string(Rejection r) noexcept {
     case Rejection::kOutOfRange: return "out_of_range";
     case Rejection::kBadDirection: return "bad_direction";
     case Rejection::kBadHops: return "bad_hops";
+    case Rejection::kStale: return "stale";
   }
   return "?";
 }
@@ -68,6 +69,23 @@ bool finite(const Vec3& v) { return v.allFinite(); }
 bool in_range(const Vec3& v, double bound) { return v.cwiseAbs().maxCoeff() <= bound; }
 
 bool time_ok(double t, const ValidationLimits& l) { return std::fabs(t) <= l.max_abs_time; }
+
+Rejection check_trajectory(const TrajectoryMsg& m, const ValidationLimits& l) {
+  if (m.core_issuer != -1 && !known(m.core_issuer, l)) return Rejection::kBadInitiator;
+  if (!std::isfinite(m.stamp)) return Rejection::kNonFinite;
+  if (const Rejection r = validate(m.spline, l); r != Rejection::kNone) return r;
+  if (!time_ok(m.stamp, l)) return Rejection::kOutOfRange;
+  return Rejection::kNone;
+}
+
+Rejection check_core(const CoreTrajectoryMsg& m, const ValidationLimits& l) {
+  if (m.receiver != kBroadcast && (!known(m.receiver, l) || m.receiver == m.sender)) return Rejection::kBadReceiver;
+  if (m.issuer != -1 && !known(m.issuer, l)) return Rejection::kBadInitiator;
+  if (!std::isfinite(m.stamp)) return Rejection::kNonFinite;
+  if (const Rejection r = validate(m.spline, l); r != Rejection::kNone) return r;
+  if (!time_ok(m.stamp, l)) return Rejection::kOutOfRange;
+  return Rejection::kNone;
+}
 
 Rejection check_activation(const ActivationMsg& a, const ValidationLimits& l) {
   if (a.receiver != kBroadcast && (!known(a.receiver, l) || a.receiver == a.sender)) return Rejection::kBadReceiver;
@@ -122,8 +140,8 @@ Rejection validate(const SplineData& s, const ValidationLimits& l) noexcept {
 Rejection validate(const Message& msg, const ValidationLimits& l) noexcept {
   if (!known(sender_of(msg), l)) return Rejection::kUnknownSender;
   switch (message_kind(msg)) {
-    case MessageKind::kTrajectory: return validate(std::get<TrajectoryMsg>(msg).spline, l);
-    case MessageKind::kCore: return validate(std::get<CoreTrajectoryMsg>(msg).spline, l);
+    case MessageKind::kTrajectory: return check_trajectory(std::get<TrajectoryMsg>(msg), l);
+    case MessageKind::kCore: return check_core(std::get<CoreTrajectoryMsg>(msg), l);
     case MessageKind::kActivation: return check_activation(std::get<ActivationMsg>(msg), l);
     case MessageKind::kResolved: return check_resolved(std::get<BoundaryResolvedMsg>(msg), l);
     case MessageKind::kState: return check_state(std::get<StateMsg>(msg), l);

@@ -100,6 +100,9 @@ struct Writer {
     vcore_msgs_msg_dds__Trajectory_ s{};
     s.sender = m.sender;
     s.sequence_number = m.sequence;
+    s.stamp = m.stamp;
+    s.core_version = m.core_version;
+    s.core_issuer = m.core_issuer;
     put_spline(s, m.spline);
     return dds_write(w, &s);
   }
@@ -107,6 +110,9 @@ struct Writer {
     vcore_msgs_msg_dds__CoreTrajectory_ s{};
     s.sender = m.sender;
     s.version = m.version;
+    s.stamp = m.stamp;
+    s.issuer = m.issuer;
+    s.receiver = m.receiver;
     put_spline(s, m.spline);
     return dds_write(w, &s);
   }
@@ -155,6 +161,9 @@ Rejection from_sample(MessageKind kind, const void* p, const comm::ValidationLim
       comm::TrajectoryMsg m;
       m.sender = s.sender;
       m.sequence = s.sequence_number;
+      m.stamp = s.stamp;
+      m.core_version = s.core_version;
+      m.core_issuer = s.core_issuer;
       const Rejection r = get_spline(s, l, m.spline);
       out = std::move(m);
       return r;
@@ -164,6 +173,9 @@ Rejection from_sample(MessageKind kind, const void* p, const comm::ValidationLim
       comm::CoreTrajectoryMsg m;
       m.sender = s.sender;
       m.version = s.version;
+      m.stamp = s.stamp;
+      m.issuer = s.issuer;
+      m.receiver = s.receiver;
       const Rejection r = get_spline(s, l, m.spline);
       out = std::move(m);
       return r;
@@ -366,8 +378,8 @@ std::size_t DdsTransport::receive(std::vector<Message>& out) {
             r = Rejection::kUnknownSender;
           stats_.record(kind, r);
           if (r != Rejection::kNone) continue;
-          if (kind == MessageKind::kActivation && config_.self_id >= 0) {
-            const DroneId to = std::get<comm::ActivationMsg>(m).receiver;
+          if (config_.self_id >= 0) {
+            const DroneId to = comm::receiver_of(m);
             if (to != comm::kBroadcast && to != config_.self_id) {
               ++counters_.not_addressed;
               continue;

@@ -48,18 +48,19 @@ CoreUpdateStatus CoreTrack::update(const comm::CoreTrajectoryMsg& msg) {
     return CoreUpdateStatus::kInvalid;
   }
   // Refuse stale / duplicate keys before copying the control points.
-  if (has_core_ && (msg.version < version_ || (msg.version == version_ && msg.sender <= issuer_))) {
-    if (msg.version == version_ && msg.sender == issuer_) {
+  const DroneId issuer = comm::issuer_of(msg);
+  if (has_core_ && (msg.version < version_ || (msg.version == version_ && issuer <= issuer_))) {
+    if (msg.version == version_ && issuer == issuer_) {
       ++duplicate_;
       return CoreUpdateStatus::kDuplicate;
     }
-    if (msg.sender >= 0) {
+    if (issuer >= 0) {
       ++stale_;
       return CoreUpdateStatus::kStale;
     }
   }
   try {
-    return update(msg.version, msg.sender,
+    return update(msg.version, issuer,
                   spline::UniformBSpline(d.control_points, d.degree, d.knot_span, d.start_time));
   } catch (const Error&) {
     ++invalid_;

@@ -224,11 +224,11 @@ double ReciprocalCost::evaluate(const SplineView& s, ControlPoints& g) const {
     cache_dt_ = s.knot_span;
     cache_t0_ = s.start_time;
   }
-  const double C = config_.clearance;
   const double iz2 = 1.0 / (config_.z_scale * config_.z_scale);
   double cost = 0.0;
   for (int i = s.first_free; i < last; ++i) {
     for (int k = 0; k < m; ++k) {
+      const double C = config_.clearance + (*neighbours_)[static_cast<std::size_t>(k)].margin;
       const Vec3 other = cache_.col(static_cast<Eigen::Index>(i) * m + k);
       if (!other.allFinite()) continue;
       const Vec3 diff = s.q.col(i) - other;

@@ -112,14 +112,14 @@ std::optional<Conflict> first_conflict(const spline::UniformBSpline& traj, const
   t0 = std::max(t0, traj.start_time());
   t1 = std::min(t1, traj.end_time());
   if (t1 < t0) return std::nullopt;
-  const double d2 = min_distance * min_distance;
   auto check = [&](double t) -> std::optional<Conflict> {
     const Vec3 x = traj.position(t);
     for (const Neighbour& nb : neighbours) {
       if (nb.trajectory.empty()) continue;
       const double tn = std::clamp(t, nb.trajectory.start_time(), nb.trajectory.end_time());
       const double dd = (nb.trajectory.position(tn) - x).squaredNorm();
-      if (dd < d2) return Conflict{t, nb.id, std::sqrt(dd)};
+      const double dmin = min_distance + nb.margin;
+      if (dd < dmin * dmin) return Conflict{t, nb.id, std::sqrt(dd)};
     }
     return std::nullopt;
   };

@@ -21,11 +21,24 @@ Bus::Bus(int num_drones, const BusConfig& c) : config_(c), rng_(c.seed) {
   require(c.drop_rate >= 0 && c.drop_rate <= 1, "BusConfig.drop_rate", c.drop_rate, "must be in [0, 1]");
   require(std::isfinite(c.range_m) && c.range_m >= 0, "BusConfig.range_m", c.range_m, "must be >= 0");
   positions_.assign(num_drones, Vec3::Zero());
+  muted_.assign(static_cast<std::size_t>(num_drones), false);
   queues_.resize(num_drones);
   for (int i = 0; i < num_drones; ++i) endpoints_.push_back(std::make_unique<Endpoint>(*this, i));
 }
 
+void Bus::set_muted(DroneId id, bool m) {
+  muted_.at(static_cast<std::size_t>(id)) = m;
+  if (m) {
+    muted_count_ += queues_.at(id).size();
+    queues_.at(id).clear();
+  }
+}
+
 void Bus::publish_from(DroneId from, const comm::Message& msg) {
+  if (muted_[static_cast<std::size_t>(from)]) {
+    ++muted_count_;
+    return;
+  }
   ++sent_;
   const DroneId to = comm::receiver_of(msg);
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -35,6 +48,10 @@ void Bus::publish_from(DroneId from, const comm::Message& msg) {
     // One draw per (message, receiver) whatever the outcome: the stream of
     // draws does not depend on the range or on earlier drops.
     const double draw = u(rng_);
+    if (muted_[static_cast<std::size_t>(r)]) {
+      ++muted_count_;
+      continue;
+    }
     if (config_.range_m > 0 && (positions_[r] - positions_[from]).norm() > config_.range_m) {
       ++dropped_;
       continue;

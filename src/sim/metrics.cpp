@@ -264,28 +264,45 @@ TrialMetrics compute_metrics(const TrialRecord& r, const MetricsConfig& config) 
   m.solution_latency_s = r.solution_latency_s;
   m.core_replans = r.core_replans;
   m.failed_replans = r.failed_replans;
+  m.faults = r.faults;
+  m.clock_offsets = r.clock_offsets;
+  m.counters = r.counters;
+  // Faulted drones are exempt from the goal condition and from the figures
+  // of the swarm that flew on (traj_length, traj_time, max_stall_s, e_dev).
+  std::vector<bool> exempt(n, false);
+  for (const TrialFault& f : r.faults)
+    if (f.drone >= 0 && static_cast<std::size_t>(f.drone) < n) exempt[static_cast<std::size_t>(f.drone)] = true;
+  std::size_t counted = 0;
+  for (std::size_t i = 0; i < n; ++i) counted += exempt[i] ? 0 : 1;
 
   // traj_length: executed path length, mean over drones.
   double len_sum = 0.0;
-  for (const DroneSeries& s : r.drones) {
+  for (std::size_t i = 0; i < n; ++i) {
+    if (exempt[i]) continue;
+    const DroneSeries& s = r.drones[i];
     double len = 0.0;
     for (std::size_t k = 1; k < s.position.size(); ++k) len += (s.position[k] - s.position[k - 1]).norm();
     len_sum += len;
   }
-  m.traj_length = len_sum / static_cast<double>(n);
+  m.traj_length = counted > 0 ? len_sum / static_cast<double>(counted) : kNaN;
 
   // traj_time: first instant all drones are inside their goal balls at once.
   m.arrival_time.assign(n, kNaN);
   std::vector<Interval> all;
+  bool first = true;
   for (std::size_t i = 0; i < n; ++i) {
     const std::vector<Interval> in = inside_intervals(r.drones[i], r.goals[i], r.goal_tolerance);
     if (!in.empty()) m.arrival_time[i] = in.front().first - r.start_time;
-    all = (i == 0) ? in : intersect(all, in);
+    if (exempt[i]) continue;
+    all = first ? in : intersect(all, in);
+    first = false;
   }
   if (!all.empty()) m.traj_time = all.front().first - r.start_time;
+  if (counted == 0) m.traj_time = 0.0;  // nobody had to arrive
 
   // max_stall_s: longest run of samples below kStallSpeed before arrival.
   for (std::size_t i = 0; i < n; ++i) {
+    if (exempt[i]) continue;
     const DroneSeries& ds = r.drones[i];
     const double until = std::isfinite(m.arrival_time[i]) ? m.arrival_time[i] + r.start_time
                                                           : std::numeric_limits<double>::infinity();
@@ -317,13 +334,29 @@ TrialMetrics compute_metrics(const TrialRecord& r, const MetricsConfig& config) 
     m.failure_time = r.start_time + r.time_limit;
     if (m.failure_detail.empty()) {
       int missing = 0;
-      for (double a : m.arrival_time) missing += (std::isfinite(a) && a <= r.time_limit) ? 0 : 1;
+      for (std::size_t i = 0; i < n; ++i)
+        missing += (exempt[i] || (std::isfinite(m.arrival_time[i]) && m.arrival_time[i] <= r.time_limit)) ? 0 : 1;
       m.failure_detail = std::isfinite(m.traj_time)
                              ? "all drones at their goals only at t = " + detail::to_text(m.traj_time) + " s"
                              : std::to_string(missing) + " drone(s) never reached their goal";
     }
   }
   m.success = (m.failure == Failure::kNone);
+  m.outcome.assign(n, "not_arrived");
+  for (std::size_t i = 0; i < n; ++i)
+    if (std::isfinite(m.arrival_time[i]) && m.arrival_time[i] <= r.time_limit) m.outcome[i] = "arrived";
+  for (const TrialFault& f : r.faults)
+    if (f.kind == "down" && f.drone >= 0 && static_cast<std::size_t>(f.drone) < n &&
+        !(m.outcome[static_cast<std::size_t>(f.drone)] == "arrived" &&
+          m.arrival_time[static_cast<std::size_t>(f.drone)] + r.start_time <= f.at))
+      m.outcome[static_cast<std::size_t>(f.drone)] = "down";
+  if (r.failure != Failure::kNone && r.failure != Failure::kTimeout) {
+    // The drones the failure event names.
+    for (const TrialEvent& e : r.events)
+      if (e.kind == to_string(r.failure))
+        for (int d : {e.drone, e.other})
+          if (d >= 0 && static_cast<std::size_t>(d) < n) m.outcome[static_cast<std::size_t>(d)] = to_string(r.failure);
+  }
 
   // e_dev (eq. 15) and e_dev_centroid.
   Vec3 mean_offset = Vec3::Zero();
@@ -358,11 +391,12 @@ TrialMetrics compute_metrics(const TrialRecord& r, const MetricsConfig& config) 
     for (std::size_t i = 0; i < n; ++i) {
       m.e_dev_per_drone[i] = sum[i] / mm;
       m.e_dev_centroid_per_drone[i] = sum_c[i] / mm;
+      if (exempt[i]) continue;
       tot += sum[i];
       tot_c += sum_c[i];
     }
-    m.e_dev = tot / (mm * static_cast<double>(n));
-    m.e_dev_centroid = tot_c / (mm * static_cast<double>(n));
+    m.e_dev = counted > 0 ? tot / (mm * static_cast<double>(counted)) : kNaN;
+    m.e_dev_centroid = counted > 0 ? tot_c / (mm * static_cast<double>(counted)) : kNaN;
   }
 
   // 10 Hz series over the whole record, for plots.
@@ -445,6 +479,20 @@ Summary aggregate(const std::vector<TrialMetrics>& trials) {
                                          : t->min_inter_drone_distance;
     stalls.push_back(t->max_stall_s);
     failed_replans.push_back(t->failed_replans);
+    for (const auto& [name, value] : t->counters) {
+      auto it = std::find_if(s.counters.begin(), s.counters.end(), [&](const auto& c) { return c.first == name; });
+      if (it == s.counters.end()) s.counters.emplace_back(name, value);
+      else it->second += value;
+    }
+    if (!t->faults.empty()) {
+      for (std::size_t i = 0; i < t->outcome.size(); ++i) {
+        bool faulted = false;
+        for (const TrialFault& f : t->faults) faulted = faulted || f.drone == static_cast<int>(i);
+        if (faulted) continue;
+        ++s.unfaulted_drones;
+        if (t->outcome[i] == "arrived") ++s.unfaulted_arrived;
+      }
+    }
     if (!t->success) {
       const int f = static_cast<int>(t->failure == Failure::kNone ? Failure::kPlannerError : t->failure);
       ++counts[f];

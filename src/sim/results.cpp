@@ -156,6 +156,13 @@ std::string results_json(const RunInfo& run, const Summary& s, const std::vector
   for (const auto& [f, c] : s.failures) fails[to_string(f)] = c;
   sum["failures"] = fails;
   sum["e_dev_per_drone"] = list_exact(s.e_dev_per_drone);
+  {
+    Json c = Json::object();
+    for (const auto& [name, value] : s.counters) c[name] = value;
+    sum["counters"] = c;  // summed over all trials
+  }
+  if (s.unfaulted_drones > 0)
+    sum["unfaulted_arrival_rate"] = static_cast<double>(s.unfaulted_arrived) / s.unfaulted_drones;
   sum["min_obstacle_clearance"] = num(s.min_obstacle_clearance);
   sum["min_inter_drone_distance"] = num(s.min_inter_drone_distance);
   sum["worst_obstacle_clearance"] = num(s.worst_obstacle_clearance);
@@ -196,6 +203,15 @@ std::string results_json(const RunInfo& run, const Summary& s, const std::vector
     r["solution_ms"] = list_exact(t->solution_ms);
     r["solution_chain_ms"] = list_exact(t->solution_chain_ms);
     r["solution_latency_s"] = num(t->solution_latency_s);
+    Json faults = Json::array();
+    for (const TrialFault& f : t->faults) faults.push_back({{"drone", f.drone}, {"at", f.at}, {"kind", f.kind}});
+    r["faults"] = faults;
+    r["outcome"] = t->outcome;
+    r["clock_offsets_ms"] = Json::array();
+    for (double o : t->clock_offsets) r["clock_offsets_ms"].push_back(o * 1e3);
+    Json c = Json::object();
+    for (const auto& [name, value] : t->counters) c[name] = value;
+    r["counters"] = c;
     runs.push_back(r);
   }
   j["runs"] = runs;

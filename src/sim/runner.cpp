@@ -65,6 +65,39 @@ State state_on(const spline::UniformBSpline& s, double t) {
   return State{s.position(t), s.velocity(t), s.acceleration(t)};
 }
 
+/// The trial's link and message counters (results.json "counters").
+Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) {
+  Counters c{{"sent", bus.sent()}, {"delivered", bus.delivered()}, {"dropped", bus.dropped()},
+             {"muted", bus.muted_messages()}};
+  comm::MessageStats ms;
+  agent::AgentStats sum;
+  for (const agent::Agent& a : agents) {
+    ms.merge(a.message_stats());
+    const agent::AgentStats& s = a.stats();
+    sum.trajectory_resends += s.trajectory_resends;
+    sum.core_resends += s.core_resends;
+    sum.core_relays += s.core_relays;
+    sum.core_timeouts += s.core_timeouts;
+    sum.neighbours_stale += s.neighbours_stale;
+    sum.neighbours_lost += s.neighbours_lost;
+    sum.stamps_ahead += s.stamps_ahead;
+  }
+  c.emplace_back("accepted", ms.total_accepted());
+  c.emplace_back("refused", ms.total_refused());
+  for (std::size_t r = 1; r < comm::kNumRejections; ++r) {
+    const auto why = static_cast<comm::Rejection>(r);
+    if (ms.refused(why) > 0) c.emplace_back(std::string("refused.") + comm::to_string(why), ms.refused(why));
+  }
+  c.emplace_back("trajectory_resends", sum.trajectory_resends);
+  c.emplace_back("core_resends", sum.core_resends);
+  c.emplace_back("core_relays", sum.core_relays);
+  c.emplace_back("core_timeouts", sum.core_timeouts);
+  c.emplace_back("neighbours_stale", sum.neighbours_stale);
+  c.emplace_back("neighbours_lost", sum.neighbours_lost);
+  c.emplace_back("stamps_ahead", sum.stamps_ahead);
+  return c;
+}
+
 }  // namespace
 
 agent::AgentConfig agent_config(const Scenario& sc, int i) {
@@ -158,6 +191,27 @@ TrialRecord run_trial(const Scenario& sc, int trial, const SimMapConfig& mc) {
   bc.seed = substream(seed, 1);
   Bus bus(n, bc);
 
+  // Each drone's clock: shared time + its offset (comms.clock_skew_ms). The
+  // agent lives on its own clock; the trajectories it hands over are
+  // executed on that clock too.
+  std::vector<double> clock(n, 0.0);
+  if (sc.comms.clock_skew_ms > 0) {
+    std::mt19937_64 rng(substream(seed, 2));
+    std::uniform_real_distribution<double> u(-sc.comms.clock_skew_ms * 1e-3, sc.comms.clock_skew_ms * 1e-3);
+    for (double& c : clock) c = u(rng);
+  }
+  rec.clock_offsets = clock;
+  // Faults: a silent drone is muted on the bus; a down drone leaves the world.
+  std::vector<double> fault_at(n, std::numeric_limits<double>::infinity());
+  std::vector<FaultSpec::Kind> fault_kind(n, FaultSpec::Kind::kSilent);
+  for (const FaultSpec& f : sc.faults) {
+    fault_at[f.drone] = f.at;
+    fault_kind[f.drone] = f.kind;
+    rec.faults.push_back(TrialFault{f.drone, f.at, to_string(f.kind)});
+  }
+  std::vector<bool> gone(n, false);  // down: removed from the world
+  auto exempt = [&](int i) { return std::isfinite(fault_at[i]); };
+
   std::vector<State> state(n);
   std::vector<std::optional<spline::UniformBSpline>> exec(n);
   std::vector<double> yaw(n), next_sense(n, 0.0);
@@ -185,26 +239,42 @@ TrialRecord run_trial(const Scenario& sc, int trial, const SimMapConfig& mc) {
 
   for (long k = 0; k <= steps && rec.failure == Failure::kNone; ++k) {
     const double t = k * dt;
-    // Record the executed motion.
+    // Record the executed motion (a removed drone's series ends where it left).
     for (int i = 0; i < n; ++i) {
+      if (gone[i]) continue;
       rec.drones[i].t.push_back(t);
       rec.drones[i].position.push_back(state[i].position);
       rec.drones[i].velocity.push_back(state[i].velocity);
     }
-    if (k % 10 == 0 && agents[0].core()) {
-      rec.actual_core.t.push_back(t);
-      rec.actual_core.position.push_back(agents[0].core()->position(t));
+    // Faults due by now (a down drone's series ends with this sample).
+    for (int i = 0; i < n; ++i) {
+      if (gone[i] || !(t + 1e-9 >= fault_at[i]) || bus.muted(i)) continue;
+      bus.set_muted(i, true);
+      if (fault_kind[i] == FaultSpec::Kind::kDown) gone[i] = true;
+      rec.events.push_back(TrialEvent{t, i, -1, state[i].position, std::string("fault_") + to_string(fault_kind[i])});
+    }
+    if (k % 10 == 0) {
+      // The core as the first drone still in the world holds it.
+      for (int i = 0; i < n; ++i) {
+        if (gone[i]) continue;
+        if (agents[i].core()) {
+          rec.actual_core.t.push_back(t);
+          rec.actual_core.position.push_back(agents[i].core()->position(t + clock[i]));
+        }
+        break;
+      }
     }
     bool all_home = true;
     for (int i = 0; i < n; ++i) {
       at_goal[i] = (state[i].position - sc.swarm.goals[i]).norm() <= rec.goal_tolerance;
-      all_home = all_home && at_goal[i];
+      all_home = all_home && (at_goal[i] || exempt(i));
     }
     if (all_home) break;
     if (k == steps) break;  // time limit: metrics derive the timeout
 
     // Sensing: each drone's own camera into its own map.
     for (int i = 0; i < n; ++i) {
+      if (gone[i]) continue;
       if (t + 1e-9 >= next_sense[i]) {
         yaw[i] = camera_yaw(state[i].velocity, yaw[i]);
         cams[i].sense(world, state[i].position, yaw[i], *maps[i]);
@@ -215,15 +285,17 @@ TrialRecord run_trial(const Scenario& sc, int trial, const SimMapConfig& mc) {
     bus.set_time(t);
     for (int i = 0; i < n; ++i) bus.set_position(i, state[i].position);
     for (int i = 0; i < n; ++i) {
+      if (gone[i]) continue;
       inbox.clear();
       bus.endpoint(i).receive(inbox);
-      for (const auto& m : inbox) agents[i].on_message(m, t);
+      for (const auto& m : inbox) agents[i].on_message(m, t + clock[i]);
     }
     for (int i = 0; i < n; ++i) {
-      agents[i].on_odometry(state[i], t);
+      if (gone[i]) continue;
+      agents[i].on_odometry(state[i], t + clock[i]);
       agent::StepResult r;
       try {
-        r = agents[i].step(t);
+        r = agents[i].step(t + clock[i]);
       } catch (const std::exception& e) {  // the agent promises not to throw: record, stop
         fail(Failure::kPlannerError, t, i, -1, state[i].position, std::string("agent threw: ") + e.what());
         break;
@@ -237,12 +309,13 @@ TrialRecord run_trial(const Scenario& sc, int trial, const SimMapConfig& mc) {
     // Motion over [t, t + dt].
     std::vector<State> next = state;
     for (int i = 0; i < n; ++i) {
+      if (gone[i]) continue;
       if (!exec[i]) {
         next[i].velocity.setZero();
         next[i].acceleration.setZero();
         continue;
       }
-      const State ref = state_on(*exec[i], t + dt);
+      const State ref = state_on(*exec[i], t + dt + clock[i]);
       if (lag > 0.0) {
         const double a = 1.0 - std::exp(-dt / lag);
         next[i].position = state[i].position + a * (ref.position - state[i].position);
@@ -254,6 +327,7 @@ TrialRecord run_trial(const Scenario& sc, int trial, const SimMapConfig& mc) {
     }
     // Truth on the executed step: obstacles, bounds, other bodies.
     for (int i = 0; i < n && rec.failure == Failure::kNone; ++i) {
+      if (gone[i]) continue;
       const SegmentCheck c = truth.check_segment(state[i].position, next[i].position);
       min_clear = std::min(min_clear, c.min_clearance);
       if (c.collides) {
@@ -265,6 +339,7 @@ TrialRecord run_trial(const Scenario& sc, int trial, const SimMapConfig& mc) {
     }
     for (int i = 0; i < n && rec.failure == Failure::kNone; ++i)
       for (int j = i + 1; j < n && rec.failure == Failure::kNone; ++j) {
+        if (gone[i] || gone[j]) continue;
         const double d = synchronous_distance(state[i].position, next[i].position, state[j].position, next[j].position);
         min_pair = std::min(min_pair, d);
         if (d < 2.0 * sc.swarm.body_radius)
@@ -275,12 +350,14 @@ TrialRecord run_trial(const Scenario& sc, int trial, const SimMapConfig& mc) {
   }
   if (rec.failure != Failure::kNone) {
     for (int i = 0; i < n; ++i) {
+      if (gone[i]) continue;
       rec.drones[i].t.push_back(rec.failure_time);
       rec.drones[i].position.push_back(state[i].position);
       rec.drones[i].velocity.push_back(state[i].velocity);
     }
   }
   for (const agent::Agent& a : agents) rec.failed_replans += static_cast<int>(a.stats().plan_failures);
+  rec.counters = link_counters(bus, agents);
   rec.min_obstacle_clearance = min_clear;
   rec.min_inter_drone_distance = min_pair;
   rec.solution_ms = solutions.solution_ms();

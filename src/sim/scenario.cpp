@@ -313,7 +313,7 @@ Scenario parse_root(const YAML::Node& root, const std::string& file_name) {
   if (!root.IsDefined() || root.IsNull()) P.fail(0, "", "empty scenario (world and swarm are required)");
   P.check_map(root, Parser::line_of(root), "",
               {"name", "seed", "trials", "method", "time_limit", "world", "swarm", "core", "sensor",
-               "comms", "planner", "sim"});
+               "comms", "faults", "planner", "sim"});
 
   if (auto v = Parser::child(root, "name")) s.name = P.to_string(*v, P.key_line("name"), "name");
   if (auto v = Parser::child(root, "seed")) {
@@ -438,7 +438,10 @@ Scenario parse_root(const YAML::Node& root, const std::string& file_name) {
 
   // comms -------------------------------------------------------------------
   if (auto comms = Parser::child(root, "comms")) {
-    P.check_map(*comms, P.key_line("comms"), "comms", {"latency_ms", "drop_rate", "range_m"});
+    P.check_map(*comms, P.key_line("comms"), "comms", {"latency_ms", "drop_rate", "range_m", "clock_skew_ms"});
+    P.opt_double(*comms, "comms", "clock_skew_ms", s.comms.clock_skew_ms);
+    P.check(s.comms.clock_skew_ms >= 0, "comms.clock_skew_ms",
+            "clock_skew_ms " + num(s.comms.clock_skew_ms) + " must be >= 0");
     P.opt_double(*comms, "comms", "latency_ms", s.comms.latency_ms);
     P.check(s.comms.latency_ms >= 0, "comms.latency_ms",
             "latency_ms " + num(s.comms.latency_ms) + " must be >= 0");
@@ -449,6 +452,33 @@ Scenario parse_root(const YAML::Node& root, const std::string& file_name) {
     if (P.opt_double(*comms, "comms", "range_m", r)) {
       P.check(r > 0, "comms.range_m", "range_m " + num(r) + " must be > 0");
       s.comms.range_m = r;
+    }
+  }
+
+  // faults ------------------------------------------------------------------
+  if (auto fl = Parser::child(root, "faults")) {
+    if (!fl->IsSequence()) P.fail(P.key_line("faults"), "faults", "expected a list of {drone, at, kind}");
+    for (std::size_t i = 0; i < fl->size(); ++i) {
+      const std::string path = "faults[" + std::to_string(i) + "]";
+      const YAML::Node e = (*fl)[i];
+      const int line = Parser::line_of(e);
+      P.lines[path] = line;
+      P.check_map(e, line, path, {"drone", "at", "kind"});
+      FaultSpec f;
+      const auto d = Parser::child(e, "drone");
+      if (!d) P.fail(line, path + ".drone", "missing: which drone fails (0 .. N-1)");
+      const long long id = P.to_int(*d, P.key_line(path + ".drone"), path + ".drone");
+      P.check(id >= 0 && id <= 1000000, path + ".drone", "drone " + std::to_string(id) + " must be a drone index >= 0");
+      f.drone = static_cast<int>(id);
+      if (!P.opt_double(e, path, "at", f.at)) P.fail(line, path + ".at", "missing: when the drone fails [s]");
+      P.check(f.at >= 0, path + ".at", "at " + num(f.at) + " must be >= 0");
+      const auto k = Parser::child(e, "kind");
+      if (!k) P.fail(line, path + ".kind", "missing: silent or down");
+      const std::string kind = P.to_string(*k, P.key_line(path + ".kind"), path + ".kind");
+      if (kind == "silent") f.kind = FaultSpec::Kind::kSilent;
+      else if (kind == "down") f.kind = FaultSpec::Kind::kDown;
+      else P.fail(P.key_line(path + ".kind"), path + ".kind", "unknown kind '" + kind + "' (allowed: silent, down)");
+      s.faults.push_back(f);
     }
   }
 
@@ -527,9 +557,31 @@ void Scenario::fail(const std::string& field, const std::string& message) const 
   throw ScenarioError(file, line_of(field), field, message);
 }
 
+const char* to_string(FaultSpec::Kind k) noexcept {
+  switch (k) {
+    case FaultSpec::Kind::kSilent: return "silent";
+    case FaultSpec::Kind::kDown: return "down";
+  }
+  return "?";
+}
+
 void validate(const Scenario& s) {
   const int n = s.swarm.size();
   if (n < 1) s.fail("swarm.start", "the swarm needs at least one drone (N = 0)");
+  for (std::size_t i = 0; i < s.faults.size(); ++i) {
+    const FaultSpec& f = s.faults[i];
+    const std::string path = "faults[" + std::to_string(i) + "]";
+    if (f.drone < 0 || f.drone >= n)
+      s.fail(path + ".drone", "drone " + std::to_string(f.drone) + " is not in the swarm (0 .. " +
+                                  std::to_string(n - 1) + ")");
+    if (!std::isfinite(f.at) || f.at < 0) s.fail(path + ".at", "at " + num(f.at) + " must be finite and >= 0");
+    for (std::size_t j = 0; j < i; ++j)
+      if (s.faults[j].drone == f.drone)
+        s.fail(path + ".drone", "drone " + std::to_string(f.drone) + " already has a fault (faults[" +
+                                    std::to_string(j) + "])");
+  }
+  if (!std::isfinite(s.comms.clock_skew_ms) || s.comms.clock_skew_ms < 0)
+    s.fail("comms.clock_skew_ms", "clock_skew_ms " + num(s.comms.clock_skew_ms) + " must be finite and >= 0");
   if (static_cast<int>(s.swarm.goals.size()) != n)
     s.fail("swarm.goals", "expected one goal per drone: " + std::to_string(n) + " starts but " +
                               std::to_string(s.swarm.goals.size()) + " goals");

@@ -6,6 +6,7 @@
 
 #include "vcore/agent/agent.hpp"
 #include "vcore/map/voxel_grid.hpp"
+#include "agent_fixtures.hpp"
 
 using namespace vcore;
 using agent::Agent;
@@ -14,28 +15,8 @@ using agent::FormationMode;
 
 namespace {
 
-AgentConfig line_config(int n, FormationMode mode) {
-  AgentConfig c;
-  c.mode = mode;
-  c.num_drones = n;
-  for (int i = 0; i < n; ++i) {
-    c.starts.push_back(Vec3(0, 2.0 * i - (n - 1), 1));
-    c.goals.push_back(c.starts.back() + Vec3(12, 0, 0));
-  }
-  c.max_speed = 1.5;
-  c.core_speed = 1.0;
-  return c;
-}
-
-map::VoxelGrid free_map() {
-  map::VoxelGridConfig g;
-  g.bounds = Box3(Vec3(-3, -6, 0), Vec3(16, 6, 3));
-  g.resolution = 0.1;
-  g.inflation = 0.3;
-  map::VoxelGrid m(g);
-  m.fill(map::CellState::kFree);
-  return m;
-}
+using test::free_map;
+using test::line_config;
 
 comm::SplineData line_spline(double t0) {
   comm::SplineData d;

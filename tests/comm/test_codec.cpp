@@ -34,8 +34,16 @@ SplineData rspline(std::mt19937& rng, int n) {
 // One valid message of each kind, random values from `rng`.
 std::vector<Message> samples(std::mt19937& rng) {
   std::vector<Message> v;
-  v.push_back(TrajectoryMsg{1, 77, rspline(rng, 30)});
-  v.push_back(CoreTrajectoryMsg{2, 5, rspline(rng, 4)});
+  TrajectoryMsg t{1, 77, rspline(rng, 30)};
+  t.stamp = 12.25;
+  t.core_version = 4;
+  t.core_issuer = 2;
+  v.push_back(t);
+  CoreTrajectoryMsg c{2, 5, rspline(rng, 4)};
+  c.issuer = 0;
+  c.receiver = 3;
+  c.stamp = 12.5;
+  v.push_back(c);
   ActivationMsg a;
   a.sender = 0;
   a.receiver = 3;
@@ -88,12 +96,18 @@ TEST(Codec, RoundTripEveryKindExactly) {
   }
   // Field-level spot check (not only via the encoder).
   TrajectoryMsg t{1, 77, rspline(rng, 30)};
+  t.stamp = 12.25;
+  t.core_version = 4;
+  t.core_issuer = 2;
   Message out;
   const auto bytes = encode(t);
-  EXPECT_EQ(bytes.size(), 760u);
+  EXPECT_EQ(bytes.size(), 776u);
   ASSERT_EQ(decode(bytes, limits4(), out).status, DecodeStatus::kOk);
   const auto& t2 = std::get<TrajectoryMsg>(out);
   EXPECT_EQ(t2.sequence, 77u);
+  EXPECT_EQ(t2.stamp, 12.25);
+  EXPECT_EQ(t2.core_version, 4u);
+  EXPECT_EQ(t2.core_issuer, 2);
   EXPECT_EQ(t2.spline.knot_span, t.spline.knot_span);
   EXPECT_EQ(t2.spline.control_points, t.spline.control_points);
 }
@@ -142,7 +156,9 @@ TEST(Codec, ValidatesContent) {
   EXPECT_EQ(decode(encode(TrajectoryMsg{1, 1, rspline(rng, 30)}), small, out).status, DecodeStatus::kBadLength);
   // A hostile N = 2^32 - 1 with a short payload.
   auto b = encode(TrajectoryMsg{1, 1, rspline(rng, 4)});
-  b[8 + 28] = b[8 + 29] = b[8 + 30] = b[8 + 31] = 0xFF;
+  // N sits after the header (8), sender, sequence, stamp, core key (24) and degree, dt, t0 (20).
+  constexpr std::size_t kN = 8 + 24 + 20;
+  b[kN] = b[kN + 1] = b[kN + 2] = b[kN + 3] = 0xFF;
   EXPECT_EQ(decode(b, limits4(), out).status, DecodeStatus::kBadLength);
 }
 

@@ -196,6 +196,48 @@ TEST(Validate, ResolvedAndStateRules) {
   EXPECT_EQ(validate(Message(s), l), Rejection::kOutOfRange);
 }
 
+// The delivery fields: stamps, the trajectory's core key, the core's
+// issuer and receiver (a relay is addressed to one known drone).
+TEST(Validate, StampsCoreKeysIssuersReceivers) {
+  const auto l = limits4();
+  auto t = good_traj();
+  t.stamp = 13.0;
+  t.core_version = 3;
+  t.core_issuer = 2;
+  EXPECT_EQ(validate(Message(t), l), Rejection::kNone);
+  t.core_issuer = -1;  // none: a baseline, or a drone waiting for its core
+  EXPECT_EQ(validate(Message(t), l), Rejection::kNone);
+  t.core_issuer = 4;
+  EXPECT_EQ(validate(Message(t), l), Rejection::kBadInitiator);
+  t.core_issuer = -2;
+  EXPECT_EQ(validate(Message(t), l), Rejection::kBadInitiator);
+  t = good_traj();
+  t.stamp = kNaN;
+  EXPECT_EQ(validate(Message(t), l), Rejection::kNonFinite);
+  t.stamp = 2e10;
+  EXPECT_EQ(validate(Message(t), l), Rejection::kOutOfRange);
+
+  CoreTrajectoryMsg c{1, 2, good_spline()};
+  EXPECT_EQ(validate(Message(c), l), Rejection::kNone);
+  c.issuer = 3;
+  c.receiver = 2;  // a relay of drone 3's core from drone 1 to drone 2
+  EXPECT_EQ(validate(Message(c), l), Rejection::kNone);
+  EXPECT_EQ(issuer_of(c), 3);
+  EXPECT_EQ(receiver_of(Message(c)), 2);
+  c.receiver = 1;  // to itself
+  EXPECT_EQ(validate(Message(c), l), Rejection::kBadReceiver);
+  c.receiver = 7;
+  EXPECT_EQ(validate(Message(c), l), Rejection::kBadReceiver);
+  c.receiver = kBroadcast;
+  c.issuer = 9;
+  EXPECT_EQ(validate(Message(c), l), Rejection::kBadInitiator);
+  c.issuer = -1;
+  EXPECT_EQ(issuer_of(c), 1);
+  c.stamp = kInf;
+  EXPECT_EQ(validate(Message(c), l), Rejection::kNonFinite);
+  EXPECT_STREQ(to_string(Rejection::kStale), "stale");
+}
+
 TEST(Validate, CheckLimitsNamesTheField) {
   ValidationLimits l;
   l.num_drones = 0;

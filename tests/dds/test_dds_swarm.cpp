@@ -100,17 +100,22 @@ TEST(DdsSwarm, FourNodesFlyE4Wall8ToSuccess) {
   }
 }
 
-// One node is SIGKILLed in flight: the others neither crash nor wait
-// forever, and the run reports the lost drone.
+// One node is SIGKILLed in flight (an injected `down` fault): the others
+// neither crash nor wait forever, the run lists the fault and reports the
+// lost drone, and the trial is judged on the others.
 TEST(DdsSwarm, KilledNodeIsReportedLostOthersFinish) {
   const SwarmRun r = run_dds("e1-short.yaml", 212, 2.0, "--kill 2@4", 120);
   ASSERT_EQ(r.status, 0) << describe(r);
   ASSERT_TRUE(r.results.contains("runs")) << describe(r);
   const json& t = r.results["runs"][0];
-  EXPECT_FALSE(t["success"].get<bool>()) << describe(r);
-  EXPECT_EQ(t["failure"], "planner_error") << describe(r);
-  EXPECT_EQ(t["failure_detail"], "drone 2 lost") << describe(r);
-  EXPECT_GE(t["failure_time"].get<double>(), 3.5) << describe(r);
+  ASSERT_EQ(t["faults"].size(), 1u) << describe(r);
+  EXPECT_EQ(t["faults"][0]["drone"], 2) << describe(r);
+  EXPECT_EQ(t["faults"][0]["kind"], "down") << describe(r);
+  ASSERT_EQ(t["outcome"].size(), 4u) << describe(r);
+  EXPECT_EQ(t["outcome"][2], "down") << describe(r);
+  bool others_arrived = true;
+  for (int i : {0, 1, 3}) others_arrived = others_arrived && t["outcome"][i] == "arrived";
+  EXPECT_EQ(t["success"].get<bool>(), others_arrived) << describe(r);
   ASSERT_EQ(r.nodes.size(), 4u) << describe(r);
   for (const auto& n : r.nodes) {
     if (n["drone"] == 2) {

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "vcore/comm/messages.hpp"
+#include "vcore/comm/validate.hpp"
 #include "vcore/map/occupancy_map.hpp"
 #include "vcore/spline/uniform_bspline.hpp"
 
@@ -77,6 +78,30 @@ struct AgentConfig {
   /// CPU-time budget of one detour search (progress_timeout) [ms], > 0.
   double detour_budget_ms = 20.0;
   DroneId core_planner = 0;           ///< the drone that plans the initial core
+
+  // Delivery over a lossy, delayed link (docs/integration.md, "Delivery").
+  /// A drone re-sends its trajectory when it has sent none for this long,
+  /// and the issuer of the core it holds re-sends that core this often
+  /// [s], > 0. A drone waiting for its core announces itself (a hold
+  /// trajectory) at half this period.
+  double rebroadcast_period = 1.0;
+  /// A drone seen on an older core gets this drone's core (addressed) at
+  /// most this often [s], > 0.
+  double core_relay_period = 0.5;
+  /// A drone without a core this long after its first step [s], > 0, plans
+  /// one itself (plus 0.25 s per id after core_planner, so that one drone
+  /// goes first); covers a lost core planner.
+  double core_wait_timeout = 3.0;
+  /// A neighbour trajectory not confirmed (sent or re-sent) for longer than
+  /// this [s], > 0, is stale: its clearance grows by stale_growth [m/s]
+  /// beyond this age, up to stale_margin_max [m].
+  double neighbour_stale_age = 1.5;
+  double stale_growth = 0.5;
+  double stale_margin_max = 1.0;
+  /// A neighbour not heard for this long [s] (> neighbour_stale_age) is
+  /// lost: left out of collision avoidance, of the swarm's progress and of
+  /// the boundary search until it is heard again (counted, logged).
+  double neighbour_lost_age = 4.0;
   /// Throws ConfigError naming the field.
   void validate() const;
 };
@@ -136,6 +161,15 @@ struct AgentStats {
   std::uint64_t large_obstacles = 0;
   std::uint64_t detours = 0;        ///< detour paths adopted after progress stalled
   std::uint64_t escapes = 0;        ///< escape-point plans of a hovering drone
+  // Delivery (docs/integration.md, "Delivery").
+  std::uint64_t messages_stale = 0;      ///< refused as older than held (part of messages_refused)
+  std::uint64_t trajectory_resends = 0;  ///< own trajectory re-sent unchanged (or hold announcements)
+  std::uint64_t core_resends = 0;        ///< core re-broadcast by its issuer
+  std::uint64_t core_relays = 0;         ///< core sent to one drone found on an older core
+  std::uint64_t core_timeouts = 0;       ///< a core planned by this drone after waiting core_wait_timeout
+  std::uint64_t neighbours_stale = 0;    ///< times a neighbour became stale
+  std::uint64_t neighbours_lost = 0;     ///< times a neighbour was declared lost
+  std::uint64_t stamps_ahead = 0;        ///< trajectories stamped > 0.2 s in this drone's future (clock skew)
 };
 
 class Agent {
@@ -157,6 +191,9 @@ class Agent {
 
   DroneId id() const noexcept;
   const AgentStats& stats() const noexcept;
+  /// Received messages by kind and outcome (accepted, or refused and why,
+  /// including Rejection::kStale).
+  const comm::MessageStats& message_stats() const noexcept;
   /// The trajectory being executed (empty before the first plan).
   const std::optional<spline::UniformBSpline>& trajectory() const noexcept;
   /// The virtual core currently used (null before it arrives / for baselines).

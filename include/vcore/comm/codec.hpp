@@ -15,7 +15,7 @@
 /// |       | spline is degree (int32), knot_span, start_time (double), |
 /// |       | N (uint32), then 3N doubles column by column (x y z ...)  |
 ///
-/// A trajectory of 30 control points takes 8 + 32 + 720 = 760 bytes.
+/// A trajectory of 30 control points takes 8 + 48 + 720 = 776 bytes.
 /// decode() checks the frame and then the message with comm::validate();
 /// it never reads past `size`, never allocates more than the limits allow
 /// and never throws, whatever the bytes.
@@ -30,7 +30,9 @@
 namespace vcore::comm {
 
 /// Version written by encode(); decode() accepts exactly this version.
-inline constexpr std::uint8_t kCodecVersion = 2;  ///< 2: BoundaryResolvedMsg.resolution_time
+/// 2: BoundaryResolvedMsg.resolution_time; 3: stamps, the trajectory's core
+/// key, the core's issuer and receiver.
+inline constexpr std::uint8_t kCodecVersion = 3;
 /// Size of the frame header [bytes].
 inline constexpr std::size_t kCodecHeaderSize = 8;
 

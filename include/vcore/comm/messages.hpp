@@ -23,21 +23,44 @@ struct SplineData {
   ControlPoints control_points;  ///< 3 x N
 };
 
-/// A drone's current trajectory (EGO-Swarm broadcast), sent on every replan.
+/// A drone's current trajectory (EGO-Swarm broadcast), sent on every replan
+/// and re-sent unchanged while no replan happens (docs/integration.md,
+/// "Delivery"). Before its first plan a drone sends a hold trajectory (at
+/// rest where it stands).
 struct TrajectoryMsg {
   DroneId sender = 0;
-  std::uint32_t sequence = 0;  ///< increases with every replan of `sender`
+  /// Increases with every new trajectory of `sender`; a re-send repeats it.
+  /// Receivers refuse a sequence older than the one they hold.
+  std::uint32_t sequence = 0;
   SplineData spline;
+  /// Shared-clock time of sending [s]; receivers judge the trajectory's age
+  /// by it. 0 = not stamped (read as spline.start_time).
+  double stamp = 0.0;
+  /// The core (version, issuer) this trajectory was planned on; issuer -1:
+  /// none (baselines, or a drone still waiting for its core). A receiver
+  /// holding a newer core sends it to this drone.
+  std::uint32_t core_version = 0;
+  DroneId core_issuer = -1;
 };
 
 /// The virtual-core trajectory (section II-A); replaces the core everywhere.
 /// Ordered by (version, issuer): a late or duplicated message with an older
-/// version is refused, never applied.
+/// version is refused, never applied. The issuer re-sends its latest
+/// version periodically; any drone holding it may relay it, addressed, to a
+/// drone found on an older core (docs/integration.md, "Delivery").
 struct CoreTrajectoryMsg {
   DroneId sender = 0;
   std::uint32_t version = 0;
   SplineData spline;
+  /// The drone that planned this version (-1: the sender itself).
+  DroneId issuer = -1;
+  /// kBroadcast, or the one drone this relay is for.
+  DroneId receiver = kBroadcast;
+  double stamp = 0.0;  ///< shared-clock time of sending [s] (0 = not stamped)
 };
+
+/// The issuer of a core message (its sender when `issuer` is -1).
+inline DroneId issuer_of(const CoreTrajectoryMsg& m) noexcept { return m.issuer < 0 ? m.sender : m.issuer; }
 
 /// Boundary-search activation (section III-B), sent to the nearest drone
 /// along a principal direction (or forwarded).

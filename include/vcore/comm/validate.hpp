@@ -52,7 +52,7 @@ enum class Rejection : std::uint8_t {
   kNone = 0,
   kUnknownSender,   ///< sender outside 0 .. num_drones-1
   kBadReceiver,     ///< receiver neither kBroadcast nor a known drone other than sender
-  kBadInitiator,    ///< initiator outside 0 .. num_drones-1
+  kBadInitiator,    ///< initiator (or a core's issuer) outside 0 .. num_drones-1 (issuer: -1 also allowed)
   kNonFinite,       ///< a NaN or infinite value anywhere
   kBadDegree,       ///< degree < 1 or > max_degree
   kBadSize,         ///< fewer than degree+1 or more than max_control_points control points, or a malformed buffer
@@ -60,9 +60,13 @@ enum class Rejection : std::uint8_t {
   kOutOfRange,      ///< a coordinate, time, velocity or acceleration beyond its bound
   kBadDirection,    ///< search direction not a unit vector
   kBadHops,         ///< forwarding count above the bound
+  /// Well-formed, but older than what the receiver holds (a trajectory
+  /// sequence or core version it has already superseded). Never returned by
+  /// validate(): the receiver, which knows what it holds, records it.
+  kStale,
 };
 /// Number of Rejection values (for tables indexed by reason).
-inline constexpr std::size_t kNumRejections = 11;
+inline constexpr std::size_t kNumRejections = 12;
 
 /// Stable lower-case name ("none", "unknown_sender", "non_finite", ...).
 const char* to_string(Rejection r) noexcept;

@@ -35,7 +35,7 @@ class CoreTrack {
   /// Apply or refuse a core trajectory (see the file comment). O(N) copy
   /// of the control points on apply; never throws for a refused update.
   CoreUpdateStatus update(std::uint32_t version, DroneId issuer, const spline::UniformBSpline& core);
-  /// The same for a received message (issuer = sender). A spline that does
+  /// The same for a received message (issuer = comm::issuer_of(msg)). A spline that does
   /// not form a valid UniformBSpline (degree, knot span, sizes, non-finite
   /// values) is refused as kInvalid. Never throws.
   CoreUpdateStatus update(const comm::CoreTrajectoryMsg& msg);

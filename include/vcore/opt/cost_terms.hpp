@@ -105,13 +105,18 @@ class ObstacleCost final : public CostTerm {
 struct Neighbour {
   DroneId id = 0;
   spline::UniformBSpline trajectory;
+  /// Extra distance kept from this neighbour [m], >= 0, added to J_w's
+  /// clearance C and to the conflict distance: the agent's allowance for a
+  /// trajectory it has not heard confirmed for a while (docs/integration.md).
+  double margin = 0.0;
 };
 
 /// J_w (eq. 6, "spatiotemporal intersections" [14]): control point Q_i is
 /// compared with every neighbour's position at the same global time
 /// t_i = control_point_time(i) (clamped to the neighbour's domain). The
 /// distance is ellipsoidal, d = sqrt(dx^2 + dy^2 + (dz / z_scale)^2), and
-/// the penalty (C - d)^2 for d < C (C: swarm clearance, centre to centre).
+/// the penalty (C_k - d)^2 for d < C_k (C_k = C + the neighbour's margin;
+/// C: swarm clearance, centre to centre).
 /// Only control points in the first `check_fraction` of the trajectory are
 /// checked (EGO-Swarm: 2/3).
 class ReciprocalCost final : public CostTerm {

@@ -262,7 +262,7 @@ struct Conflict {
 
 /// Safety check against the other drones: the first time in [t0, t1]
 /// (sampled every `step` seconds, and at t1) at which `trajectory` comes
-/// closer than `min_distance` (centre to centre, Euclidean) to a
+/// closer than `min_distance` + the neighbour's margin (centre to centre) to a
 /// neighbour's trajectory evaluated at the same time (clamped to its
 /// domain, i.e. a finished neighbour hovers at its end point), or none.
 std::optional<Conflict> first_conflict(const spline::UniformBSpline& trajectory,

@@ -33,7 +33,14 @@ class Bus {
   /// Endpoint of drone `id` (owned by the bus).
   comm::Transport& endpoint(DroneId id) { return *endpoints_.at(id); }
 
+  /// A muted drone sends and receives nothing (a `silent` or `down`
+  /// fault): its messages are counted as muted, what waits for it is
+  /// discarded (also counted as muted).
+  void set_muted(DroneId id, bool muted);
+  bool muted(DroneId id) const { return muted_.at(static_cast<std::size_t>(id)); }
+
   std::uint64_t sent() const noexcept { return sent_; }
+  std::uint64_t muted_messages() const noexcept { return muted_count_; }
   std::uint64_t delivered() const noexcept { return delivered_; }
   std::uint64_t dropped() const noexcept { return dropped_; }
 
@@ -49,7 +56,8 @@ class Bus {
 
   BusConfig config_;
   double now_ = 0.0;
-  std::uint64_t order_ = 0, sent_ = 0, delivered_ = 0, dropped_ = 0;
+  std::uint64_t order_ = 0, sent_ = 0, delivered_ = 0, dropped_ = 0, muted_count_ = 0;
+  std::vector<bool> muted_;
   std::mt19937_64 rng_;
   Vec3List positions_;
   std::vector<std::deque<Pending>> queues_;  ///< per receiver, ordered by due time

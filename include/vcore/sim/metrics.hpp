@@ -52,6 +52,18 @@ struct TrialEvent {
   std::string kind;              ///< e.g. "obstacle_collision" (to_string(Failure)) or free text
 };
 
+/// A fault of one drone during a trial (scenario `faults`).
+struct TrialFault {
+  int drone = 0;
+  double at = 0.0;           ///< s, shared clock
+  std::string kind;          ///< "silent" or "down"
+};
+
+/// A named counter of the trial's links and message handling (summed over
+/// the drones): "sent", "delivered", "dropped", "muted", "accepted",
+/// "refused.<reason>", "trajectory_resends", "core_relays", ...
+using Counters = std::vector<std::pair<std::string, std::uint64_t>>;
+
 /// Vertical cylinder standing on z = 0 (plot dump of the true world).
 struct PlotCylinder {
   Vec2 center = Vec2::Zero();  ///< m, (x, y)
@@ -103,6 +115,11 @@ struct TrialRecord {
   double solution_latency_s = 0.0;  ///< s simulated, message latency on those critical paths, summed
   int core_replans = 0;             ///< how many times the virtual core trajectory was re-planned
   int failed_replans = 0;           ///< replans that returned no usable plan, all drones
+  /// Faulted drones (exempt from the goal condition, not from collisions
+  /// while they are in the world). A `down` drone's series ends at its fault.
+  std::vector<TrialFault> faults;
+  std::vector<double> clock_offsets;  ///< s, each drone's clock offset (comms.clock_skew_ms)
+  Counters counters;                  ///< links and messages, in a stable order
 
   double time_limit = 120.0;    ///< s of simulated time allowed (from t_s)
   double goal_tolerance = 0.5;  ///< m, "within 0.5 m of its goal"
@@ -145,7 +162,9 @@ struct TrialMetrics {
   double speed = 0.0;  ///< m/s
   int num_drones = 0;
 
-  bool success = false;  ///< all drones within goal_tolerance before time_limit and no failure
+  /// Every drone without a fault within goal_tolerance before time_limit,
+  /// and no failure (collisions count for faulted drones too while they fly).
+  bool success = false;
   Failure failure = Failure::kNone;  ///< record's failure, or kTimeout derived here
   double failure_time = kNaN;
   std::string failure_detail;
@@ -169,6 +188,13 @@ struct TrialMetrics {
   double solution_latency_s = 0.0;         ///< s (copied)
   int core_replans = 0;                    ///< (copied)
   int failed_replans = 0;                  ///< (copied)
+  std::vector<TrialFault> faults;          ///< (copied)
+  std::vector<double> clock_offsets;       ///< s (copied)
+  Counters counters;                       ///< (copied)
+  /// Per drone: "arrived", "not_arrived", "down" (removed by its fault), or
+  /// the failure it caused ("obstacle_collision", "drone_collision",
+  /// "out_of_bounds", "planner_error").
+  std::vector<std::string> outcome;
   /// s: the longest time any drone that had not yet arrived (not yet
   /// entered its goal ball) spent below kStallSpeed, from the samples.
   double max_stall_s = 0.0;
@@ -228,6 +254,10 @@ struct Summary {
   Stats failed_replans;  ///< over ALL trials (one value per trial; p99 unused)
   /// Failure counts by reason, in enum order, only reasons that occurred.
   std::vector<std::pair<Failure, int>> failures;
+  /// Every trial's counters summed by name, over ALL trials (first-seen order).
+  Counters counters;
+  /// Drones without a fault of trials with faults that arrived / all such drones, over ALL trials.
+  int unfaulted_arrived = 0, unfaulted_drones = 0;
 };
 
 /// Aggregate a run. Order-independent: trials are sorted by index first, so

@@ -119,7 +119,23 @@ struct CommsSpec {
   double drop_rate = 0.0;   ///< per message and receiver, in [0, 1]
   /// Beyond this distance a message is not delivered [m], > 0; absent = unlimited.
   std::optional<double> range_m;
+  /// Each drone's clock runs ahead of the shared one by an offset drawn
+  /// uniformly in [-clock_skew_ms, clock_skew_ms] from the trial seed [ms], >= 0.
+  double clock_skew_ms = 0.0;
 };
+
+/// One entry of `faults`: drone `drone` fails at shared time `at`.
+struct FaultSpec {
+  enum class Kind {
+    kSilent,  ///< from `at` sends and receives nothing; flies on its own plan and map
+    kDown,    ///< at `at` leaves the world (removed; nothing more from it)
+  };
+  int drone = 0;     ///< 0 .. N-1, at most one fault per drone
+  double at = 0.0;   ///< [s], finite, >= 0
+  Kind kind = Kind::kSilent;
+};
+/// "silent" / "down".
+const char* to_string(FaultSpec::Kind k) noexcept;
 
 /// `planner.lambda`: weights of the paper's cost (eq. 3).
 struct LambdaSpec {
@@ -162,6 +178,7 @@ struct Scenario {
   CoreSpec core;
   SensorSpec sensor;
   CommsSpec comms;
+  std::vector<FaultSpec> faults;  ///< `faults`, in file order
   PlannerSpec planner;
   SimSpec sim;
 

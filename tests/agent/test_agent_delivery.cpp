@@ -1,0 +1,266 @@
+// The delivery protocol over a lossy, delayed link (docs/integration.md,
+// "Delivery"): a lost core is recovered, a lost core planner is replaced,
+// old messages are refused and counted, neighbours that fall silent become
+// stale and then lost, and every drone keeps announcing itself.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <deque>
+#include <functional>
+
+#include "vcore/agent/agent.hpp"
+#include "vcore/map/voxel_grid.hpp"
+#include "agent_fixtures.hpp"
+#include "vcore/opt/cost_terms.hpp"
+#include "vcore/opt/local_planner.hpp"
+
+using namespace vcore;
+using agent::Agent;
+using agent::AgentConfig;
+using agent::FormationMode;
+
+namespace {
+
+using test::free_map;
+using test::line_config;
+
+/// Drop rule: (message, from, to, send time) -> true to lose it.
+using DropRule = std::function<bool(const comm::Message&, int, int, double)>;
+
+/// N agents flying their trajectories exactly, every message through a link
+/// with a constant latency and a drop rule.
+struct Swarm {
+  AgentConfig cfg;
+  map::VoxelGrid map = free_map();
+  std::vector<Agent> agents;
+  std::vector<State> st;
+  std::vector<std::optional<spline::UniformBSpline>> exec;
+  struct InFlight {
+    InFlight(double d, int j, const comm::Message& m) : due(d), to(j), msg(m) {}
+    double due;
+    int to;
+    comm::Message msg;
+  };
+  std::deque<InFlight> wire;
+  double latency = 0.0;
+  DropRule drop = [](const comm::Message&, int, int, double) { return false; };
+  double t = 0.0;
+  static constexpr double kDt = 0.02;
+  /// Own trajectory messages sent by each drone, with their send times.
+  std::vector<std::vector<std::pair<double, comm::TrajectoryMsg>>> sent_traj;
+
+  explicit Swarm(const AgentConfig& c) : cfg(c) {
+    for (int i = 0; i < c.num_drones; ++i) {
+      agents.emplace_back(c, i, map);
+      st.push_back(State{c.starts[i], Vec3::Zero(), Vec3::Zero()});
+    }
+    exec.resize(c.num_drones);
+    sent_traj.resize(c.num_drones);
+  }
+
+  void step() {
+    const int n = cfg.num_drones;
+    for (auto it = wire.begin(); it != wire.end();) {
+      if (it->due <= t + 1e-12) {
+        agents[it->to].on_message(it->msg, t);
+        it = wire.erase(it);
+      } else {
+        ++it;
+      }
+    }
+    for (int i = 0; i < n; ++i) {
+      agents[i].on_odometry(st[i], t);
+      auto r = agents[i].step(t);
+      if (r.trajectory) exec[i] = *r.trajectory;
+      for (auto& m : r.outbox) {
+        if (const auto* tm = std::get_if<comm::TrajectoryMsg>(&m)) sent_traj[i].emplace_back(t, *tm);
+        const DroneId to = comm::receiver_of(m);
+        for (int j = 0; j < n; ++j) {
+          if (j == i || (to != comm::kBroadcast && to != j) || drop(m, i, j, t)) continue;
+          wire.emplace_back(t + latency, j, m);
+        }
+      }
+    }
+    for (int i = 0; i < n; ++i)
+      if (exec[i]) {
+        const double te = std::min(t + kDt, exec[i]->end_time());
+        st[i] = State{exec[i]->position(te), t + kDt < exec[i]->end_time() ? exec[i]->velocity(te) : Vec3::Zero(),
+                      Vec3::Zero()};
+      }
+    t += kDt;
+  }
+  void run_until(double t_end) {
+    while (t < t_end - 1e-9) step();
+  }
+};
+
+}  // namespace
+
+// The core planner's only broadcast of the initial core is lost for drone 2
+// (the failure that kept a drone on the ground for a whole trial): drone 2
+// announces a hold trajectory without a core, the others relay theirs, and
+// drone 2 flies within a second or two.
+TEST(AgentDelivery, LostInitialCoreIsRecovered) {
+  Swarm s(line_config(3, FormationMode::kVirtualCore));
+  s.drop = [](const comm::Message& m, int from, int to, double t) {
+    return from == 0 && to == 2 && t < 0.01 && std::holds_alternative<comm::CoreTrajectoryMsg>(m);
+  };
+  s.run_until(0.2);
+  EXPECT_EQ(s.agents[2].core(), nullptr) << "the drop rule did not drop the first core";
+  s.run_until(2.0);
+  ASSERT_NE(s.agents[2].core(), nullptr) << "the lost core never reached drone 2";
+  EXPECT_EQ(s.agents[2].core_issuer(), 0);
+  EXPECT_EQ(s.agents[2].core_version(), s.agents[0].core_version());
+  EXPECT_TRUE(s.agents[2].trajectory().has_value());
+  std::uint64_t relays = 0;
+  for (const Agent& a : s.agents) relays += a.stats().core_relays + a.stats().core_resends;
+  EXPECT_GE(relays, 1u);
+  // While it waited, drone 2 said where it holds (a rest trajectory, no core key).
+  ASSERT_FALSE(s.sent_traj[2].empty());
+  const comm::TrajectoryMsg& hold = s.sent_traj[2].front().second;
+  EXPECT_EQ(hold.core_issuer, -1);
+  EXPECT_NEAR((hold.spline.control_points.col(0) - s.cfg.starts[2]).norm(), 0.0, 1e-9);
+  EXPECT_EQ(s.agents[2].stats().core_timeouts, 0u);
+  s.run_until(25.0);
+  for (int i = 0; i < 3; ++i) EXPECT_TRUE(s.agents[i].arrived()) << "drone " << i;
+}
+
+// Nothing from the core planner (drone 0) reaches anyone for 6 s: drone 1
+// plans the initial core itself after core_wait_timeout (+0.25 s for its
+// rank), drone 2 adopts it instead of planning a third one, and once drone
+// 0 is heard its core (version 1) replaces the stand-in (version 0)
+// everywhere.
+TEST(AgentDelivery, LostCorePlannerIsReplacedThenSuperseded) {
+  Swarm s(line_config(3, FormationMode::kVirtualCore));
+  s.drop = [](const comm::Message&, int from, int, double t) { return from == 0 && t < 6.0; };
+  s.run_until(3.0);
+  EXPECT_EQ(s.agents[1].core(), nullptr);
+  EXPECT_EQ(s.agents[2].core(), nullptr);
+  s.run_until(5.0);
+  ASSERT_NE(s.agents[1].core(), nullptr);
+  ASSERT_NE(s.agents[2].core(), nullptr);
+  EXPECT_EQ(s.agents[1].stats().core_timeouts, 1u);
+  EXPECT_EQ(s.agents[2].stats().core_timeouts, 0u) << "drone 2 planned a core of its own instead of adopting drone 1's";
+  EXPECT_EQ(s.agents[2].core_issuer(), 1);
+  EXPECT_EQ(s.agents[2].core_version(), 0u);
+  s.run_until(8.0);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(s.agents[i].core_issuer(), 0) << "drone " << i;
+    EXPECT_EQ(s.agents[i].core_version(), 1u) << "drone " << i;
+  }
+}
+
+// A reordered (older) trajectory is refused and counted as stale; a re-send
+// of the one held is accepted.
+TEST(AgentDelivery, OlderTrajectoryIsRefusedAsStale) {
+  const auto m = free_map();
+  const AgentConfig c = line_config(2, FormationMode::kNone);
+  Agent a(c, 0, m);
+  comm::SplineData d;
+  d.degree = 3;
+  d.knot_span = 0.5;
+  d.control_points = ControlPoints::Zero(3, 6);
+  for (int i = 0; i < 6; ++i) d.control_points.col(i) = Vec3(i, 1, 1);
+  comm::TrajectoryMsg t5{1, 5, d};
+  t5.stamp = 0.5;
+  a.on_message(t5, 0.5);
+  comm::TrajectoryMsg t3{1, 3, d};
+  t3.stamp = 0.4;
+  a.on_message(t3, 0.6);
+  EXPECT_EQ(a.stats().messages_stale, 1u);
+  EXPECT_EQ(a.message_stats().refused(comm::MessageKind::kTrajectory, comm::Rejection::kStale), 1u);
+  t5.stamp = 1.5;  // re-send
+  a.on_message(t5, 1.5);
+  EXPECT_EQ(a.stats().messages_stale, 1u);
+  EXPECT_EQ(a.message_stats().accepted(comm::MessageKind::kTrajectory), 2u);
+}
+
+// A neighbour that stops sending is stale after neighbour_stale_age and lost
+// after neighbour_lost_age (counted once each); a message from it again
+// brings it back.
+TEST(AgentDelivery, SilentNeighbourBecomesStaleThenLostThenBack) {
+  Swarm s(line_config(2, FormationMode::kNone));
+  s.drop = [](const comm::Message&, int from, int, double t) { return from == 1 && t > 0.5 && t < 6.0; };
+  const AgentConfig& c = s.cfg;
+  s.run_until(0.52);
+  ASSERT_FALSE(s.sent_traj[1].empty());
+  const double last = s.sent_traj[1].back().first;  // the last message drone 0 got from drone 1
+  s.run_until(last + c.neighbour_stale_age - 0.1);
+  EXPECT_EQ(s.agents[0].stats().neighbours_stale, 0u);
+  s.run_until(last + c.neighbour_stale_age + 0.1);
+  EXPECT_EQ(s.agents[0].stats().neighbours_stale, 1u);
+  EXPECT_EQ(s.agents[0].stats().neighbours_lost, 0u);
+  s.run_until(last + c.neighbour_lost_age - 0.1);
+  EXPECT_EQ(s.agents[0].stats().neighbours_lost, 0u);
+  s.run_until(last + c.neighbour_lost_age + 0.1);
+  EXPECT_EQ(s.agents[0].stats().neighbours_lost, 1u);
+  EXPECT_EQ(s.agents[1].stats().neighbours_lost, 0u) << "drone 1 hears drone 0 all along";
+  s.run_until(9.0);
+  EXPECT_EQ(s.agents[0].stats().neighbours_lost, 1u) << "lost again after it was heard again";
+}
+
+// Every drone confirms its trajectory at least every rebroadcast_period,
+// also when it does not replan (near its goal, or arrived).
+TEST(AgentDelivery, TrajectoryIsConfirmedEveryPeriod) {
+  Swarm s(line_config(2, FormationMode::kNone));
+  s.run_until(20.0);
+  for (int i = 0; i < 2; ++i) {
+    ASSERT_TRUE(s.agents[i].arrived()) << "drone " << i;
+    const auto& v = s.sent_traj[i];
+    ASSERT_FALSE(v.empty());
+    double worst = 0.0;
+    for (std::size_t k = 1; k < v.size(); ++k) worst = std::max(worst, v[k].first - v[k - 1].first);
+    worst = std::max(worst, s.t - Swarm::kDt - v.back().first);
+    EXPECT_LE(worst, s.cfg.rebroadcast_period + Swarm::kDt + 1e-9) << "drone " << i;
+    EXPECT_GE(s.agents[i].stats().trajectory_resends, 1u);
+    for (const auto& [when, msg] : v) EXPECT_DOUBLE_EQ(msg.stamp, when);
+  }
+}
+
+// With 200 ms latency and every third message lost, a 3-drone formation
+// still arrives without coming closer than the conflict distance.
+TEST(AgentDelivery, FormationArrivesOverALossyDelayedLink) {
+  Swarm s(line_config(3, FormationMode::kVirtualCore));
+  s.latency = 0.2;
+  std::uint64_t k = 0;
+  s.drop = [&k](const comm::Message&, int, int, double) { return (++k % 3) == 0; };
+  double min_pair = 1e9;
+  while (s.t < 30.0) {
+    s.step();
+    for (int i = 0; i < 3; ++i)
+      for (int j = i + 1; j < 3; ++j) min_pair = std::min(min_pair, (s.st[i].position - s.st[j].position).norm());
+    bool all = true;
+    for (const Agent& a : s.agents) all = all && a.arrived();
+    if (all) break;
+  }
+  for (int i = 0; i < 3; ++i) EXPECT_TRUE(s.agents[i].arrived()) << "drone " << i;
+  EXPECT_GT(min_pair, 0.6);
+}
+
+// The margin of a neighbour widens both the conflict check and J_w.
+TEST(AgentDelivery, NeighbourMarginWidensConflictAndClearance) {
+  // Both at rest, 0.8 m apart.
+  ControlPoints q(3, 6);
+  for (int i = 0; i < 6; ++i) q.col(i) = Vec3(0, 0, 1);
+  const spline::UniformBSpline mine(q, 3, 0.5, 0.0);
+  ControlPoints p = q;
+  p.row(1).setConstant(0.8);
+  std::vector<opt::Neighbour> nb{opt::Neighbour{1, spline::UniformBSpline(p, 3, 0.5, 0.0), 0.0}};
+  EXPECT_FALSE(opt::first_conflict(mine, nb, 0.0, mine.end_time(), 0.05, 0.6).has_value());
+  nb[0].margin = 0.3;
+  EXPECT_TRUE(opt::first_conflict(mine, nb, 0.0, mine.end_time(), 0.05, 0.6).has_value());
+
+  opt::ReciprocalCost cost(opt::ReciprocalCost::Config{1.0, 2.0, 1.0});
+  nb[0].margin = 0.0;
+  cost.set_neighbours(&nb);
+  opt::SplineView v{q, 3, 0.5, 0.0, 0};
+  ControlPoints g = ControlPoints::Zero(3, 6);
+  const double c0 = cost.evaluate(v, g);
+  nb[0].margin = 0.5;
+  cost.set_neighbours(&nb);
+  g.setZero();
+  const double c1 = cost.evaluate(v, g);
+  EXPECT_GT(c1, c0);
+  EXPECT_NEAR(c0, 6 * 0.2 * 0.2, 1e-9);  // every point 0.8 m from it, C = 1.0
+  EXPECT_NEAR(c1, 6 * 0.7 * 0.7, 1e-9);  // C = 1.5
+}
