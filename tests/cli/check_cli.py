@@ -30,6 +30,10 @@ def expect_bad(args, needles):
 bad_key = os.path.join(here, "bad-unknown-key.yaml")
 expect_bad(["run", bad_key, "--quiet"], ["bad-unknown-key.yaml:7", "max_sped"])
 expect_bad(["run", os.path.join(here, "bad-body-radius.yaml"), "--quiet"], ["bad-body-radius.yaml:6", "body_radius"])
+expect_bad(["run", os.path.join(here, "bad-fault-kind.yaml"), "--quiet"],
+           ["bad-fault-kind.yaml:9", "faults[1].kind", "crashed"])
+expect_bad(["run", os.path.join(here, "bad-fault-drone.yaml"), "--quiet"],
+           ["bad-fault-drone.yaml:8", "faults[0].drone", "not in the swarm"])
 short = os.path.join(here, "short-forest.yaml")
 expect_bad(["run", short, "--method", "nope", "--quiet"], ["--method", "nope"])
 expect_bad(["run", short, "--speed", "-1", "--quiet"], ["--speed"])

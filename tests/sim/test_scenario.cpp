@@ -293,7 +293,37 @@ INSTANTIATE_TEST_SUITE_P(
                 "world.obstacles[0].size[1]", "must be > 0"},
         BadCase{"yaml syntax", WB SW "sensor: {range: 5\n", 7, "", "syntax"},
         BadCase{"negative seed", WB SW "seed: -3\n", 6, "seed", "must be >= 0"},
-        BadCase{"sim dt", WB SW "sim: {dt: 0}\n", 6, "sim.dt", "(0, 0.1]"}));
+        BadCase{"sim dt", WB SW "sim: {dt: 0}\n", 6, "sim.dt", "(0, 0.1]"},
+        BadCase{"clock skew negative", WB SW "comms:\n  clock_skew_ms: -5\n", 7, "comms.clock_skew_ms", ">= 0"},
+        BadCase{"faults not a list", WB SW "faults: {drone: 1}\n", 6, "faults", "expected a list"},
+        BadCase{"fault unknown kind", WB SW "faults:\n  - {drone: 1, at: 2, kind: crashed}\n", 7, "faults[0].kind",
+                "unknown kind 'crashed'"},
+        BadCase{"fault drone out of range", WB SW "faults:\n  - {drone: 0, at: 1, kind: down}\n  - {drone: 2, at: 1, kind: down}\n",
+                8, "faults[1].drone", "not in the swarm"},
+        BadCase{"fault drone negative", WB SW "faults:\n  - {drone: -1, at: 1, kind: down}\n", 7, "faults[0].drone", ">= 0"},
+        BadCase{"fault negative time", WB SW "faults:\n  - {drone: 1, at: -2, kind: silent}\n", 7, "faults[0].at", ">= 0"},
+        BadCase{"fault infinite time", WB SW "faults:\n  - {drone: 1, at: .inf, kind: silent}\n", 7, "faults[0].at",
+                "finite"},
+        BadCase{"fault missing kind", WB SW "faults:\n  - {drone: 1, at: 2}\n", 7, "faults[0].kind", "missing"},
+        BadCase{"fault unknown key", WB SW "faults:\n  - {drone: 1, at: 2, kind: down, why: rain}\n", 7,
+                "faults[0].why", "unknown key"},
+        BadCase{"two faults for one drone", WB SW "faults:\n  - {drone: 1, at: 2, kind: down}\n  - {drone: 1, at: 3, kind: silent}\n",
+                8, "faults[1].drone", "already has a fault"}));
+
+TEST(Scenario, FaultsAndClockSkewParse) {
+  const Scenario s = parse_scenario(WB SW "comms: {clock_skew_ms: 50}\nfaults:\n  - {drone: 1, at: 9.5, kind: silent}\n"
+                                          "  - {drone: 0, at: 0, kind: down}\n",
+                                    "f.yaml");
+  EXPECT_DOUBLE_EQ(s.comms.clock_skew_ms, 50.0);
+  ASSERT_EQ(s.faults.size(), 2u);
+  EXPECT_EQ(s.faults[0].drone, 1);
+  EXPECT_DOUBLE_EQ(s.faults[0].at, 9.5);
+  EXPECT_EQ(s.faults[0].kind, FaultSpec::Kind::kSilent);
+  EXPECT_EQ(s.faults[1].drone, 0);
+  EXPECT_EQ(s.faults[1].kind, FaultSpec::Kind::kDown);
+  EXPECT_STREQ(to_string(FaultSpec::Kind::kDown), "down");
+  EXPECT_TRUE(parse_scenario(kMinimal, "m.yaml").faults.empty());
+}
 
 TEST(Scenario, EmptyFileIsAnError) {
   EXPECT_THROW(parse_scenario("", "e.yaml"), ScenarioError);

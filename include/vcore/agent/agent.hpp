@@ -84,7 +84,7 @@ struct AgentConfig {
   /// and the issuer of the core it holds re-sends that core this often
   /// [s], > 0. A drone waiting for its core announces itself (a hold
   /// trajectory) at half this period.
-  double rebroadcast_period = 1.0;
+  double rebroadcast_period = 0.5;
   /// A drone seen on an older core gets this drone's core (addressed) at
   /// most this often [s], > 0.
   double core_relay_period = 0.5;
@@ -95,8 +95,8 @@ struct AgentConfig {
   /// A neighbour trajectory not confirmed (sent or re-sent) for longer than
   /// this [s], > 0, is stale: its clearance grows by stale_growth [m/s]
   /// beyond this age, up to stale_margin_max [m].
-  double neighbour_stale_age = 1.5;
-  double stale_growth = 0.5;
+  double neighbour_stale_age = 0.8;
+  double stale_growth = 1.0;
   double stale_margin_max = 1.0;
   /// A neighbour not heard for this long [s] (> neighbour_stale_age) is
   /// lost: left out of collision avoidance, of the swarm's progress and of

@@ -1,0 +1,115 @@
+// The in-process simulator's faults and clock skew: a silent or removed
+// drone does not hold the others back, the trial is judged on the drones
+// without a fault, results list every drone's outcome, and per-drone clock
+// offsets are drawn from the trial seed.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "vcore/sim/runner.hpp"
+#include "vcore/sim/scenario.hpp"
+
+using namespace vcore;
+using namespace vcore::sim;
+
+namespace {
+
+// Four drones 14 m across open space (no obstacles: the faults are the test).
+std::string open_flight(const std::string& extra) {
+  return R"(name: open-faults
+seed: 7
+time_limit: 60
+world:
+  bounds: {min: [-3, -8, 0], max: [20, 8, 3]}
+swarm:
+  start: [[0, -3, 1], [0, -1, 1], [0, 1, 1], [0, 3, 1]]
+  goal_offset: [14, 0, 0]
+  max_speed: 1.5
+)" + extra;
+}
+
+TrialMetrics fly(const std::string& yaml, const std::string& method = "vcore") {
+  Scenario sc = parse_scenario(yaml, "faults.yaml");
+  sc.method = method;
+  return compute_metrics(run_trial(sc, 0));
+}
+
+}  // namespace
+
+TEST(RunnerFaults, NoFaultBaseline) {
+  const TrialMetrics m = fly(open_flight(""));
+  ASSERT_TRUE(m.success) << m.failure_detail;
+  ASSERT_EQ(m.outcome.size(), 4u);
+  for (const auto& o : m.outcome) EXPECT_EQ(o, "arrived");
+  EXPECT_TRUE(m.faults.empty());
+}
+
+// Drone 2 leaves the world at t = 2 s, drone 1 falls silent at t = 3 s: the
+// two others arrive about when they do without faults (nobody waits), the
+// removed drone is "down", and the silent one flies on on its own plan.
+TEST(RunnerFaults, SilentAndDownDronesDoNotHoldTheOthersBack) {
+  const TrialMetrics ref = fly(open_flight(""));
+  ASSERT_TRUE(ref.success) << ref.failure_detail;
+  const TrialMetrics m = fly(open_flight("faults:\n  - {drone: 2, at: 2.0, kind: down}\n"
+                                         "  - {drone: 1, at: 3.0, kind: silent}\n"));
+  ASSERT_TRUE(m.success) << m.failure_detail;
+  ASSERT_EQ(m.faults.size(), 2u);
+  EXPECT_EQ(m.faults[0].drone, 2);
+  EXPECT_EQ(m.faults[0].kind, "down");
+  EXPECT_EQ(m.faults[1].kind, "silent");
+  EXPECT_EQ(m.outcome[2], "down");
+  EXPECT_EQ(m.outcome[0], "arrived");
+  EXPECT_EQ(m.outcome[3], "arrived");
+  EXPECT_EQ(m.outcome[1], "arrived") << "the silent drone should still fly its own plan home";
+  for (int i : {0, 3}) EXPECT_LT(m.arrival_time[i], ref.arrival_time[i] + 3.0) << "drone " << i << " waited";
+  EXPECT_LT(m.max_stall_s, 2.0);
+  // The silent drone's messages are muted from t = 3 s on, not dropped by the link.
+  bool has_muted = false;
+  for (const auto& [name, value] : m.counters)
+    if (name == "muted") has_muted = value > 0;
+  EXPECT_TRUE(has_muted);
+}
+
+// The core planner is gone before it sends anything: the others plan a
+// stand-in core after core_wait_timeout and arrive.
+TEST(RunnerFaults, CorePlannerDownAtTheStart) {
+  const TrialMetrics m = fly(open_flight("faults:\n  - {drone: 0, at: 0, kind: down}\n"));
+  ASSERT_TRUE(m.success) << m.failure_detail;
+  EXPECT_EQ(m.outcome[0], "down");
+  std::uint64_t timeouts = 0;
+  for (const auto& [name, value] : m.counters)
+    if (name == "core_timeouts") timeouts = value;
+  EXPECT_GE(timeouts, 1u);
+  for (int i = 1; i < 4; ++i) EXPECT_EQ(m.outcome[i], "arrived");
+}
+
+// A fault only exempts the faulted drone: a baseline with one drone down
+// still needs the other three home.
+TEST(RunnerFaults, BaselineWithADownDrone) {
+  const TrialMetrics m = fly(open_flight("faults:\n  - {drone: 3, at: 1.0, kind: down}\n"), "ego_swarm");
+  ASSERT_TRUE(m.success) << m.failure_detail;
+  EXPECT_EQ(m.outcome[3], "down");
+  EXPECT_TRUE(std::isfinite(m.traj_time));
+}
+
+// comms.clock_skew_ms draws one offset per drone in [-S, S] from the trial
+// seed (the same for the same seed), and the formation still arrives.
+TEST(RunnerFaults, ClockSkewIsDrawnPerDroneAndTolerated) {
+  const std::string yaml = open_flight("comms: {clock_skew_ms: 50}\n");
+  const TrialMetrics a = fly(yaml);
+  ASSERT_TRUE(a.success) << a.failure_detail;
+  ASSERT_EQ(a.clock_offsets.size(), 4u);
+  bool any_nonzero = false;
+  for (double o : a.clock_offsets) {
+    EXPECT_LE(std::abs(o), 0.050 + 1e-12);
+    any_nonzero = any_nonzero || std::abs(o) > 1e-6;
+  }
+  EXPECT_TRUE(any_nonzero);
+  Scenario sc = parse_scenario(yaml, "faults.yaml");
+  const TrialRecord again = run_trial(sc, 0);
+  EXPECT_EQ(again.clock_offsets, a.clock_offsets);
+  const TrialRecord other = run_trial(sc, 1);
+  EXPECT_NE(other.clock_offsets, a.clock_offsets) << "offsets do not depend on the trial seed";
+  EXPECT_TRUE(fly(open_flight("")).clock_offsets == std::vector<double>(4, 0.0));
+}
