@@ -480,9 +480,20 @@ struct Agent::Impl {
     gv = dir * std::min(v_alloc, cfg.max_speed);
   }
 
-  /// A trajectory that brakes to rest from the current state (emergency).
+  /// A trajectory to rest from the current state (emergency): along the
+  /// current trajectory's path when that stops short of anything the map
+  /// shows (the path curves round what the planner saw), a straight brake
+  /// otherwise; of two that both run into something, the later collision.
   std::optional<spline::UniformBSpline> stop_trajectory(const State& s, double now) const {
     spline::UniformBSpline b = opt::braking_trajectory(s, now, cfg.max_acc);
+    spline::UniformBSpline p;
+    if (traj && now <= traj->end_time() && (traj->position(now) - s.position).norm() < 0.05)
+      p = opt::stop_along(*traj, now, cfg.max_acc);
+    auto hit = [&](const spline::UniformBSpline& x) {
+      const auto c = opt::first_collision(x, *map, now, x.end_time(), 0.05);
+      return c ? *c : std::numeric_limits<double>::infinity();
+    };
+    if (!p.empty() && (b.empty() || hit(p) >= hit(b))) return p;
     if (b.empty()) return std::nullopt;
     return b;
   }

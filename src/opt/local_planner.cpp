@@ -259,6 +259,49 @@ spline::UniformBSpline braking_trajectory(const State& s, double t0, double max_
   return spline::UniformBSpline(q, 3, dt, t0);
 }
 
+spline::UniformBSpline stop_along(const spline::UniformBSpline& tr, double t0, double max_acc) {
+  if (tr.empty() || !std::isfinite(t0) || !(max_acc > 0.0) || !std::isfinite(max_acc)) return {};
+  if (t0 < tr.start_time() || t0 > tr.end_time()) return {};
+  auto at = [&](double t) { return std::min(t, tr.end_time()); };
+  // Warp phi with phi'(tau) = 1 - 3x^2 + 2x^3, x = tau / T: the path speed
+  // falls smoothly from its value to 0 (phi'' = 0 at both ends, so the
+  // start keeps the trajectory's acceleration and the stop is gentle), the
+  // peak along-path deceleration is 1.5 |x'| / T, and phi(T) = T / 2. T
+  // holds that peak at max_acc / 1.1 for the fastest axis over the stretch
+  // still flown; the curvature term |x''| phi'^2 stays within what the
+  // trajectory itself needed.
+  auto phi = [](double tau, double T) {
+    const double x = std::min(tau / T, 1.0);
+    return T * (x - x * x * x + 0.5 * x * x * x * x);
+  };
+  const double v0 = tr.velocity(t0).cwiseAbs().maxCoeff();
+  double T = std::max(0.3, 1.65 * v0 / max_acc);
+  for (int it = 0; it < 2; ++it) {
+    double v = v0;
+    for (double u = t0; u <= t0 + 0.5 * T + 1e-9; u += 0.05) v = std::max(v, tr.velocity(at(u)).cwiseAbs().maxCoeff());
+    T = std::max(0.3, 1.65 * v / max_acc);
+  }
+  constexpr double dt = 0.1;
+  const int k_stop = static_cast<int>(std::ceil(T / dt - 1e-9));
+  T = k_stop * dt;
+  Vec3List w;
+  for (int k = 0; k <= k_stop + 3; ++k) w.push_back(tr.position(at(t0 + phi(k * dt, T))));
+  spline::FitConfig fc;
+  fc.degree = 3;
+  fc.knot_span = dt;
+  fc.start_time = t0;
+  fc.start_velocity = tr.velocity(t0);
+  fc.start_acceleration = tr.acceleration(t0);
+  fc.end_velocity = Vec3::Zero();
+  fc.end_acceleration = Vec3::Zero();
+  fc.boundary_weight = 10.0;
+  try {
+    return spline::fit_waypoints(w, fc);
+  } catch (const Error&) {
+    return {};
+  }
+}
+
 using Clock = std::chrono::steady_clock;
 
 namespace {

@@ -5,6 +5,7 @@
 
 #include "forest.hpp"
 #include "vcore/opt.hpp"
+#include "vcore/spline/fit.hpp"
 
 using namespace vcore;
 using namespace vcore::opt;
@@ -326,6 +327,44 @@ TEST(LocalPlanner, FloorAndCeilingHoldThePlan) {
   ASSERT_NE(up.status, PlanStatus::kFailed) << up.detail;
   EXPECT_TRUE(up.started_blocked);
   EXPECT_GE(up.trajectory.position(up.trajectory.end_time()).z(), 0.3);
+}
+
+// Stopping along a curved path: the stop stays on the path (where a
+// straight brake leaves it), starts in the current state, ends at rest
+// about where the warp says, within the acceleration limit.
+TEST(StopAlong, StaysOnTheCurvedPathAndStops) {
+  // A quarter circle of radius 3 m at 1.5 m/s, sampled into a B-spline.
+  Vec3List w;
+  const double R = 3.0, v = 1.5, dt = 0.1;
+  for (int k = 0; k <= 60; ++k) {
+    const double a = v * k * dt / R;
+    w.push_back(Vec3(R * std::sin(a), R * (1.0 - std::cos(a)), 1.0));
+  }
+  spline::FitConfig fc;
+  fc.knot_span = dt;
+  fc.start_velocity = Vec3(v, 0, 0);
+  const spline::UniformBSpline path = spline::fit_waypoints(w, fc);
+  const double t0 = 1.0;
+  const spline::UniformBSpline st = stop_along(path, t0, 3.0);
+  ASSERT_FALSE(st.empty());
+  EXPECT_NEAR((st.position(t0) - path.position(t0)).norm(), 0.0, 0.02);
+  EXPECT_NEAR((st.velocity(t0) - path.velocity(t0)).norm(), 0.0, 0.1);
+  EXPECT_LT(st.velocity(st.end_time()).norm(), 1e-3);
+  EXPECT_LE(st.max_control_acceleration(), 3.0 * 1.25) << "fit of the warped curve";
+  // Every point of the stop lies on the circle (within 3 cm); the straight
+  // brake from the same state leaves it.
+  double worst = 0.0;
+  for (double t = t0; t <= st.end_time(); t += 0.02) {
+    const Vec3 p = st.position(t);
+    worst = std::max(worst, std::abs((p - Vec3(0, R, 1.0)).head<2>().norm() - R));
+  }
+  EXPECT_LT(worst, 0.03);
+  State s{path.position(t0), path.velocity(t0), path.acceleration(t0)};
+  const spline::UniformBSpline b = braking_trajectory(s, t0, 3.0);
+  const Vec3 pb = b.position(b.end_time());
+  EXPECT_GT(std::abs((pb - Vec3(0, R, 1.0)).head<2>().norm() - R), 0.02);
+  EXPECT_TRUE(stop_along(path, path.end_time() + 1.0, 3.0).empty());
+  EXPECT_TRUE(stop_along(path, t0, 0.0).empty());
 }
 
 TEST(BrakingTrajectory, StopsWithinTheAccelerationLimit) {

@@ -253,6 +253,17 @@ std::optional<Vec3> exit_point(const map::OccupancyMap& map, const Vec3& start, 
 /// plan is usable. Empty on invalid input (non-finite state, max_acc <= 0).
 spline::UniformBSpline braking_trajectory(const State& s, double t0, double max_acc);
 
+/// A trajectory that stops along `trajectory`'s own path from `t0`: the
+/// time is warped so that the path speed falls smoothly to 0 at tau = T
+/// (phi' = 1 - 3x^2 + 2x^3, x = tau / T), T chosen so that the along-path
+/// deceleration peaks at max_acc / 1.1 per axis; a cubic fit of the warped
+/// curve at 0.1 s. The stop point is trajectory(t0 + T/2), 0.83 v^2 / a_max
+/// along the path (a straight constant brake needs 0.5 v^2 / a_max). Where the path curves round an
+/// obstacle this stays on the side the planner chose, where a straight
+/// brake would cut the corner. Empty when t0 is outside the trajectory or
+/// on invalid input.
+spline::UniformBSpline stop_along(const spline::UniformBSpline& trajectory, double t0, double max_acc);
+
 /// A close approach to another drone found by first_conflict().
 struct Conflict {
   double time = 0.0;      ///< first sampled time with distance < min_distance [s]
