@@ -86,6 +86,8 @@ void AgentConfig::validate() const {
   require(pos(large_obstacle_delta), "AgentConfig.large_obstacle_delta", large_obstacle_delta, "must be > 0");
   require(pos(progress_timeout), "AgentConfig.progress_timeout", progress_timeout, "must be > 0");
   require(pos(plan_time_budget_ms), "AgentConfig.plan_time_budget_ms", plan_time_budget_ms, "must be > 0");
+  require(std::isfinite(plan_budget_growth_max) && plan_budget_growth_max >= 1.0, "AgentConfig.plan_budget_growth_max",
+          plan_budget_growth_max, "must be >= 1");
   require(pos(detour_budget_ms), "AgentConfig.detour_budget_ms", detour_budget_ms, "must be > 0");
   require(core_planner >= 0 && core_planner < num_drones, "AgentConfig.core_planner", core_planner,
           "must be a drone id");
@@ -1095,9 +1097,15 @@ struct Agent::Impl {
       req.extra_terms.push_back(opt::WeightedTerm{cfg.lambda_core, &core_penalty});
     if (cfg.mode == FormationMode::kLaplacian && laplacian && cfg.lambda_core > 0 && !escaping)
       req.extra_terms.push_back(opt::WeightedTerm{cfg.lambda_core, &*laplacian});
+    // A drone whose plans keep failing (braking or hovering) has time to
+    // think: the budget doubles with every failure in a row, up to
+    // plan_budget_growth_max times the nominal one.
+    const double budget = cfg.plan_time_budget_ms *
+                          std::min(cfg.plan_budget_growth_max, std::pow(2.0, std::min(consecutive_failures, 10)));
+    req.time_budget_ms = budget;
     const double t0 = now_ms();
     opt::PlanResult pr = planner.plan(req);
-    const double budget_left = planner.config().time_budget_ms - pr.cpu_ms;
+    const double budget_left = budget - pr.cpu_ms;
     if (pr.status == opt::PlanStatus::kFailed && pr.reason == opt::PlanFailure::kLimitsExceeded &&
         !req.extra_terms.empty() && budget_left > 0.0) {
       // The formation term asks for more than this drone can fly (a slow
@@ -1108,10 +1116,10 @@ struct Agent::Impl {
       pr = planner.plan(req);
     }
     r.timings.plan_ms += now_ms() - t0;
-    if (r.timings.plan_ms > cfg.plan_time_budget_ms + 1.0 && log_enabled(LogLevel::kWarn)) {
+    if (r.timings.plan_ms > budget + 1.0 && log_enabled(LogLevel::kWarn)) {
       std::ostringstream os;
       os << "t=" << now << " drone " << id << ": replan took " << r.timings.plan_ms << " ms CPU (budget "
-         << cfg.plan_time_budget_ms << "): planner cpu " << pr.cpu_ms << " guess " << pr.guess_ms << " solve "
+         << budget << "): planner cpu " << pr.cpu_ms << " guess " << pr.guess_ms << " solve "
          << pr.solve_ms << " check " << pr.check_ms << " (front end " << pr.front_end_ms << ") ms, " << pr.guesses << " guesses, " << pr.solves
          << " solves, " << pr.rebounds << " rebounds";
       log(LogLevel::kWarn, os.str());

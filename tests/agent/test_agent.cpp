@@ -59,6 +59,18 @@ TEST(AgentConfig, RefusesBadFieldsByName) {
   bad = c;
   bad.starts[1](2) = std::nan("");
   expect_field(bad, "AgentConfig.starts[1]");
+  bad = c;
+  bad.plan_budget_growth_max = 0.5;
+  expect_field(bad, "AgentConfig.plan_budget_growth_max");
+  bad = c;
+  bad.rebroadcast_period = 0;
+  expect_field(bad, "AgentConfig.rebroadcast_period");
+  bad = c;
+  bad.neighbour_lost_age = c.neighbour_stale_age;
+  expect_field(bad, "AgentConfig.neighbour_lost_age");
+  bad = c;
+  bad.stale_growth = -1;
+  expect_field(bad, "AgentConfig.stale_growth");
   EXPECT_THROW(Agent(c, 2, m), ConfigError);  // id out of range
 }
 

@@ -75,6 +75,11 @@ struct AgentConfig {
   double progress_timeout = 6.0;
   /// CPU-time budget of one local replan [ms], > 0 (opt::PlannerConfig::time_budget_ms).
   double plan_time_budget_ms = 2.0;
+  /// After k failed replans in a row the budget is plan_time_budget_ms x
+  /// min(2^k, this) (>= 1; 1 = fixed budget): a braking or hovering drone
+  /// can afford a longer search (16 ms at the defaults, far inside a flight
+  /// controller's 500 ms offboard timeout).
+  double plan_budget_growth_max = 8.0;
   /// CPU-time budget of one detour search (progress_timeout) [ms], > 0.
   double detour_budget_ms = 20.0;
   DroneId core_planner = 0;           ///< the drone that plans the initial core
