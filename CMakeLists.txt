@@ -21,6 +21,8 @@ option(VCORE_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
+# VCORE_SANITIZE, VCORE_BUILD_FUZZERS: instrumentation of every target below.
+include(VcoreSanitize)
 
 # C++17 for everything public; a target may ask for more privately.
 set(CMAKE_CXX_EXTENSIONS OFF)
