@@ -243,6 +243,8 @@ std::vector<vcore::sim::TrialMetrics> run_trials_dds(const vcore::sim::Scenario&
           for (double v : j.value("replan_ms", std::vector<double>{})) replan_ms.push_back(v);
           core_replans += j.value("core_replans", 0);
           o.trajectories_from = j.value("trajectories_from", std::vector<unsigned long long>{});
+          o.max_step_latency_s = j.value("max_step_latency_s", 0.0);
+          o.late_steps = j.value("late_steps", 0ull);
           for (const auto& e : j.value("solution_steps", nlohmann::json::array())) {
             vcore::sim::SolutionStep ss;
             ss.drone = i;
@@ -294,6 +296,8 @@ std::string nodes_json(const std::vector<NodeOutcome>& nodes) {
     j["killed_by_fault_injection"] = o.killed_by_us;
     j["trajectories_from"] = o.trajectories_from;
     j["states_received"] = o.states_received;
+    j["max_step_latency_s"] = o.max_step_latency_s;
+    j["late_steps"] = o.late_steps;
     a.push_back(j);
   }
   return a.dump(1) + "\n";

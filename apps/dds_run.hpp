@@ -40,6 +40,8 @@ struct NodeOutcome {
   bool killed_by_us = false; ///< fault injection (--kill)
   std::vector<unsigned long long> trajectories_from;  ///< trajectories received per sender (node report)
   unsigned long long states_received = 0;             ///< by the monitor
+  double max_step_latency_s = 0.0;  ///< node report: slowest step (sense, receive, plan), shared s
+  unsigned long long late_steps = 0;  ///< node report: steps later than its --max-lead
 };
 
 /// Runs every trial of the scenario; fills `nodes`. Throws vcore::Error when

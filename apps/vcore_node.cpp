@@ -18,13 +18,22 @@
 // Stops when the agent has arrived (then keeps publishing its state for
 // --linger wall seconds), at the scenario's time_limit, after --duration wall
 // seconds, or on SIGTERM / SIGINT.
+// Late steps: a step (sense, receive, plan) takes wall time, more on a busy
+// computer. The node plans for the moment the result will be flown: it
+// passes the agent now + lead, lead = 1.5 x the slowest of the last 20
+// steps' wall latencies (capped at --max-lead shared seconds), and keeps
+// flying the previous trajectory until the new one starts, so a late result
+// never makes the drone jump. A step later than --max-lead is counted
+// (late_steps in the report) and its trajectory starts where the drone is.
 // Exit status: 0 arrived, 3 stopped at the time limit or duration cap,
 // 4 stopped by a signal, 2 bad input, 1 internal error.
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <deque>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -84,7 +93,7 @@ int main(int argc, char** argv) {
   std::string scenario_path, method, report_path, log_level = "off";
   int id = -1, trial = 0, domain = 0;
   double epoch = 0.0, time_scale = 1.0, duration = 0.0, start_delay = 0.0, speed = 0.0;
-  double state_rate = 20.0, linger = 1.0;
+  double state_rate = 20.0, linger = 1.0, max_lead = 0.2;
   std::uint64_t seed = 0;
   bool loopback = false;
   app.add_option("scenario", scenario_path, "scenario YAML file")->required();
@@ -100,6 +109,8 @@ int main(int argc, char** argv) {
   CLI::Option* o_method = app.add_option("--method", method, "override the method");
   CLI::Option* o_speed = app.add_option("--speed", speed, "override every drone's and the core's speed [m/s]");
   app.add_option("--state-rate", state_rate, "StateMsg rate [Hz of the shared clock]")->check(CLI::PositiveNumber);
+  app.add_option("--max-lead", max_lead, "largest planning lead time for late steps [shared s]")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--linger", linger, "after arriving, keep publishing the state this long [wall s]");
   app.add_flag("--loopback", loopback, "pin Cyclone DDS to the loopback interface (else CYCLONEDDS_URI)");
   app.add_option("--report", report_path, "write a JSON report (outcome, replans, messages) here at exit");
@@ -149,7 +160,8 @@ int main(int argc, char** argv) {
   int core_replans = 0;
   std::vector<vcore::sim::SolutionStep> solution_steps;
   std::vector<std::uint64_t> trajectories_from(sc.swarm.size(), 0);
-  std::uint64_t states_published = 0, messages_published = 0;
+  std::uint64_t states_published = 0, messages_published = 0, late_steps_total = 0;
+  double max_step_latency = 0.0;
   double end_time = vcore::sim::kNaN, join_time = vcore::sim::kNaN;
   vcore::Vec3 final_position = sc.swarm.start[id];
   std::string error_text;
@@ -178,7 +190,10 @@ int main(int argc, char** argv) {
     state.position = sc.swarm.start[id];
     const vcore::Vec3 d0 = sc.swarm.goals[id] - sc.swarm.start[id];
     double yaw = std::atan2(d0.y(), d0.x());
-    std::optional<vcore::spline::UniformBSpline> exec;
+    std::optional<vcore::spline::UniformBSpline> exec, prev_exec;  // prev: flown until exec starts
+    std::deque<double> step_latency;  // shared seconds, the last 20 steps
+    double lead = 0.0, max_latency = 0.0;
+    std::uint64_t late_steps = 0;
     const double dt = sc.sim.dt;
     const double lag = sc.sim.tracking_lag;
     const double state_period = 1.0 / state_rate;
@@ -226,7 +241,8 @@ int main(int argc, char** argv) {
       // The drone's motion since the last iteration (perfect tracking, or the
       // runner's first-order lag).
       if (exec) {
-        const vcore::State ref = state_on(*exec, t);
+        const vcore::State ref =
+            (prev_exec && t < exec->start_time()) ? state_on(*prev_exec, t) : state_on(*exec, t);
         if (lag > 0.0 && t > last_t) {
           const double h = t - last_t;
           const double a = 1.0 - std::exp(-h / lag);
@@ -254,15 +270,28 @@ int main(int argc, char** argv) {
           if (tm->sender >= 0 && tm->sender < n) ++trajectories_from[tm->sender];
         agent.on_message(m, t);
       }
-      agent.on_odometry(state, t);
-      vcore::agent::StepResult r = agent.step(t);
+      // Plan for when the result will be flown (see the file comment).
+      const double t_plan = t + lead;
+      vcore::State predicted = state;
+      if (exec && lead > 0.0) predicted = state_on(*exec, t_plan);
+      agent.on_odometry(lead > 0.0 ? predicted : state, t_plan);
+      vcore::agent::StepResult r = agent.step(t_plan);
+      const double latency = now_sim() - t;
+      max_latency = std::max(max_latency, latency);
+      if (latency > max_lead) ++late_steps;
+      step_latency.push_back(latency);
+      if (step_latency.size() > 20) step_latency.pop_front();
+      lead = std::min(max_lead, 1.5 * *std::max_element(step_latency.begin(), step_latency.end()));
       status = static_cast<std::uint8_t>(r.status);
       if (r.replanned) replan_ms.push_back(r.timings.plan_ms);
       if (r.core_replanned) ++core_replans;
       if (auto ss = vcore::sim::SolutionStep::of(t, agent, r); ss.relevant()) solution_steps.push_back(std::move(ss));
       if (r.trajectory) {
+        // The one being flown stays until the new one starts (a trajectory
+        // that has not started yet is simply replaced).
+        if (!(exec && prev_exec && t < exec->start_time())) prev_exec = std::move(exec);
         exec = std::move(r.trajectory);
-        if (lag <= 0.0) state = state_on(*exec, t);
+        if (lag <= 0.0 && !(prev_exec && t < exec->start_time())) state = state_on(*exec, t);
       }
       for (const auto& m : r.outbox) {
         transport.publish(m);
@@ -289,6 +318,8 @@ int main(int argc, char** argv) {
       sleep_until_unix(epoch + tick / time_scale);
     }
     if (std::isnan(end_time)) end_time = t;
+    max_step_latency = max_latency;
+    late_steps_total = late_steps;
     final_position = state.position;
   } catch (const std::exception& e) {
     error_text = e.what();
@@ -318,6 +349,8 @@ int main(int argc, char** argv) {
     j["trajectories_from"] = trajectories_from;
     j["states_published"] = states_published;
     j["messages_published"] = messages_published;
+    j["max_step_latency_s"] = max_step_latency;
+    j["late_steps"] = late_steps_total;
     if (!error_text.empty()) j["error"] = error_text;
     std::ofstream f(report_path + ".tmp");
     f << j.dump(1) << "\n";

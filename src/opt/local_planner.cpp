@@ -259,6 +259,22 @@ spline::UniformBSpline braking_trajectory(const State& s, double t0, double max_
   return spline::UniformBSpline(q, 3, dt, t0);
 }
 
+double raw_clearance(const map::OccupancyMap& map, const Vec3& x, double r) {
+  if (!(r > 0.0)) return 0.0;
+  const double res = map.resolution();
+  const int k = static_cast<int>(std::ceil(r / res - 1e-9));
+  double best2 = r * r;
+  for (int i = -k; i <= k; ++i)
+    for (int j = -k; j <= k; ++j)
+      for (int l = -k; l <= k; ++l) {
+        const Vec3 d(i * res, j * res, l * res);
+        const double d2 = d.squaredNorm();
+        if (d2 >= best2) continue;
+        if (map.raw_state(x + d) == map::CellState::kOccupied) best2 = d2;
+      }
+  return std::sqrt(best2);
+}
+
 spline::UniformBSpline stop_along(const spline::UniformBSpline& tr, double t0, double max_acc) {
   if (tr.empty() || !std::isfinite(t0) || !(max_acc > 0.0) || !std::isfinite(max_acc)) return {};
   if (t0 < tr.start_time() || t0 > tr.end_time()) return {};
@@ -831,6 +847,12 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budg
     };
     // The first sample time at which the curve is free (start_blocked only;
     // it must leave within a second, a curve that lingers is checked whole).
+    // Inside the stretch the curve must not go deeper toward the sensed
+    // obstacle than where it starts: its clearance to raw evidence (within
+    // the inflation less one cell, where the body itself would touch) may
+    // not fall below the start's; a curve that does is checked whole.
+    const double deep_r = std::max(0.0, map.inflation() - res_map);
+    const double start_clear = start_blocked ? raw_clearance(map, req.start.position, deep_r) : deep_r;
     auto free_from = [&](const ControlPoints& q, double cur_dt, const CurveSampler& smp) {
       if (!start_blocked) return req.start_time;
       const int segs = static_cast<int>(q.cols()) - p;
@@ -838,7 +860,9 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budg
         for (int a = 0; a < smp.samples(); ++a) {
           const double t = req.start_time + (k + smp.x(a)) * cur_dt;
           if (t > req.start_time + 1.0) return req.start_time;
-          if (!blocked(smp.at(q, k, a))) return t;
+          const Vec3 x = smp.at(q, k, a);
+          if (!blocked(x)) return t;
+          if (raw_clearance(map, x, deep_r) < std::min(deep_r, start_clear) - 0.5 * res_map) return req.start_time;
         }
       return req.start_time;
     };

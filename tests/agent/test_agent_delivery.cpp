@@ -180,11 +180,13 @@ TEST(AgentDelivery, OlderTrajectoryIsRefusedAsStale) {
 // brings it back.
 TEST(AgentDelivery, SilentNeighbourBecomesStaleThenLostThenBack) {
   Swarm s(line_config(2, FormationMode::kNone));
-  s.drop = [](const comm::Message&, int from, int, double t) { return from == 1 && t > 0.5 && t < 6.0; };
+  s.drop = [](const comm::Message&, int from, int, double t) { return from == 1 && t > 0.51 && t < 6.0; };
   const AgentConfig& c = s.cfg;
-  s.run_until(0.52);
-  ASSERT_FALSE(s.sent_traj[1].empty());
-  const double last = s.sent_traj[1].back().first;  // the last message drone 0 got from drone 1
+  s.run_until(0.6);
+  double last = -1.0;  // the last message drone 0 got from drone 1
+  for (const auto& [when, msg] : s.sent_traj[1])
+    if (when <= 0.51) last = when;
+  ASSERT_GE(last, 0.0);
   s.run_until(last + c.neighbour_stale_age - 0.1);
   EXPECT_EQ(s.agents[0].stats().neighbours_stale, 0u);
   s.run_until(last + c.neighbour_stale_age + 0.1);

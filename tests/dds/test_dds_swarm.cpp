@@ -5,6 +5,11 @@
 // `timeout` kills vcore-sim (its nodes die with it) past a wall budget.
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <iostream>
+#include <thread>
 #include <sys/wait.h>
 
 #include <chrono>
@@ -98,6 +103,37 @@ TEST(DdsSwarm, FourNodesFlyE4Wall8ToSuccess) {
     EXPECT_EQ(n["outcome"], "arrived") << describe(r);
     EXPECT_EQ(n["exit_code"], 0) << describe(r);
   }
+}
+
+// The same flight on a busy computer: as many spinning threads as cores
+// share the machine with the four nodes for the whole flight. The nodes
+// plan for when their (late) results will be flown, so the flight still
+// succeeds; the report shows how late the steps ran.
+TEST(DdsSwarm, E4Wall8FliesWithACpuHogSharingTheMachine) {
+  std::atomic<bool> stop{false};
+  std::vector<std::thread> hogs;
+  const unsigned n_hogs = std::max(2u, std::thread::hardware_concurrency());
+  for (unsigned i = 0; i < n_hogs; ++i)
+    hogs.emplace_back([&stop] {
+      volatile double x = 1.0;
+      while (!stop.load(std::memory_order_relaxed)) x = x * 1.0000001 + 1e-9;
+    });
+  const SwarmRun r = run_dds("e4-wall-8.yaml", 214, 1.0, "", 150);
+  stop = true;
+  for (auto& h : hogs) h.join();
+  ASSERT_EQ(r.status, 0) << describe(r);
+  ASSERT_TRUE(r.results.contains("runs")) << describe(r);
+  const json& t = r.results["runs"][0];
+  EXPECT_TRUE(t["success"].get<bool>()) << describe(r);
+  ASSERT_EQ(r.nodes.size(), 4u) << describe(r);
+  double worst = 0.0;
+  for (const auto& n : r.nodes) {
+    EXPECT_EQ(n["outcome"], "arrived") << describe(r);
+    ASSERT_TRUE(n.contains("max_step_latency_s")) << describe(r);
+    worst = std::max(worst, n["max_step_latency_s"].get<double>());
+  }
+  RecordProperty("max_step_latency_s", std::to_string(worst));
+  std::cout << "slowest node step under load: " << worst << " s\n";
 }
 
 // One node is SIGKILLed in flight (an injected `down` fault): the others

@@ -253,6 +253,12 @@ std::optional<Vec3> exit_point(const map::OccupancyMap& map, const Vec3& start, 
 /// plan is usable. Empty on invalid input (non-finite state, max_acc <= 0).
 spline::UniformBSpline braking_trajectory(const State& s, double t0, double max_acc);
 
+/// Distance from x to the nearest raw-occupied cell (sensor evidence, no
+/// inflation) within r, sampled on the map's grid around x; r when none is
+/// nearer (0 when r <= 0). A start inside the inflation may only leave it
+/// without coming closer to the evidence than it starts.
+double raw_clearance(const map::OccupancyMap& map, const Vec3& x, double r);
+
 /// A trajectory that stops along `trajectory`'s own path from `t0`: the
 /// time is warped so that the path speed falls smoothly to 0 at tau = T
 /// (phi' = 1 - 3x^2 + 2x^3, x = tau / T), T chosen so that the along-path
