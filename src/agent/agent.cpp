@@ -615,9 +615,25 @@ struct Agent::Impl {
   /// The core time in [start, t_hi] (sampled every `step` down from t_hi)
   /// whose position is nearest to p.
   double nearest_core_time(const Vec3& p, double t_hi, double step) const {
-    double best_t = std::clamp(t_hi, core->start_time(), core->end_time());
+    const double t0 = core->start_time();
+    double best_t = std::clamp(t_hi, t0, core->end_time());
     double best_d = (core->position(best_t) - p).squaredNorm();
-    for (double t = best_t; t >= core->start_time(); t -= step) {
+    // At most kMaxSamples samples (a long core is sampled coarser), counted
+    // by index: the loop ends whatever the times are.
+    constexpr long kMaxSamples = 20000;
+    const double span = best_t - t0;
+    if (!(span > 0.0) || !std::isfinite(span)) return best_t;
+    if (span / step > kMaxSamples && log_enabled(LogLevel::kWarn)) {
+      std::ostringstream os;
+      os << "drone " << id << ": core (version " << core_track.version() << ", issuer " << core_track.issuer()
+         << ") spans [" << t0 << ", " << core->end_time() << "] s; searched at " << span / kMaxSamples << " s steps";
+      log(LogLevel::kWarn, os.str());
+    }
+    const long n = std::min(kMaxSamples, static_cast<long>(std::ceil(span / step)));
+    const double h = span / static_cast<double>(std::max(1L, n));
+    const double t_top = best_t;
+    for (long k = 1; k <= n; ++k) {
+      const double t = t_top - static_cast<double>(k) * h;
       const double d = (core->position(t) - p).squaredNorm();
       if (d < best_d) best_d = d, best_t = t;
     }

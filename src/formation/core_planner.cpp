@@ -3,6 +3,7 @@
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <ostream>
 #include <string>
 
@@ -222,10 +223,13 @@ CorePlanResult plan_core(const CoreRequest& req, const CoreConfig& c) {
   const int p = c.degree;
   CorePlanResult res;
 
-  // Start state; a start speed above the core speed is cut to it.
+  // Start state; a start speed above the core speed is cut to it, a start
+  // acceleration above max_acc to max_acc (the start block is imposed
+  // exactly, so a limit it breaks could never be met by stretching dt).
   Vec3 v0 = req.start_velocity.value_or(Vec3::Zero());
   if (v0.norm() > c.speed) v0 *= c.speed / v0.norm();
-  const Vec3 a0 = req.start_acceleration.value_or(Vec3::Zero());
+  Vec3 a0 = req.start_acceleration.value_or(Vec3::Zero());
+  if (a0.norm() > c.max_acc) a0 *= c.max_acc / a0.norm();
   const bool start_at_rest = v0.isZero(0.0) && a0.isZero(0.0);
 
   Vec3List pts;
@@ -299,10 +303,17 @@ CorePlanResult plan_core(const CoreRequest& req, const CoreConfig& c) {
   const double a_lim = c.max_acc * (1.0 + c.speed_tolerance);
   const auto guarantee = [&](ControlPoints& qq, double& dtt, bool& exact) {
     exact = true;
+    double last_factor = std::numeric_limits<double>::infinity();
     for (int iter = 0; iter < 6; ++iter) {
       const double vb = speed_bound(qq, dtt), ab = acc_bound(qq, dtt);
       if (vb <= v_lim && ab <= a_lim) return;
-      dtt *= std::max({1.0, vb / c.speed, std::sqrt(ab / c.max_acc)}) * (1.0 + 1e-9);
+      const double factor = std::max({1.0, vb / c.speed, std::sqrt(ab / c.max_acc)});
+      // Re-solving the start block must converge (the factor shrink); when
+      // it does not, the start block itself breaks the bounds: stop here
+      // and let the final stretch (no re-solve) meet them.
+      if (factor > 0.9 * last_factor) break;
+      last_factor = factor;
+      dtt *= factor * (1.0 + 1e-9);
       if (!start_at_rest) impose_start(qq, p, dtt, req.start, v0, a0);  // keep the start state exact
     }
     // The re-solved start block may still exceed: final stretch, no re-solve.

@@ -246,6 +246,29 @@ TEST(CorePlanner, TooFastStartAndDegenerateRequests) {
   EXPECT_LT((h.position(h.end_time()) - hop.goal).norm(), 1e-9);
 }
 
+// Regression (seen over a lossy link in E4): the unresolved-search re-plan
+// at 0.6x speed from a moving core, round a farthest endpoint 9.7 m to the
+// side. The start block re-solved at each stretch of dt did not converge
+// and the core came out 8e10 s long; every drone then spun in a search
+// over its samples. The core must stay of the order of its guess.
+TEST(CorePlanner, SlowedReplanFromAFastStartStaysShort) {
+  CoreConfig cfg;
+  cfg.speed = 0.9;
+  CoreRequest req;
+  req.start = Vec3(6.9618, 0.00998598, 1.00003);
+  req.start_velocity = Vec3(1.23934, 0.0780155, 0.000226362);
+  req.start_acceleration = Vec3(-1.35761, 0.406331, 0.00117897);
+  req.via = {Vec3(7.8105, -9.70303, 1), Vec3(9.75546, -9.7, 1), Vec3(13.2555, -9.69454, 1)};
+  req.goal = Vec3(22, 0, 1);
+  req.start_time = 5.97;
+  const CorePlanResult r = plan_core(req, cfg);
+  ASSERT_FALSE(r.trajectory.empty());
+  EXPECT_LT(r.trajectory.duration(), 4.0 * std::max(r.guess_duration, 1.0)) << "time scale " << r.time_scale;
+  const Extremes e = sample(r.trajectory);
+  EXPECT_LE(e.max_speed, cfg.speed * 1.05);
+  EXPECT_LT((r.trajectory.position(r.trajectory.end_time()) - req.goal).norm(), 1e-6);
+}
+
 TEST(CorePlanner, RefusesBadInput) {
   CoreRequest req;
   req.goal = Vec3(5, 0, 0);
