@@ -245,6 +245,7 @@ std::vector<vcore::sim::TrialMetrics> run_trials_dds(const vcore::sim::Scenario&
           o.trajectories_from = j.value("trajectories_from", std::vector<unsigned long long>{});
           o.max_step_latency_s = j.value("max_step_latency_s", 0.0);
           o.late_steps = j.value("late_steps", 0ull);
+          if (j.contains("messages")) o.messages_json = j["messages"].dump();
           for (const auto& e : j.value("solution_steps", nlohmann::json::array())) {
             vcore::sim::SolutionStep ss;
             ss.drone = i;
@@ -298,6 +299,7 @@ std::string nodes_json(const std::vector<NodeOutcome>& nodes) {
     j["states_received"] = o.states_received;
     j["max_step_latency_s"] = o.max_step_latency_s;
     j["late_steps"] = o.late_steps;
+    j["messages"] = nlohmann::json::parse(o.messages_json, nullptr, false);
     a.push_back(j);
   }
   return a.dump(1) + "\n";

@@ -42,6 +42,7 @@ struct NodeOutcome {
   unsigned long long states_received = 0;             ///< by the monitor
   double max_step_latency_s = 0.0;  ///< node report: slowest step (sense, receive, plan), shared s
   unsigned long long late_steps = 0;  ///< node report: steps later than its --max-lead
+  std::string messages_json = "{}";  ///< node report: messages accepted / refused by reason (JSON)
 };
 
 /// Runs every trial of the scenario; fills `nodes`. Throws vcore::Error when

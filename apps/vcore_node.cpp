@@ -161,6 +161,7 @@ int main(int argc, char** argv) {
   std::vector<vcore::sim::SolutionStep> solution_steps;
   std::vector<std::uint64_t> trajectories_from(sc.swarm.size(), 0);
   std::uint64_t states_published = 0, messages_published = 0, late_steps_total = 0;
+  nlohmann::json received = nlohmann::json::object();  // refusals by layer and reason
   double max_step_latency = 0.0;
   double end_time = vcore::sim::kNaN, join_time = vcore::sim::kNaN;
   vcore::Vec3 final_position = sc.swarm.start[id];
@@ -320,6 +321,25 @@ int main(int argc, char** argv) {
     if (std::isnan(end_time)) end_time = t;
     max_step_latency = max_latency;
     late_steps_total = late_steps;
+    // What arrived and what was refused, by the transport (wire format,
+    // validation) and by the agent (validation again, stale versions).
+    auto counts = [](const vcore::comm::MessageStats& ms) {
+      nlohmann::json c;
+      c["accepted"] = ms.total_accepted();
+      c["refused"] = ms.total_refused();
+      for (std::size_t k = 1; k < vcore::comm::kNumRejections; ++k) {
+        const auto why = static_cast<vcore::comm::Rejection>(k);
+        if (ms.refused(why) > 0) c[std::string("refused.") + vcore::comm::to_string(why)] = ms.refused(why);
+      }
+      return c;
+    };
+    received["transport"] = counts(transport.stats());
+    received["agent"] = counts(agent.message_stats());
+    const vcore::agent::AgentStats& as = agent.stats();
+    received["delivery"] = {{"trajectory_resends", as.trajectory_resends}, {"core_resends", as.core_resends},
+                            {"core_relays", as.core_relays},           {"core_timeouts", as.core_timeouts},
+                            {"neighbours_stale", as.neighbours_stale}, {"neighbours_lost", as.neighbours_lost},
+                            {"stamps_ahead", as.stamps_ahead}};
     final_position = state.position;
   } catch (const std::exception& e) {
     error_text = e.what();
@@ -351,6 +371,7 @@ int main(int argc, char** argv) {
     j["messages_published"] = messages_published;
     j["max_step_latency_s"] = max_step_latency;
     j["late_steps"] = late_steps_total;
+    j["messages"] = received;
     if (!error_text.empty()) j["error"] = error_text;
     std::ofstream f(report_path + ".tmp");
     f << j.dump(1) << "\n";

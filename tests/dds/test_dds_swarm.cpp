@@ -130,6 +130,10 @@ TEST(DdsSwarm, E4Wall8FliesWithACpuHogSharingTheMachine) {
   for (const auto& n : r.nodes) {
     EXPECT_EQ(n["outcome"], "arrived") << describe(r);
     ASSERT_TRUE(n.contains("max_step_latency_s")) << describe(r);
+    // The node report counts what arrived and what was refused, per layer.
+    ASSERT_TRUE(n.contains("messages") && n["messages"].contains("agent")) << describe(r);
+    EXPECT_GT(n["messages"]["agent"]["accepted"].get<long>(), 0) << describe(r);
+    EXPECT_EQ(n["messages"]["transport"]["refused"].get<long>(), 0) << describe(r);
     worst = std::max(worst, n["max_step_latency_s"].get<double>());
   }
   RecordProperty("max_step_latency_s", std::to_string(worst));
