@@ -11,6 +11,7 @@ pkgs=(
   cyclonedds-dev cyclonedds-tools
   python3 python3-matplotlib
   git ccache
+  clang libclang-rt-14-dev llvm   # scripts/fuzz.sh: libFuzzer + sanitizer runtimes, llvm-symbolizer
 )
 missing=()
 for p in "${pkgs[@]}"; do
