@@ -99,6 +99,7 @@ void AgentConfig::validate() const {
   require(nonneg(stale_margin_max), "AgentConfig.stale_margin_max", stale_margin_max, "must be >= 0");
   require(std::isfinite(neighbour_lost_age) && neighbour_lost_age > neighbour_stale_age,
           "AgentConfig.neighbour_lost_age", neighbour_lost_age, "must be > neighbour_stale_age");
+  require(nonneg(lost_margin), "AgentConfig.lost_margin", lost_margin, "must be >= 0");
 }
 
 namespace {
@@ -159,6 +160,12 @@ struct Agent::Impl {
   double first_step = std::numeric_limits<double>::quiet_NaN();
   std::optional<spline::UniformBSpline> hold;  // announced while waiting for a core
   std::optional<comm::BoundaryResolvedMsg> last_resolution;  // ours, re-sent with our core
+  struct PastCore {
+    std::uint32_t version;
+    DroneId issuer;
+    spline::UniformBSpline core;
+  };
+  std::vector<PastCore> past_cores;  // the last 4 replaced cores
 
   State odom;
   bool have_odom = false;
@@ -268,8 +275,23 @@ struct Agent::Impl {
   void rebuild_neighbours() {
     if (!neighbours_dirty) return;
     neighbours.clear();
-    for (int j = 0; j < cfg.num_drones; ++j)
-      if (j != id && others[j] && !heard[j].lost) neighbours.push_back(opt::Neighbour{j, *others[j], heard[j].margin});
+    for (int j = 0; j < cfg.num_drones; ++j) {
+      if (j == id || !others[j]) continue;
+      if (!heard[j].lost) {
+        neighbours.push_back(opt::Neighbour{j, *others[j], heard[j].margin});
+      } else if (cfg.mode == FormationMode::kVirtualCore && core) {
+        // Lost, but it may still fly (a silent radio): it keeps to its slot
+        // on the core it last reported (it has heard of no later one), so
+        // it is avoided there, with lost_margin.
+        const spline::UniformBSpline* its = core;
+        for (const PastCore& pc : past_cores)
+          if (pc.version == heard[j].core_version && pc.issuer == heard[j].core_issuer) its = &pc.core;
+        ControlPoints q = its->control_points();
+        q.colwise() += tmpl.offset(j);
+        neighbours.push_back(opt::Neighbour{
+            j, spline::UniformBSpline(q, its->degree(), its->knot_span(), its->start_time()), cfg.lost_margin});
+      }
+    }
     neighbours_dirty = false;
   }
 
@@ -328,13 +350,24 @@ struct Agent::Impl {
   formation::CoreUpdateStatus apply_core(const spline::UniformBSpline& s, std::uint32_t version, DroneId issuer,
                                          double now) {
     // Ordered by (version, issuer); a stale or duplicate update never rolls back.
+    const bool had = core_track.has_core();
+    const std::uint32_t old_version = core_track.version();
+    const DroneId old_issuer = core_track.issuer();
+    std::optional<spline::UniformBSpline> old_core;
+    if (had) old_core = core_track.core();
     const formation::CoreUpdateStatus st = core_track.update(version, issuer, s);
+    if (st == formation::CoreUpdateStatus::kApplied && old_core) {
+      // The last few cores, for neighbours that fell silent on one of them.
+      past_cores.push_back(PastCore{old_version, old_issuer, std::move(*old_core)});
+      if (past_cores.size() > 4) past_cores.erase(past_cores.begin());
+    }
     if (st != formation::CoreUpdateStatus::kApplied) {
       ++stats.core_updates_refused;
       return st;
     }
     core_since = now;
     core = &core_track.core();
+    neighbours_dirty = true;  // lost neighbours are predicted on the core
     core_penalty.set_core(core);
     ++stats.core_updates;
     replan_requested = true;

@@ -104,9 +104,13 @@ struct AgentConfig {
   double stale_growth = 1.0;
   double stale_margin_max = 1.0;
   /// A neighbour not heard for this long [s] (> neighbour_stale_age) is
-  /// lost: left out of collision avoidance, of the swarm's progress and of
-  /// the boundary search until it is heard again (counted, logged).
+  /// lost: left out of the swarm's progress and of the boundary search
+  /// until it is heard again (counted, logged). kVirtualCore: it is then
+  /// avoided on its slot of the current core (a drone whose radio failed
+  /// flies on toward its slot), with lost_margin [m] of extra clearance;
+  /// the baselines leave it out of avoidance too.
   double neighbour_lost_age = 4.0;
+  double lost_margin = 0.5;
   /// Throws ConfigError naming the field.
   void validate() const;
 };
