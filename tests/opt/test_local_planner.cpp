@@ -294,7 +294,12 @@ TEST(LocalPlanner, TheTimeBudgetBoundsEveryPlan) {
     if (r.status == PlanStatus::kFailed && r.budget_exhausted) {
       EXPECT_EQ(r.reason, PlanFailure::kTimeBudget) << r.detail;
     }
-    EXPECT_NEAR(r.guess_ms + r.solve_ms + r.check_ms, r.compute_ms, 0.05 + 0.2 * r.compute_ms);
+    // The parts never add up to more than the whole; they account for it
+    // when the plan ran unpreempted (its wall time about its CPU time: on
+    // a loaded machine the scheduler's gaps fall between the parts).
+    const double parts = r.guess_ms + r.solve_ms + r.check_ms;
+    EXPECT_LE(parts, r.compute_ms + 0.05);
+    if (r.compute_ms < r.cpu_ms + 0.1) EXPECT_NEAR(parts, r.compute_ms, 0.05 + 0.2 * r.compute_ms);
   }
   EXPECT_GT(exhausted, 0);
 }
