@@ -353,8 +353,8 @@ struct Agent::Impl {
     const bool had = core_track.has_core();
     const std::uint32_t old_version = core_track.version();
     const DroneId old_issuer = core_track.issuer();
-    std::optional<spline::UniformBSpline> old_core;
-    if (had) old_core = core_track.core();
+    std::optional<spline::UniformBSpline> old_core;  // copied only when it is about to be replaced
+    if (had && core_key_less(old_version, old_issuer, version, issuer)) old_core = core_track.core();
     const formation::CoreUpdateStatus st = core_track.update(version, issuer, s);
     if (st == formation::CoreUpdateStatus::kApplied && old_core) {
       // The last few cores, for neighbours that fell silent on one of them.
@@ -405,8 +405,10 @@ struct Agent::Impl {
         if (!others[t->sender] || t->sequence != p.seq) {
           others[t->sender] = from_data(t->spline);
           if (laplacian) laplacian->set_trajectory(t->sender, &*others[t->sender]);
+          neighbours_dirty = true;
         }
-        neighbours_dirty = true;
+        // A re-send only refreshes the age; the list changes if it had a margin.
+        if (p.margin != 0.0 || p.lost) neighbours_dirty = true;
         p.seq = t->sequence;
         const double stamp = t->stamp != 0.0 ? t->stamp : t->spline.start_time;
         if (stamp > now + 0.2) ++stats.stamps_ahead;
