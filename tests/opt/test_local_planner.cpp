@@ -299,7 +299,9 @@ TEST(LocalPlanner, TheTimeBudgetBoundsEveryPlan) {
     // a loaded machine the scheduler's gaps fall between the parts).
     const double parts = r.guess_ms + r.solve_ms + r.check_ms;
     EXPECT_LE(parts, r.compute_ms + 0.05);
-    if (r.compute_ms < r.cpu_ms + 0.1) EXPECT_NEAR(parts, r.compute_ms, 0.05 + 0.2 * r.compute_ms);
+    if (r.compute_ms < r.cpu_ms + 0.1) {
+      EXPECT_NEAR(parts, r.compute_ms, 0.05 + 0.2 * r.compute_ms);
+    }
   }
   EXPECT_GT(exhausted, 0);
 }
