@@ -57,11 +57,15 @@ echo "test-sanitizers: configure + build $((built - start)) s"
 # - The long flight tests: Seeds/ForestFlight.* (30 forests),
 #   Seeds/DenseForestFlight.*, ForestFlightControl.*,
 #   DenseForestFlightControl.* (tests/opt/test_forest_flight.cpp) and
-#   Geb079Flight.* (tests/opt/test_geb079_flight.cpp). Under ASan at -O1
-#   they take several times their Release time, and their outcome depends
-#   on the planner's CPU-time budgets; the same planner code runs under the
-#   sanitizers in the shorter flights kept here (AgentFlight.*,
-#   AgentStall.*, LocalPlanner.*, the sim and search suites).
+#   Geb079Flight.* (tests/opt/test_geb079_flight.cpp), 43 tests. Under
+#   ASan + UBSan at -O1 they run 10-16x their Release time (118 s with -j 2,
+#   DenseForestFlightControl alone 118 s against 7 s), and their outcome
+#   depends on the planner's CPU-time budgets (two dense seeds fail on the
+#   budget, with no sanitizer report: docs/testing.md). The same planner
+#   code runs under the sanitizers in the shorter flights kept here
+#   (AgentFlight.*, AgentStall.*, AgentDelivery.*, LocalPlanner.*, the sim
+#   and search suites). To run them on their own: ctest -R with the
+#   flight part of the pattern below, in the build folder (docs/testing.md).
 # - DdsSwarm.* (process swarms over Cyclone DDS): not built here (DDS off);
 #   listed for a build that turns DDS on.
 exclude='^(consumer_find_package|fresh_clone_self_contained)$'
