@@ -480,7 +480,7 @@ Summary aggregate(const std::vector<TrialMetrics>& trials) {
     stalls.push_back(t->max_stall_s);
     failed_replans.push_back(t->failed_replans);
     for (const auto& [name, value] : t->counters) {
-      auto it = std::find_if(s.counters.begin(), s.counters.end(), [&](const auto& c) { return c.first == name; });
+      auto it = std::find_if(s.counters.begin(), s.counters.end(), [&, key = name](const auto& c) { return c.first == key; });
       if (it == s.counters.end()) s.counters.emplace_back(name, value);
       else it->second += value;
     }

@@ -211,6 +211,10 @@ std::pair<bool, agent::AgentStats> fly_cup(double progress_timeout, double limit
   c.starts = {Vec3(0, 0, 1)};
   c.goals = {Vec3(12, 0, 1)};
   c.progress_timeout = progress_timeout;
+  // The mechanism, not the speed: budgets a sanitizer build also meets
+  // (its A* is several times slower; the 20 ms default ran out there).
+  c.detour_budget_ms = 500.0;
+  c.plan_time_budget_ms = 50.0;
   Agent a(c, 0, m);
   State st;
   st.position = c.starts[0];

@@ -15,8 +15,12 @@ namespace {
 
 const Box3 kBounds(Vec3(-5, -15, 0), Vec3(45, 15, 3));
 
+// Requests of the behaviour tests: what the planner plans, not how fast,
+// so a generous CPU budget (a sanitizer build's first plan alone takes
+// 5-13 ms). The budget's own tests build their requests themselves.
 PlanRequest request(const map::OccupancyMap& map, Vec3 from, Vec3 to) {
   PlanRequest r;
+  r.time_budget_ms = 1000.0;
   r.start_time = 10.0;
   r.start.position = from;
   r.local_goal = to;
