@@ -1260,6 +1260,11 @@ const spline::UniformBSpline* Agent::core() const noexcept { return impl_->core;
 std::uint32_t Agent::core_version() const noexcept { return impl_->core_track.version(); }
 DroneId Agent::core_issuer() const noexcept { return impl_->core_track.issuer(); }
 double Agent::allocated_speed() const noexcept { return impl_->v_alloc; }
+std::vector<Agent::Avoided> Agent::avoided(double t) const {
+  std::vector<Avoided> out;
+  for (const opt::Neighbour& n : impl_->neighbours) out.push_back(Avoided{n.id, n.trajectory.position(t), n.margin});
+  return out;
+}
 bool Agent::arrived() const noexcept { return impl_->arrived; }
 
 }  // namespace vcore::agent

@@ -266,3 +266,29 @@ TEST(AgentDelivery, NeighbourMarginWidensConflictAndClearance) {
   EXPECT_NEAR(c0, 6 * 0.2 * 0.2, 1e-9);  // every point 0.8 m from it, C = 1.0
   EXPECT_NEAR(c1, 6 * 0.7 * 0.7, 1e-9);  // C = 1.5
 }
+
+// A lost neighbour is not forgotten while it may still fly: vcore avoids it
+// on its slot of the core it last reported (with lost_margin); a baseline
+// has no such guess and leaves it out.
+TEST(AgentDelivery, LostNeighbourIsAvoidedOnItsCoreSlot) {
+  for (const FormationMode mode : {FormationMode::kVirtualCore, FormationMode::kNone}) {
+    Swarm s(line_config(2, mode));
+    s.drop = [](const comm::Message&, int from, int, double t) { return from == 1 && t > 0.5; };
+    s.run_until(0.5 + s.cfg.neighbour_lost_age + 1.0);
+    ASSERT_EQ(s.agents[0].stats().neighbours_lost, 1u) << to_string(mode);
+    const auto av = s.agents[0].avoided(s.t);
+    if (mode == FormationMode::kNone) {
+      EXPECT_TRUE(av.empty()) << "a baseline keeps avoiding a lost drone";
+      continue;
+    }
+    ASSERT_EQ(av.size(), 1u);
+    EXPECT_EQ(av[0].id, 1);
+    EXPECT_DOUBLE_EQ(av[0].margin, s.cfg.lost_margin);
+    ASSERT_NE(s.agents[0].core(), nullptr);
+    // Two drones: the core is the centroid, drone 1's offset is half their spacing.
+    const Vec3 expect = s.agents[0].core()->position(s.t) + 0.5 * (s.cfg.starts[1] - s.cfg.starts[0]);
+    EXPECT_LT((av[0].position - expect).norm(), 1e-9);
+    // Drone 1 really flies on its own plan toward that slot: the guess is close.
+    EXPECT_LT((av[0].position - s.st[1].position).norm(), 1.0);
+  }
+}

@@ -213,6 +213,15 @@ class Agent {
   DroneId core_issuer() const noexcept;
   /// The current maximum speed after allocation [m/s].
   double allocated_speed() const noexcept;
+  /// Where the drones this agent avoids are at shared time t, as it believes
+  /// as of its last step: (id, position, extra margin [m]) per neighbour, a
+  /// lost one on its predicted slot (for monitors and tests).
+  struct Avoided {
+    DroneId id;
+    Vec3 position;
+    double margin;
+  };
+  std::vector<Avoided> avoided(double t) const;
   bool arrived() const noexcept;
 
  private:
