@@ -241,9 +241,13 @@ int main(int argc, char** argv) {
       }
       // The drone's motion since the last iteration (perfect tracking, or the
       // runner's first-order lag).
+      // What the drone flies at time u: the previous trajectory until the
+      // new one starts.
+      auto flown = [&](double u) {
+        return (prev_exec && u < exec->start_time()) ? state_on(*prev_exec, u) : state_on(*exec, u);
+      };
       if (exec) {
-        const vcore::State ref =
-            (prev_exec && t < exec->start_time()) ? state_on(*prev_exec, t) : state_on(*exec, t);
+        const vcore::State ref = flown(t);
         if (lag > 0.0 && t > last_t) {
           const double h = t - last_t;
           const double a = 1.0 - std::exp(-h / lag);
@@ -264,18 +268,20 @@ int main(int argc, char** argv) {
         next_sense = std::max(next_sense + cam.period(), t);
       }
       // Messages in, odometry, plan, messages out.
+      // The clock again after sensing (it takes wall time): messages are
+      // taken, and the step is logged, at the time they are read.
+      const double t_rx = now_sim();
       inbox.clear();
       transport.receive(inbox);
       for (const auto& m : inbox) {
         if (const auto* tm = std::get_if<vcore::comm::TrajectoryMsg>(&m))
           if (tm->sender >= 0 && tm->sender < n) ++trajectories_from[tm->sender];
-        agent.on_message(m, t);
+        agent.on_message(m, t_rx);
       }
       // Plan for when the result will be flown (see the file comment).
-      const double t_plan = t + lead;
-      vcore::State predicted = state;
-      if (exec && lead > 0.0) predicted = state_on(*exec, t_plan);
-      agent.on_odometry(lead > 0.0 ? predicted : state, t_plan);
+      const double t_plan = t_rx + lead;
+      const vcore::State predicted = (exec && lag <= 0.0) ? flown(t_plan) : state;
+      agent.on_odometry(predicted, t_plan);
       vcore::agent::StepResult r = agent.step(t_plan);
       const double latency = now_sim() - t;
       max_latency = std::max(max_latency, latency);
@@ -286,7 +292,7 @@ int main(int argc, char** argv) {
       status = static_cast<std::uint8_t>(r.status);
       if (r.replanned) replan_ms.push_back(r.timings.plan_ms);
       if (r.core_replanned) ++core_replans;
-      if (auto ss = vcore::sim::SolutionStep::of(t, agent, r); ss.relevant()) solution_steps.push_back(std::move(ss));
+      if (auto ss = vcore::sim::SolutionStep::of(t_rx, agent, r); ss.relevant()) solution_steps.push_back(std::move(ss));
       if (r.trajectory) {
         // The one being flown stays until the new one starts (a trajectory
         // that has not started yet is simply replaced).
