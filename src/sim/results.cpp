@@ -132,6 +132,12 @@ void write_file(const std::filesystem::path& p, const std::string& text) {
   if (!f) throw Error("cannot write " + p.string());
 }
 
+Json counters_json(const Counters& counters) {
+  Json c = Json::object();
+  for (const auto& [name, value] : counters) c[name] = value;
+  return c;
+}
+
 }  // namespace
 
 void ResultsConfig::validate() const {
@@ -156,11 +162,7 @@ std::string results_json(const RunInfo& run, const Summary& s, const std::vector
   for (const auto& [f, c] : s.failures) fails[to_string(f)] = c;
   sum["failures"] = fails;
   sum["e_dev_per_drone"] = list_exact(s.e_dev_per_drone);
-  {
-    Json c = Json::object();
-    for (const auto& [name, value] : s.counters) c[name] = value;
-    sum["counters"] = c;  // summed over all trials
-  }
+  sum["counters"] = counters_json(s.counters);  // summed over all trials
   if (s.unfaulted_drones > 0)
     sum["unfaulted_arrival_rate"] = static_cast<double>(s.unfaulted_arrived) / s.unfaulted_drones;
   sum["min_obstacle_clearance"] = num(s.min_obstacle_clearance);
@@ -209,9 +211,7 @@ std::string results_json(const RunInfo& run, const Summary& s, const std::vector
     r["outcome"] = t->outcome;
     r["clock_offsets_ms"] = Json::array();
     for (double o : t->clock_offsets) r["clock_offsets_ms"].push_back(o * 1e3);
-    Json c = Json::object();
-    for (const auto& [name, value] : t->counters) c[name] = value;
-    r["counters"] = c;
+    r["counters"] = counters_json(t->counters);
     runs.push_back(r);
   }
   j["runs"] = runs;
