@@ -210,7 +210,6 @@ TrialRecord run_trial(const Scenario& sc, int trial, const SimMapConfig& mc) {
     rec.faults.push_back(TrialFault{f.drone, f.at, to_string(f.kind)});
   }
   std::vector<bool> gone(n, false);  // down: removed from the world
-  auto exempt = [&](int i) { return std::isfinite(fault_at[i]); };
 
   std::vector<State> state(n);
   std::vector<std::optional<spline::UniformBSpline>> exec(n);
@@ -264,10 +263,14 @@ TrialRecord run_trial(const Scenario& sc, int trial, const SimMapConfig& mc) {
         break;
       }
     }
+    // The trial goes on while any drone still in the world is on its way,
+    // a silent one too: its outcome then says whether its own plan brought
+    // it home, and it must not hit anything until it is there. Success is
+    // judged on the drones without a fault (metrics).
     bool all_home = true;
     for (int i = 0; i < n; ++i) {
       at_goal[i] = (state[i].position - sc.swarm.goals[i]).norm() <= rec.goal_tolerance;
-      all_home = all_home && (at_goal[i] || exempt(i));
+      all_home = all_home && (at_goal[i] || gone[i]);
     }
     if (all_home) break;
     if (k == steps) break;  // time limit: metrics derive the timeout
