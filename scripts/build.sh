@@ -7,5 +7,6 @@ launcher=()
 # Paths relative to the tree, so that a clone elsewhere (tests/fresh_clone.cmake) hits the same cache.
 export CCACHE_BASEDIR="$here"
 command -v ccache >/dev/null 2>&1 && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
-cmake -S "$here" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release "${launcher[@]}" "$@"
+# VCORE_REQUIRE_OPTIONAL: every part must be built here (install-deps.sh installs what they need).
+cmake -S "$here" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DVCORE_REQUIRE_OPTIONAL=ON "${launcher[@]}" "$@"
 cmake --build "$build" -j "${VCORE_JOBS:-2}"
