@@ -12,6 +12,7 @@
 #include "vcore/map/voxel_grid.hpp"
 #include "vcore/sim/metrics.hpp"
 #include "vcore/sim/scenario.hpp"
+#include "vcore/sim/simulation.hpp"
 #include "vcore/sim/world.hpp"
 
 namespace vcore::sim {
@@ -23,12 +24,6 @@ struct MethodInfo {
 /// Every method `--method` accepts (vcore-sim list-methods).
 const std::vector<MethodInfo>& methods();
 bool is_method(const std::string& name);
-
-/// Map settings of every simulated drone.
-struct SimMapConfig {
-  double resolution = 0.1;        ///< voxel edge [m] (EGO-Swarm: 0.1)
-  double extra_inflation = 0.1;   ///< inflation = body_radius + this [m]
-};
 
 /// The agent configuration of drone i in a scenario (method, speeds,
 /// weights, allocation, large-obstacle settings). Shared by the in-process
@@ -45,9 +40,10 @@ spline::UniformBSpline reference_core(const Scenario& scenario);
 /// the formation offsets; one empty series per drone.
 TrialRecord new_trial_record(const Scenario& scenario, int trial, const World& world);
 
-/// Run trial k of the scenario (seed = scenario.seed + k). Never throws for
-/// planner failures (they become the trial's failure); throws vcore::Error
-/// for an invalid scenario (unknown method, ...).
+/// Run trial k of the scenario (seed = scenario.seed + k): a Simulation
+/// (vcore/sim/simulation.hpp) stepped to its end. Never throws for planner
+/// failures (they become the trial's failure); throws vcore::Error for an
+/// invalid scenario (unknown method, ...).
 TrialRecord run_trial(const Scenario& scenario, int trial, const SimMapConfig& map = {});
 
 struct RunOptions {

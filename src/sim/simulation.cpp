@@ -1,0 +1,393 @@
+#include "vcore/sim/simulation.hpp"
+
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <random>
+#include <string>
+
+#include "vcore/core/error.hpp"
+#include "vcore/sim/bus.hpp"
+#include "vcore/sim/runner.hpp"
+#include "vcore/sim/sensing.hpp"
+#include "vcore/sim/solution.hpp"
+#include "vcore/sim/truth.hpp"
+
+namespace vcore::sim {
+
+namespace {
+
+/// Seed of a sub-stream of a trial (world, bus, ...): splitmix64 of the pair.
+std::uint64_t substream(std::uint64_t trial_seed, std::uint64_t salt) {
+  std::uint64_t z = trial_seed + 0x9E3779B97F4A7C15ull * (salt + 1);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+/// The drone's executed state at time t on its trajectory (rest at the end).
+State state_on(const spline::UniformBSpline& s, double t) {
+  if (t >= s.end_time()) return State{s.position(s.end_time()), Vec3::Zero(), Vec3::Zero()};
+  return State{s.position(t), s.velocity(t), s.acceleration(t)};
+}
+
+/// The trial's link and message counters (results.json "counters").
+Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) {
+  Counters c{{"sent", bus.sent()}, {"delivered", bus.delivered()}, {"dropped", bus.dropped()},
+             {"muted", bus.muted_messages()}};
+  comm::MessageStats ms;
+  agent::AgentStats sum;
+  for (const agent::Agent& a : agents) {
+    ms.merge(a.message_stats());
+    const agent::AgentStats& s = a.stats();
+    sum.trajectory_resends += s.trajectory_resends;
+    sum.core_resends += s.core_resends;
+    sum.core_relays += s.core_relays;
+    sum.core_timeouts += s.core_timeouts;
+    sum.neighbours_stale += s.neighbours_stale;
+    sum.neighbours_lost += s.neighbours_lost;
+    sum.stamps_ahead += s.stamps_ahead;
+  }
+  c.emplace_back("accepted", ms.total_accepted());
+  c.emplace_back("refused", ms.total_refused());
+  for (std::size_t r = 1; r < comm::kNumRejections; ++r) {
+    const auto why = static_cast<comm::Rejection>(r);
+    if (ms.refused(why) > 0) c.emplace_back(std::string("refused.") + comm::to_string(why), ms.refused(why));
+  }
+  c.emplace_back("trajectory_resends", sum.trajectory_resends);
+  c.emplace_back("core_resends", sum.core_resends);
+  c.emplace_back("core_relays", sum.core_relays);
+  c.emplace_back("core_timeouts", sum.core_timeouts);
+  c.emplace_back("neighbours_stale", sum.neighbours_stale);
+  c.emplace_back("neighbours_lost", sum.neighbours_lost);
+  c.emplace_back("stamps_ahead", sum.stamps_ahead);
+  return c;
+}
+
+
+}  // namespace
+
+struct Simulation::Impl {
+  Scenario sc;  // a copy: the caller's may go away
+  int n;
+  World world;
+  TruthChecker truth;
+  TrialRecord rec;
+  std::vector<std::unique_ptr<map::VoxelGrid>> maps;
+  std::vector<DepthCamera> cams;
+  std::vector<agent::Agent> agents;
+  Bus bus;
+  std::vector<double> clock;  // each drone's offset from the shared clock [s]
+  std::vector<double> fault_at;
+  std::vector<FaultSpec::Kind> fault_kind;
+  std::vector<bool> gone;  // down: removed from the world
+  std::vector<State> state;
+  std::vector<std::optional<spline::UniformBSpline>> exec;
+  std::vector<double> yaw, next_sense;
+  double dt;
+  double lag;
+  double min_clear = std::numeric_limits<double>::infinity();
+  double min_pair = std::numeric_limits<double>::infinity();
+  std::vector<comm::Message> inbox;
+  SolutionTracker solutions;  // solution_ms (docs/scenarios.md): see vcore/sim/solution.hpp
+  long steps;
+  long k = 0;
+  bool over = false;
+  bool finished = false;
+
+  static BusConfig bus_config(const Scenario& sc, std::uint64_t seed) {
+    BusConfig bc;
+    bc.latency_s = sc.comms.latency_ms * 1e-3;
+    bc.drop_rate = sc.comms.drop_rate;
+    bc.range_m = sc.comms.range_m.value_or(0.0);
+    bc.seed = substream(seed, 1);
+    return bc;
+  }
+
+  Impl(const Scenario& s, int trial, const SimMapConfig& mc, std::uint64_t seed)
+      : sc(s),
+        n(s.swarm.size()),
+        world(build_world(s, seed)),
+        truth(world, s.swarm.body_radius),
+        rec(new_trial_record(s, trial, world)),
+        bus(n, bus_config(s, seed)),
+        clock(n, 0.0),
+        fault_at(n, std::numeric_limits<double>::infinity()),
+        fault_kind(n, FaultSpec::Kind::kSilent),
+        gone(n, false),
+        state(n),
+        exec(n),
+        yaw(n),
+        next_sense(n, 0.0),
+        dt(s.sim.dt),
+        lag(s.sim.tracking_lag),
+        solutions(n),
+        steps(static_cast<long>(std::ceil(s.time_limit / s.sim.dt))) {
+    // Per-drone maps, cameras, agents.
+    const map::VoxelGridConfig gc = drone_map_config(sc, mc);
+    const DepthCameraConfig cam_cfg = DepthCameraConfig::from(sc.sensor, mc.resolution);
+    for (int i = 0; i < n; ++i) {
+      maps.push_back(std::make_unique<map::VoxelGrid>(gc));
+      cams.emplace_back(cam_cfg);
+      agents.emplace_back(agent_config(sc, i), i, *maps.back());
+    }
+    // Each drone's clock: shared time + its offset (comms.clock_skew_ms). The
+    // agent lives on its own clock; the trajectories it hands over are
+    // executed on that clock too.
+    if (sc.comms.clock_skew_ms > 0) {
+      std::mt19937_64 rng(substream(seed, 2));
+      std::uniform_real_distribution<double> u(-sc.comms.clock_skew_ms * 1e-3, sc.comms.clock_skew_ms * 1e-3);
+      for (double& c : clock) c = u(rng);
+    }
+    rec.clock_offsets = clock;
+    // Faults: a silent drone is muted on the bus; a down drone leaves the world.
+    for (const FaultSpec& f : sc.faults) {
+      fault_at[f.drone] = f.at;
+      fault_kind[f.drone] = f.kind;
+      rec.faults.push_back(TrialFault{f.drone, f.at, to_string(f.kind)});
+    }
+    for (int i = 0; i < n; ++i) {
+      state[i].position = sc.swarm.start[i];
+      const Vec3 d = sc.swarm.goals[i] - sc.swarm.start[i];
+      yaw[i] = std::atan2(d.y(), d.x());
+    }
+  }
+
+  void fail(Failure f, double t, int drone, int other, const Vec3& where, std::string detail) {
+    rec.failure = f;
+    rec.failure_time = t;
+    rec.failure_detail = std::move(detail);
+    rec.events.push_back(TrialEvent{t, drone, other, where, to_string(f)});
+  }
+
+  // ---- the phases of one step at shared time t ----
+
+  void record_states(double t) {
+    // The executed motion (a removed drone's series ends where it left).
+    for (int i = 0; i < n; ++i) {
+      if (gone[i]) continue;
+      rec.drones[i].t.push_back(t);
+      rec.drones[i].position.push_back(state[i].position);
+      rec.drones[i].velocity.push_back(state[i].velocity);
+    }
+  }
+
+  void apply_faults(double t) {
+    // A down drone's series ends with this step's sample.
+    for (int i = 0; i < n; ++i) {
+      if (gone[i] || !(t + 1e-9 >= fault_at[i]) || bus.muted(i)) continue;
+      bus.set_muted(i, true);
+      if (fault_kind[i] == FaultSpec::Kind::kDown) gone[i] = true;
+      rec.events.push_back(TrialEvent{t, i, -1, state[i].position, std::string("fault_") + to_string(fault_kind[i])});
+    }
+  }
+
+  void record_core(double t) {
+    if (k % 10 != 0) return;
+    // The core as the first drone still in the world holds it.
+    for (int i = 0; i < n; ++i) {
+      if (gone[i]) continue;
+      if (agents[i].core()) {
+        rec.actual_core.t.push_back(t);
+        rec.actual_core.position.push_back(agents[i].core()->position(t + clock[i]));
+      }
+      break;
+    }
+  }
+
+  /// The trial goes on while any drone still in the world is on its way,
+  /// a silent one too: its outcome then says whether its own plan brought
+  /// it home, and it must not hit anything until it is there. Success is
+  /// judged on the drones without a fault (metrics).
+  bool all_home() const {
+    for (int i = 0; i < n; ++i)
+      if (!gone[i] && (state[i].position - sc.swarm.goals[i]).norm() > rec.goal_tolerance) return false;
+    return true;
+  }
+
+  void sense(double t) {
+    // Each drone's own camera into its own map, at the camera rate.
+    for (int i = 0; i < n; ++i) {
+      if (gone[i]) continue;
+      if (t + 1e-9 >= next_sense[i]) {
+        yaw[i] = camera_yaw(state[i].velocity, yaw[i]);
+        cams[i].sense(world, state[i].position, yaw[i], *maps[i]);
+        next_sense[i] += cams[i].period();
+      }
+    }
+  }
+
+  void communicate(double t) {
+    bus.set_time(t);
+    for (int i = 0; i < n; ++i) bus.set_position(i, state[i].position);
+    for (int i = 0; i < n; ++i) {
+      if (gone[i]) continue;
+      inbox.clear();
+      bus.endpoint(i).receive(inbox);
+      for (const auto& m : inbox) agents[i].on_message(m, t + clock[i]);
+    }
+  }
+
+  void plan(double t) {
+    for (int i = 0; i < n; ++i) {
+      if (gone[i]) continue;
+      agents[i].on_odometry(state[i], t + clock[i]);
+      agent::StepResult r;
+      try {
+        r = agents[i].step(t + clock[i]);
+      } catch (const std::exception& e) {  // the agent promises not to throw: record, stop
+        fail(Failure::kPlannerError, t, i, -1, state[i].position, std::string("agent threw: ") + e.what());
+        return;
+      }
+      if (r.replanned) rec.replan_ms.push_back(r.timings.plan_ms);
+      if (r.core_replanned) ++rec.core_replans;
+      solutions.add(SolutionStep::of(t, agents[i], r));
+      if (r.trajectory) exec[i] = std::move(r.trajectory);
+      for (const auto& m : r.outbox) bus.endpoint(i).publish(m);
+    }
+  }
+
+  std::vector<State> move(double t) const {
+    // Motion over [t, t + dt] along the trajectory, on the drone's clock.
+    std::vector<State> next = state;
+    for (int i = 0; i < n; ++i) {
+      if (gone[i]) continue;
+      if (!exec[i]) {
+        next[i].velocity.setZero();
+        next[i].acceleration.setZero();
+        continue;
+      }
+      const State ref = state_on(*exec[i], t + dt + clock[i]);
+      if (lag > 0.0) {
+        const double a = 1.0 - std::exp(-dt / lag);
+        next[i].position = state[i].position + a * (ref.position - state[i].position);
+        next[i].velocity = (next[i].position - state[i].position) / dt;
+        next[i].acceleration = (next[i].velocity - state[i].velocity) / dt;
+      } else {
+        next[i] = ref;
+      }
+    }
+    return next;
+  }
+
+  void check(double t, const std::vector<State>& next) {
+    // Truth on the executed step: obstacles, bounds, other bodies.
+    for (int i = 0; i < n && rec.failure == Failure::kNone; ++i) {
+      if (gone[i]) continue;
+      const SegmentCheck c = truth.check_segment(state[i].position, next[i].position);
+      min_clear = std::min(min_clear, c.min_clearance);
+      if (c.collides) {
+        fail(Failure::kObstacleCollision, t + dt, i, -1, c.contact_point,
+             "drone " + std::to_string(i) + " hit obstacle " + std::to_string(c.obstacle));
+      } else if (!truth.segment_in_bounds(state[i].position, next[i].position)) {
+        fail(Failure::kOutOfBounds, t + dt, i, -1, next[i].position, "drone " + std::to_string(i) + " left the bounds");
+      }
+    }
+    for (int i = 0; i < n && rec.failure == Failure::kNone; ++i)
+      for (int j = i + 1; j < n && rec.failure == Failure::kNone; ++j) {
+        if (gone[i] || gone[j]) continue;
+        const double d = synchronous_distance(state[i].position, next[i].position, state[j].position, next[j].position);
+        min_pair = std::min(min_pair, d);
+        if (d < 2.0 * sc.swarm.body_radius)
+          fail(Failure::kDroneCollision, t + dt, i, j, next[i].position,
+               "drones " + std::to_string(i) + " and " + std::to_string(j));
+      }
+  }
+
+  bool step() {
+    if (over) return false;
+    const double t = k * dt;
+    record_states(t);
+    apply_faults(t);
+    record_core(t);
+    if (all_home() || k == steps) {  // k == steps: time limit, metrics derive the timeout
+      over = true;
+      return false;
+    }
+    sense(t);
+    communicate(t);
+    plan(t);
+    if (rec.failure != Failure::kNone) {
+      over = true;
+      return false;
+    }
+    std::vector<State> next = move(t);
+    check(t, next);
+    state = std::move(next);
+    ++k;
+    if (rec.failure != Failure::kNone) over = true;
+    return !over;
+  }
+
+  TrialRecord finish() {
+    over = true;
+    if (finished) throw Error("Simulation::finish: called twice");
+    finished = true;
+    if (rec.failure != Failure::kNone) {
+      for (int i = 0; i < n; ++i) {
+        if (gone[i]) continue;
+        rec.drones[i].t.push_back(rec.failure_time);
+        rec.drones[i].position.push_back(state[i].position);
+        rec.drones[i].velocity.push_back(state[i].velocity);
+      }
+    }
+    for (const agent::Agent& a : agents) rec.failed_replans += static_cast<int>(a.stats().plan_failures);
+    rec.counters = link_counters(bus, agents);
+    rec.min_obstacle_clearance = min_clear;
+    rec.min_inter_drone_distance = min_pair;
+    rec.solution_ms = solutions.solution_ms();
+    rec.solution_chain_ms = solutions.chain_ms();
+    rec.solution_latency_s = solutions.latency_s();
+    return std::move(rec);
+  }
+
+  void require_drone(int i, const char* what) const {
+    if (i < 0 || i >= n)
+      throw Error(std::string("Simulation::") + what + ": drone " + std::to_string(i) + " outside [0, " +
+                  std::to_string(n) + ")");
+  }
+};
+
+namespace {
+const Scenario& checked(const Scenario& sc) {
+  if (!is_method(sc.method)) sc.fail("method", "unknown method '" + sc.method + "' (see vcore-sim list-methods)");
+  return sc;
+}
+}  // namespace
+
+Simulation::Simulation(const Scenario& sc, int trial, const SimMapConfig& map)
+    : impl_(std::make_unique<Impl>(checked(sc), trial, map, sc.seed + static_cast<std::uint64_t>(trial))) {}
+Simulation::~Simulation() = default;
+Simulation::Simulation(Simulation&&) noexcept = default;
+Simulation& Simulation::operator=(Simulation&&) noexcept = default;
+
+bool Simulation::step() { return impl_->step(); }
+bool Simulation::done() const noexcept { return impl_->over; }
+double Simulation::time() const noexcept { return impl_->k * impl_->dt; }
+int Simulation::size() const noexcept { return impl_->n; }
+const State& Simulation::state(int i) const {
+  impl_->require_drone(i, "state");
+  return impl_->state[i];
+}
+bool Simulation::in_world(int i) const {
+  impl_->require_drone(i, "in_world");
+  return !impl_->gone[i];
+}
+double Simulation::clock_offset(int i) const {
+  impl_->require_drone(i, "clock_offset");
+  return impl_->clock[i];
+}
+const agent::Agent& Simulation::agent(int i) const {
+  impl_->require_drone(i, "agent");
+  return impl_->agents[i];
+}
+const map::VoxelGrid& Simulation::map(int i) const {
+  impl_->require_drone(i, "map");
+  return *impl_->maps[i];
+}
+const World& Simulation::world() const noexcept { return impl_->world; }
+const TrialRecord& Simulation::record() const noexcept { return impl_->rec; }
+TrialRecord Simulation::finish() { return impl_->finish(); }
+
+}  // namespace vcore::sim
