@@ -11,25 +11,32 @@ if(GIT_FOUND AND EXISTS "${PROJECT_SOURCE_DIR}/.git")
   endif()
 endif()
 
-add_executable(vcore-sim vcore_sim.cpp)
-target_link_libraries(vcore-sim PRIVATE vcore::sim CLI11::CLI11 vcore_warnings)
-# The plotting step lives beside the program, found relative to the
-# executable: <bindir>/../share/vcore/plot_results.py once installed, and the
-# same relative place in the build tree (copied there at build time). No
-# absolute path of the source or build tree is compiled in.
+add_executable(vcore-sim vcore_sim.cpp replay.cpp)
+target_link_libraries(vcore-sim PRIVATE vcore::sim CLI11::CLI11 nlohmann_json::nlohmann_json vcore_warnings)
+# The plotting step and the replay page template live beside the program,
+# found relative to the executable: <bindir>/../share/vcore/ once installed,
+# and the same relative place in the build tree (copied there at build
+# time). No absolute path of the source or build tree is compiled in.
 file(RELATIVE_PATH VCORE_PLOT_RELDIR "/_/${CMAKE_INSTALL_BINDIR}" "/_/${CMAKE_INSTALL_DATADIR}/vcore")
-set(_vcore_plot_build "${CMAKE_CURRENT_BINARY_DIR}/${VCORE_PLOT_RELDIR}/plot_results.py")
-add_custom_command(OUTPUT "${_vcore_plot_build}"
-  COMMAND ${CMAKE_COMMAND} -E copy "${PROJECT_SOURCE_DIR}/scripts/plot_results.py" "${_vcore_plot_build}"
-  DEPENDS "${PROJECT_SOURCE_DIR}/scripts/plot_results.py"
-  COMMENT "vcore-sim: plotting step beside the program")
-add_custom_target(vcore_plot_script ALL DEPENDS "${_vcore_plot_build}")
+set(_vcore_share_files plot_results.py replay.html)
+set(_vcore_share_build "")
+foreach(f ${_vcore_share_files})
+  set(_dst "${CMAKE_CURRENT_BINARY_DIR}/${VCORE_PLOT_RELDIR}/${f}")
+  add_custom_command(OUTPUT "${_dst}"
+    COMMAND ${CMAKE_COMMAND} -E copy "${PROJECT_SOURCE_DIR}/scripts/${f}" "${_dst}"
+    DEPENDS "${PROJECT_SOURCE_DIR}/scripts/${f}"
+    COMMENT "vcore-sim: ${f} beside the program")
+  list(APPEND _vcore_share_build "${_dst}")
+endforeach()
+add_custom_target(vcore_plot_script ALL DEPENDS ${_vcore_share_build})
 add_dependencies(vcore-sim vcore_plot_script)
 target_compile_definitions(vcore-sim PRIVATE
   VCORE_VERSION_STRING="${VCORE_VERSION_STRING}"
-  VCORE_PLOT_RELPATH="${VCORE_PLOT_RELDIR}/plot_results.py")
+  VCORE_PLOT_RELPATH="${VCORE_PLOT_RELDIR}/plot_results.py"
+  VCORE_REPLAY_RELPATH="${VCORE_PLOT_RELDIR}/replay.html")
 install(TARGETS vcore-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(FILES ${PROJECT_SOURCE_DIR}/scripts/plot_results.py DESTINATION ${CMAKE_INSTALL_DATADIR}/vcore)
+install(FILES ${PROJECT_SOURCE_DIR}/scripts/plot_results.py ${PROJECT_SOURCE_DIR}/scripts/replay.html
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/vcore)
 
 # One drone per process over Cyclone DDS: vcore-node, and
 # `vcore-sim run --transport dds` (launcher + monitor in apps/dds_run.cpp).

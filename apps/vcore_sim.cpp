@@ -23,6 +23,8 @@
 #include "vcore/sim/runner.hpp"
 #include "vcore/sim/scenario.hpp"
 
+#include "replay.hpp"
+
 #ifdef VCORE_HAVE_DDS
 #include <csignal>
 #include <fstream>
@@ -35,6 +37,9 @@
 #endif
 #ifndef VCORE_PLOT_RELPATH
 #define VCORE_PLOT_RELPATH "../share/vcore/plot_results.py"
+#endif
+#ifndef VCORE_REPLAY_RELPATH
+#define VCORE_REPLAY_RELPATH "../share/vcore/replay.html"
 #endif
 
 namespace {
@@ -94,7 +99,7 @@ int main(int argc, char** argv) {
   int trials = 0, jobs = 1;
   std::uint64_t seed = 0;
   double speed = 0.0;
-  bool quiet = false, no_plots = false;
+  bool quiet = false, no_plots = false, no_replay = false;
   std::string log_level = "off";
   CLI::App* run = app.add_subcommand("run", "run the trials of a scenario");
   run->add_option("scenario", scenario_path, "scenario YAML file")->required();
@@ -106,6 +111,7 @@ int main(int argc, char** argv) {
   run->add_option("--out", out_dir, "write results.json, summary.md and figures here");
   run->add_flag("--quiet", quiet, "no progress bar");
   run->add_flag("--no-plots", no_plots, "do not run the plotting step");
+  run->add_flag("--no-replay", no_replay, "do not write replay.html");
   run->add_option("--log-level", log_level, "planner log to stderr: off, error, warn, info, debug")
       ->check(CLI::IsMember({"off", "error", "warn", "info", "debug"}));
   std::string transport = "inproc", node_binary;
@@ -252,6 +258,20 @@ int main(int argc, char** argv) {
           const std::string cmd = "python3 '" + script.string() + "' '" + out_dir + "' >/dev/null 2>&1";
           if (std::system(cmd.c_str()) != 0)
             std::cerr << "vcore-sim: plotting step failed (" << script.string() << "); results are written\n";
+        }
+      }
+      if (!no_replay) {
+        // replay.html: the run in a browser (docs/scenarios.md, "replay.html").
+        const std::filesystem::path tmpl = vcore_app::replay_template(exe_dir(), VCORE_REPLAY_RELPATH);
+        if (!std::filesystem::exists(tmpl)) {
+          std::cerr << "vcore-sim: no replay template at " << tmpl.string()
+                    << " (set VCORE_REPLAY_TEMPLATE); replay.html is not written\n";
+        } else {
+          try {
+            vcore_app::write_replay(out_dir, tmpl, sc.swarm.body_radius);
+          } catch (const std::exception& e) {
+            std::cerr << "vcore-sim: replay.html not written: " << e.what() << "\n";
+          }
         }
       }
       if (!quiet) std::cout << "results in " << out_dir << "\n";

@@ -10,6 +10,7 @@ pkgs=(
   libgtest-dev libgmock-dev libbenchmark-dev
   cyclonedds-dev cyclonedds-tools
   python3 python3-matplotlib
+  chromium fonts-dejavu-core   # tests/replay: the replay page in headless Chromium
   git ccache
   clang libclang-rt-14-dev llvm   # scripts/fuzz.sh: libFuzzer + sanitizer runtimes, llvm-symbolizer
 )
