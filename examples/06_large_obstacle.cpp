@@ -5,8 +5,10 @@
 // on each side), a drone that finds the wall's end broadcasts p_b and the
 // core guide point g_c (BoundaryResolvedMsg) and re-plans the virtual core
 // through g_c; every drone then computes its ALAS guide point (eq. 11-14).
-// The loop prints each step of that from what Agent::step returns, and
-// computes the guide formation with vcore::assign::alas as the agents do.
+// The loop prints each step of that from what Agent::step returns
+// (sim::append_search_events), and computes the guide formation with
+// vcore::assign::alas as the agents do.
+#include <algorithm>
 #include <cstdio>
 #include <optional>
 #include <vector>
@@ -16,6 +18,7 @@
 #include "vcore/formation/formation_template.hpp"
 #include "vcore/map/voxel_grid.hpp"
 #include "vcore/sim/bus.hpp"
+#include "vcore/sim/search_events.hpp"
 #include "vcore/sim/sensing.hpp"
 #include "vcore/sim/world.hpp"
 
@@ -59,7 +62,7 @@ int main() {
   std::vector<std::optional<spline::UniformBSpline>> traj(n);
   for (int i = 0; i < n; ++i) state[i].position = starts[i];
   std::vector<comm::Message> inbox;
-  int declared = 0, resolved = 0, core_replans = 0;
+  std::vector<sim::TrialEvent> events;
   const double dt = 0.01;
   double t = 0.0;
   bool all_home = false;
@@ -76,43 +79,42 @@ int main() {
       for (const auto& m : inbox) agents[i].on_message(m, t);
       agents[i].on_odometry(state[i], t);
       agent::StepResult r = agents[i].step(t);
-      if (r.large_obstacle_declared) {
-        ++declared;
-        std::printf("t=%5.2f drone %d: large obstacle, boundary search initiated\n", t, i);
+      // What this step did about the obstacle, as the replay page's events
+      // (sim::append_search_events reads r: the declaration, p_b of a new
+      // BoundaryResolvedMsg, the core re-plan through g_c).
+      const std::size_t first = events.size();
+      sim::append_search_events(t, t, i, state[i].position, r, events);
+      for (std::size_t e = first; e < events.size(); ++e) {
+        const sim::TrialEvent& ev = events[e];
+        std::printf("t=%5.2f drone %d: %-15s at (%.1f, %.1f)\n", t, i, ev.kind.c_str(), ev.position.x(),
+                    ev.position.y());
+        if (ev.kind != "core_replanned" || e == first || events[e - 1].kind != "boundary_point") continue;
+        // ALAS (eq. 11-14) as each agent runs it: assignment phi and scale s
+        // of the drones' positions onto the formation slots (s <= 1, guide
+        // points >= 1 m apart); the guide formation is centred on the core
+        // at g_c: g_j = g_c + s * offset_phi(j).
+        const Vec3 g_c = ev.position;
+        Vec3List positions, slots;
+        for (int j = 0; j < n; ++j) {
+          positions.push_back(state[j].position);
+          slots.push_back(g_c + tmpl.offset(j));
+        }
+        assign::AlasConfig ac;
+        ac.s_max = 1.0;
+        ac.min_separation = 1.0;
+        const assign::AlasResult g = assign::alas(positions, slots, ac);
+        std::printf("        ALAS: s = %.2f, guide points", g.scale);
+        for (int j = 0; j < n; ++j) {
+          const Vec3 gj = g_c + g.scale * tmpl.offset(g.assignment[j]);
+          std::printf(" d%d->(%.1f, %.1f)", j, gj.x(), gj.y());
+        }
+        std::printf("\n");
       }
       for (const auto& m : r.outbox) {
         if (const auto* a = std::get_if<comm::ActivationMsg>(&m))
           std::printf("t=%5.2f drone %d: activation -> drone %d (search along %+.0f y)\n", t, i, a->receiver,
                       a->search_direction.y());
-        if (const auto* b = std::get_if<comm::BoundaryResolvedMsg>(&m); b && b->resolution_time == t) {
-          ++resolved;
-          std::printf("t=%5.2f drone %d: wall end p_b = (%.1f, %.1f), core guide point g_c = (%.1f, %.1f)\n", t, i,
-                      b->boundary_point.x(), b->boundary_point.y(), b->core_guide_point.x(), b->core_guide_point.y());
-          // ALAS (eq. 11-14) as each agent runs it: assignment phi and scale s
-          // of the drones' positions onto the formation slots (s <= 1, guide
-          // points >= 1 m apart); the guide formation is centred on the core
-          // at g_c: g_j = g_c + s * offset_phi(j).
-          Vec3List positions, slots;
-          for (int j = 0; j < n; ++j) {
-            positions.push_back(state[j].position);
-            slots.push_back(b->core_guide_point + tmpl.offset(j));
-          }
-          assign::AlasConfig ac;
-          ac.s_max = 1.0;
-          ac.min_separation = 1.0;
-          const assign::AlasResult g = assign::alas(positions, slots, ac);
-          std::printf("        ALAS: s = %.2f, guide points", g.scale);
-          for (int j = 0; j < n; ++j) {
-            const Vec3 gj = b->core_guide_point + g.scale * tmpl.offset(g.assignment[j]);
-            std::printf(" d%d->(%.1f, %.1f)", j, gj.x(), gj.y());
-          }
-          std::printf("\n");
-        }
         bus.endpoint(i).publish(m);
-      }
-      if (r.core_replanned) {
-        ++core_replans;
-        std::printf("t=%5.2f drone %d: virtual core re-planned (version %u)\n", t, i, agents[i].core_version());
       }
       if (r.trajectory) traj[i] = std::move(r.trajectory);
     }
@@ -130,7 +132,12 @@ int main() {
       all_home = all_home && agents[i].arrived();
     }
   }
-  std::printf("wall: home %s after %.1f s; %d declaration(s), %d resolution(s), %d core re-plan(s)\n",
-              all_home ? "yes" : "no", t, declared, resolved, core_replans);
-  return all_home && declared > 0 && resolved > 0 && core_replans > 0 ? 0 : 1;
+  auto count = [&](const char* kind) {
+    return std::count_if(events.begin(), events.end(), [&](const sim::TrialEvent& e) { return e.kind == kind; });
+  };
+  const auto declared = count("large_obstacle"), resolved = count("boundary_point"), replans = count("core_replanned");
+  std::printf("wall: home %s after %.1f s; %ld declaration(s), %ld resolution(s), %ld core re-plan(s)\n",
+              all_home ? "yes" : "no", t, static_cast<long>(declared), static_cast<long>(resolved),
+              static_cast<long>(replans));
+  return all_home && declared > 0 && resolved > 0 && replans > 0 ? 0 : 1;
 }

@@ -12,3 +12,8 @@ if(TARGET vcore-sim AND Python3_FOUND)
                    --work ${CMAKE_CURRENT_BINARY_DIR}/replay-test)
   set_tests_properties(replay_page_chromium PROPERTIES TIMEOUT 300 LABELS "replay")
 endif()
+
+# The search events the page's timeline shows (sim::append_search_events).
+if(TARGET vcore::sim)
+  vcore_add_test(test_search_events SOURCES test_search_events.cpp LIBS vcore::sim)
+endif()
