@@ -12,6 +12,8 @@ headless Chromium scrubbed to a time (replay.html#t=T&trial=K) and checks:
   - the screenshot is drawn (not blank) and shows each drone's colour at
     its pixel in the top and side views and obstacle grey at a cylinder;
   - t = 0 puts the drones at their starts (the scrub moves them);
+  - events of the search kinds (added to a copy of the data) are listed
+    and drawn where they happened;
   - the bare template (no data) reports an error instead of drawing.
 A missing chromium is a failure (scripts/install-deps.sh installs it).
 Standard library only (PNG decoded with zlib).
@@ -71,6 +73,7 @@ def dump_dom(exe, url, profile):
     errors = re.search(r'<div id="errors">(.*?)</div>', html, re.S)
     state = re.search(r'<pre id="state">(.*?)</pre>', html, re.S)
     st = json.loads(state.group(1).replace("&quot;", '"').replace("&amp;", "&")) if state and state.group(1) else None
+    dump_dom.html = html
     return status, (errors.group(1).strip() if errors else ""), st
 
 
@@ -267,6 +270,46 @@ def main():
         if moved < 5:
             fail("drone %d moved only %.1f px between t=0 and t=%g" % (d["id"], moved, a.time))
     print("scrub: t=0 puts every drone at its start")
+
+    # events: a copy of the run with search events added (the kinds the
+    # runner does not record yet) draws them without an error, lists them,
+    # and puts the guide point's star (filled, the drone's colour) and the
+    # boundary point's triangle (outline, #0070c0) at their places
+    with open(os.path.join(out, "series.json"), encoding="utf-8") as f:
+        series2 = json.load(f)
+    tr2 = next(tr for tr in series2["trial_series"] if tr["trial"] == a.trial)
+    guide = {"t": 1.0, "drone": 2, "other": -1, "position": [14.0, -5.0, 1.0], "kind": "guide_point"}
+    bpoint = {"t": 1.5, "drone": 1, "other": -1, "position": [2.0, 5.0, 1.0], "kind": "boundary_point"}
+    tr2["events"] += [{"t": 0.5, "drone": 0, "other": -1, "position": [9.0, 0.0, 1.0], "kind": "large_obstacle"},
+                      guide, bpoint]
+    with open(a.template, encoding="utf-8") as f:
+        template = f.read()
+    data = json.dumps({"body_radius": 0.2, "runs": [], "series": series2}).replace("<", "\\u003c")
+    page2 = os.path.join(a.work, "events.html")
+    with open(page2, "w", encoding="utf-8") as f:
+        f.write(template.replace("@VCORE_REPLAY_DATA@", data, 1))
+    url2 = "file://%s#t=%g&trial=%d" % (page2, a.time, a.trial)
+    status, errors, state2 = dump_dom(exe, url2, profile)
+    html2 = dump_dom.html
+    if status != "ok" or errors:
+        fail("page with search events: status %s, errors: %s" % (status, errors))
+    for label in ("large obstacle declared", "ALAS guide point", "boundary point p_b"):
+        if label not in html2:
+            fail("the info panel does not list '%s'" % label)
+    shot2 = os.path.join(a.work, "events.png")
+    chromium(exe, url2, ["--screenshot=" + shot2], profile)
+    img2 = read_png(shot2)
+    canv2 = state2["canvases"]
+    (gx, gy), _, _ = expected_pixels(tr2, guide["position"], canv2)
+    got = pixel(img2, int(round(canv2["top"]["left"] + gx)), int(round(canv2["top"]["top"] + gy)))
+    if not close(got, COLORS[2]):
+        fail("guide point star at (%d, %d) is %s, expected drone 2's colour" % (gx, gy, got))
+    (bx, by), _, _ = expected_pixels(tr2, bpoint["position"], canv2)
+    near = [pixel(img2, int(canv2["top"]["left"] + bx) + dx, int(canv2["top"]["top"] + by) + dy)
+            for dx in range(-9, 10) for dy in range(-9, 10)]
+    if not any(close(c, (0x00, 0x70, 0xC0), 40) for c in near):
+        fail("no boundary point marker near (%d, %d)" % (bx, by))
+    print("events: listed, guide point and boundary point drawn at their places")
 
     # the bare template says it has no data
     status, errors, _ = dump_dom(exe, "file://" + os.path.abspath(a.template), profile)
