@@ -11,7 +11,8 @@ headless Chromium scrubbed to a time (replay.html#t=T&trial=K) and checks:
     (computed here from the world bounds and the canvas size);
   - the screenshot is drawn (not blank) and shows each drone's colour at
     its pixel in the top and side views and obstacle grey at a cylinder;
-  - t = 0 puts the drones at their starts (the scrub moves them);
+  - t = 0 puts the drones at their starts (the scrub moves them), and
+    play=1 advances the time by itself;
   - events of the search kinds (added to a copy of the data) are listed
     and drawn where they happened;
   - the bare template (no data) reports an error instead of drawing.
@@ -270,6 +271,12 @@ def main():
         if moved < 5:
             fail("drone %d moved only %.1f px between t=0 and t=%g" % (d["id"], moved, a.time))
     print("scrub: t=0 puts every drone at its start")
+
+    # play: from t=1 with play=1 the page advances on its own
+    status, errors, statep = dump_dom(exe, "file://%s#t=1&trial=%d&play=1" % (page, a.trial), profile)
+    if status != "ok" or not (statep["t"] > 1.0 + 1e-6) or "pause</button>" not in dump_dom.html:
+        fail("play=1 from t=1: status %s, t=%s, errors %s" % (status, statep and statep["t"], errors))
+    print("play: advanced to t=%.2f s" % statep["t"])
 
     # events: a copy of the run with search events added (the kinds the
     # runner does not record yet) draws them without an error, lists them,
