@@ -1,4 +1,10 @@
 # Packaging: the core without the optional dependencies, and the .deb.
+# Not in a sanitizer build (scripts/test-sanitizers.sh): its static
+# libraries need the sanitizer runtime in every consumer, and the packaging
+# is checked on the Release build of scripts/test.sh.
+if(VCORE_SANITIZE OR VCORE_BUILD_FUZZERS)
+  return()
+endif()
 add_test(NAME packaging_core_only
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/core-only
           -DGENERATOR=${CMAKE_GENERATOR} -DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER}
