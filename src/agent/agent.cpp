@@ -199,6 +199,7 @@ struct Agent::Impl {
   double best_goal_time = 0.0;
   opt::AStar detour_astar{detour_astar_config()};
   Vec3List detour;              // thinned path to the final goal
+  std::vector<bool> detour_chord_free;  // chord k -> k+1 was free when searched
   double detour_until = -std::numeric_limits<double>::infinity();
   double last_detour_check = -std::numeric_limits<double>::infinity();
 
@@ -209,6 +210,12 @@ struct Agent::Impl {
     a.max_expansions = 150000;
     a.unknown_is_free = true;
     a.heuristic_weight = 1.2;
+    // Round before over or under, and through space the camera has seen
+    // before space it has not: unknown space above and below an obstacle
+    // near the drone is where the camera does not look (a forest's trunks
+    // go on up), and a detour through it is closed as soon as it is seen.
+    a.unknown_cost = 2.0;
+    a.vertical_cost = 1.0;
     return a;
   }
 
@@ -1033,6 +1040,16 @@ struct Agent::Impl {
     return r;
   }
 
+  /// The straight segment a -> b is free on the (inflated) map, sampled
+  /// every half cell; unknown space counts as free, as for the detour search.
+  bool chord_free(const Vec3& a, const Vec3& b) const {
+    const double l = (b - a).norm();
+    const double step = 0.5 * map->resolution();
+    for (double u = 0.0; u <= l + 1e-9; u += step)
+      if (map->is_occupied(a + (l > 1e-9 ? u / l : 0.0) * (b - a))) return false;
+    return true;
+  }
+
   /// Index of the detour point nearest to p (detour not empty).
   std::size_t nearest_detour_point(const Vec3& p) const {
     std::size_t k0 = 0;
@@ -1063,14 +1080,8 @@ struct Agent::Impl {
       const std::size_t k0 = nearest_detour_point(s.position);
       double acc = 0.0;
       for (std::size_t k = k0; k + 1 < detour.size() && acc < cfg.planning_horizon && !blocked_ahead; ++k) {
-        const Vec3 a = detour[k], b = detour[k + 1];
-        const double l = (b - a).norm();
-        for (double u = 0.0; u <= l; u += 0.5 * map->resolution())
-          if (map->is_occupied(a + (u / std::max(l, 1e-9)) * (b - a))) {
-            blocked_ahead = true;
-            break;
-          }
-        acc += l;
+        blocked_ahead = detour_chord_free[k] && !chord_free(detour[k], detour[k + 1]);
+        acc += (detour[k + 1] - detour[k]).norm();
       }
     }
     if (!blocked_ahead && (now - best_goal_time < cfg.progress_timeout || guide)) return;
@@ -1092,6 +1103,10 @@ struct Agent::Impl {
     for (std::size_t k = 1; k + 1 < path.size(); ++k)
       if ((path[k] - detour.back()).norm() >= 0.6) detour.push_back(path[k]);
     detour.push_back(path.back());
+    // Which chords were free when searched (the coarse search may graze the
+    // inflation between its cells): only those count as blocked later.
+    detour_chord_free.assign(detour.size(), false);
+    for (std::size_t k = 0; k + 1 < detour.size(); ++k) detour_chord_free[k] = chord_free(detour[k], detour[k + 1]);
     detour_until = now + 2.0 * cfg.progress_timeout;
     ++stats.detours;
     replan_requested = true;
@@ -1260,6 +1275,7 @@ const spline::UniformBSpline* Agent::core() const noexcept { return impl_->core;
 std::uint32_t Agent::core_version() const noexcept { return impl_->core_track.version(); }
 DroneId Agent::core_issuer() const noexcept { return impl_->core_track.issuer(); }
 double Agent::allocated_speed() const noexcept { return impl_->v_alloc; }
+const std::optional<Vec3>& Agent::guide_point() const noexcept { return impl_->guide; }
 std::vector<Agent::Avoided> Agent::avoided(double t) const {
   std::vector<Avoided> out;
   for (const opt::Neighbour& n : impl_->neighbours) out.push_back(Avoided{n.id, n.trajectory.position(t), n.margin});

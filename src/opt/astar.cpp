@@ -29,6 +29,10 @@ void AStarConfig::validate() const {
   require(std::isfinite(heuristic_weight) && heuristic_weight >= 1.0, "AStarConfig.heuristic_weight",
           heuristic_weight, "must be finite and >= 1");
   require(max_expansions >= 1, "AStarConfig.max_expansions", max_expansions, "must be >= 1");
+  require(std::isfinite(unknown_cost) && unknown_cost >= 1.0, "AStarConfig.unknown_cost", unknown_cost,
+          "must be finite and >= 1");
+  require(std::isfinite(vertical_cost) && vertical_cost >= 1.0, "AStarConfig.vertical_cost", vertical_cost,
+          "must be finite and >= 1");
 }
 
 AStar::AStar(const AStarConfig& config) : config_(config) { config_.validate(); }
@@ -76,7 +80,7 @@ bool AStar::blocked(const map::OccupancyMap& map, int x, int y, int z) {
     const Vec3 c = origin_ + (Eigen::Vector3d(x, y, z) + Vec3::Constant(0.5)) * config_.resolution;
     const map::CellState s = map.state(c);
     const bool b = s == map::CellState::kOccupied || (s == map::CellState::kUnknown && !config_.unknown_is_free);
-    state_[idx] = b ? 2 : 1;
+    state_[idx] = b ? 2 : (s == map::CellState::kUnknown ? 3 : 1);
   }
   return state_[idx] == 2;
 }
@@ -155,11 +159,20 @@ AStarStatus AStar::search(const map::OccupancyMap& map, const Vec3& start, const
   if (!free_near(cell_of(goal), gc)) return AStarStatus::kGoalBlocked;
   const int s_idx = index(sc), g_idx = index(gc);
 
-  const double hw = config_.heuristic_weight * 1.0001;
+  // Scaled by the unknown cost: the way ahead is mostly unseen, and an
+  // unscaled heuristic would search every known cell first.
+  const double hw = config_.heuristic_weight * config_.unknown_cost * 1.0001;
   auto h = [&](const Eigen::Vector3i& c) {
     return static_cast<float>(hw * res * (c - gc).cast<double>().norm());
   };
-  static const float kStep[4] = {0.0f, 1.0f, static_cast<float>(std::sqrt(2.0)), static_cast<float>(std::sqrt(3.0))};
+  // Step length by (horizontal cells moved squared, vertical cells moved),
+  // the vertical part weighted; a step into unknown space costs more.
+  float step_len[3][2];
+  for (int h2 = 0; h2 < 3; ++h2)
+    for (int v = 0; v < 2; ++v)
+      step_len[h2][v] = static_cast<float>(res) *
+                        static_cast<float>(std::sqrt(h2 + v * config_.vertical_cost * config_.vertical_cost));
+  const float unknown_factor = static_cast<float>(config_.unknown_cost);
   heap_.clear();
   g_[static_cast<std::size_t>(s_idx)] = 0.0f;
   heap_.emplace_back(h(sc), s_idx);
@@ -195,7 +208,9 @@ AStarStatus AStar::search(const map::OccupancyMap& map, const Vec3& start, const
           const int ni = x + nx * (y + dims_.y() * z);
           const std::size_t un = static_cast<std::size_t>(ni);
           if (closed_[un]) continue;
-          const float ng = gcur + static_cast<float>(res) * kStep[std::abs(dx) + std::abs(dy) + std::abs(dz)];
+          float step = step_len[dx * dx + dy * dy][dz != 0];
+          if (state_[un] == 3) step *= unknown_factor;
+          const float ng = gcur + step;
           if (ng < g_[un]) {
             g_[un] = ng;
             parent_[un] = cur;

@@ -416,7 +416,7 @@ Scenario parse_root(const YAML::Node& root, const std::string& file_name) {
 
   // sensor ------------------------------------------------------------------
   if (auto sensor = Parser::child(root, "sensor")) {
-    P.check_map(*sensor, P.key_line("sensor"), "sensor", {"fov_deg", "range", "rate_hz", "ray_spacing_cells"});
+    P.check_map(*sensor, P.key_line("sensor"), "sensor", {"fov_deg", "range", "rate_hz", "ray_spacing_cells", "yaw_look_ahead_s"});
     if (auto fov = Parser::child(*sensor, "fov_deg")) {
       const Vec2 f = as2(P.to_vec(*fov, P.key_line("sensor.fov_deg"), "sensor.fov_deg", 2));
       s.sensor.fov_h_deg = f[0];
@@ -434,6 +434,9 @@ Scenario parse_root(const YAML::Node& root, const std::string& file_name) {
     P.opt_double(*sensor, "sensor", "ray_spacing_cells", s.sensor.ray_spacing_cells);
     P.check(s.sensor.ray_spacing_cells >= 0.25 && s.sensor.ray_spacing_cells <= 50, "sensor.ray_spacing_cells",
             "ray_spacing_cells " + num(s.sensor.ray_spacing_cells) + " must be in [0.25, 50]");
+    P.opt_double(*sensor, "sensor", "yaw_look_ahead_s", s.sensor.yaw_look_ahead_s);
+    P.check(s.sensor.yaw_look_ahead_s >= 0 && s.sensor.yaw_look_ahead_s <= 5, "sensor.yaw_look_ahead_s",
+            "yaw_look_ahead_s " + num(s.sensor.yaw_look_ahead_s) + " must be in [0, 5]");
   }
 
   // comms -------------------------------------------------------------------

@@ -10,6 +10,7 @@
 #include "vcore/core/error.hpp"
 #include "vcore/sim/bus.hpp"
 #include "vcore/sim/runner.hpp"
+#include "vcore/sim/search_events.hpp"
 #include "vcore/sim/sensing.hpp"
 #include "vcore/sim/solution.hpp"
 #include "vcore/sim/truth.hpp"
@@ -85,6 +86,7 @@ struct Simulation::Impl {
   std::vector<State> state;
   std::vector<std::optional<spline::UniformBSpline>> exec;
   std::vector<double> yaw, next_sense;
+  std::vector<std::optional<Vec3>> last_guide;  // the ALAS guide point last recorded per drone
   double dt;
   double lag;
   double min_clear = std::numeric_limits<double>::infinity();
@@ -120,6 +122,7 @@ struct Simulation::Impl {
         exec(n),
         yaw(n),
         next_sense(n, 0.0),
+        last_guide(n),
         dt(s.sim.dt),
         lag(s.sim.tracking_lag),
         solutions(n),
@@ -206,12 +209,21 @@ struct Simulation::Impl {
     return true;
   }
 
+  /// Where drone i's camera points: toward its position yaw_look_ahead_s
+  /// ahead on the trajectory it flies (as a velocity, so that camera_yaw
+  /// keeps the last yaw when that point is where it is), else its velocity.
+  Vec3 look_direction(int i, double t) const {
+    const double ahead = sc.sensor.yaw_look_ahead_s;
+    if (ahead <= 0.0 || !exec[i]) return state[i].velocity;
+    return (state_on(*exec[i], t + clock[i] + ahead).position - state[i].position) / ahead;
+  }
+
   void sense(double t) {
     // Each drone's own camera into its own map, at the camera rate.
     for (int i = 0; i < n; ++i) {
       if (gone[i]) continue;
       if (t + 1e-9 >= next_sense[i]) {
-        yaw[i] = camera_yaw(state[i].velocity, yaw[i]);
+        yaw[i] = camera_yaw(look_direction(i, t), yaw[i]);
         cams[i].sense(world, state[i].position, yaw[i], *maps[i]);
         next_sense[i] += cams[i].period();
       }
@@ -240,6 +252,13 @@ struct Simulation::Impl {
         fail(Failure::kPlannerError, t, i, -1, state[i].position, std::string("agent threw: ") + e.what());
         return;
       }
+      // The large-obstacle steps and each new ALAS guide point, for the
+      // series' events (the replay page's timeline).
+      append_search_events(t, t + clock[i], i, state[i].position, r, rec.events);
+      const std::optional<Vec3>& g = agents[i].guide_point();
+      if (g && !(last_guide[i] && *last_guide[i] == *g))
+        rec.events.push_back(TrialEvent{t, i, -1, *g, "guide_point"});
+      last_guide[i] = g;
       if (r.replanned) rec.replan_ms.push_back(r.timings.plan_ms);
       if (r.core_replanned) ++rec.core_replans;
       solutions.add(SolutionStep::of(t, agents[i], r));

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "forest.hpp"
+#include "vcore/map/voxel_grid.hpp"
 #include "vcore/opt.hpp"
 #include "vcore/spline/fit.hpp"
 
@@ -421,6 +422,81 @@ TEST(AStar, FindsAPathAroundAWall) {
   tight.margin = 0.5;
   AStar small(tight);
   EXPECT_NE(small.search(map, Vec3(0, 0, 1), Vec3(4, 0, 1), path), AStarStatus::kFound);
+}
+
+// A wall across x = 2 with a gap at each end: the one past y = 2.5 through
+// space the map has seen free, the one past y = -0.8 (nearer the straight line)
+// through unknown space. unknown_cost picks the seen way; 1 the short one.
+TEST(AStar, UnknownCostPrefersSpaceSeenFree) {
+  map::VoxelGridConfig gc;
+  gc.bounds = Box3(Vec3(-1, -4, 0), Vec3(5, 4, 2));
+  gc.resolution = 0.1;
+  gc.inflation = 0.0;
+  map::VoxelGrid map(gc);
+  for (double x = 1.8; x < 2.4; x += 0.05)  // thicker than a search cell
+    for (double y = -0.8; y <= 2.5; y += 0.05)
+      for (double z = 0.0; z < 2.0; z += 0.05) map.set_occupied(Vec3(x, y, z));
+  // Known free: a band from the start up to y = 3 and along it past the wall.
+  for (double x = -1.0; x < 5.0; x += 0.05)
+    for (double y = 2.6; y < 4.0; y += 0.05)
+      for (double z = 0.0; z < 2.0; z += 0.05) map.set_free(Vec3(x, y, z));
+  for (double y = 0.0; y < 4.0; y += 0.05)
+    for (double x = -1.0; x < 1.8; x += 0.05)
+      for (double z = 0.0; z < 2.0; z += 0.05) map.set_free(Vec3(x, y, z));
+  AStarConfig c;
+  c.resolution = 0.2;
+  c.margin = 4.0;
+  c.max_expansions = 200000;
+  auto min_y_at_wall = [&](const Vec3List& path) {
+    double y = 0.0;
+    for (const Vec3& p : path)
+      if (std::abs(p.x() - 2.1) < 0.2) y = p.y();
+    return y;
+  };
+  Vec3List path;
+  AStar plain(c);
+  ASSERT_EQ(plain.search(map, Vec3(0, 0.5, 1), Vec3(4, 0.5, 1), path), AStarStatus::kFound);
+  EXPECT_LT(min_y_at_wall(path), -0.8) << "cost 1: the shorter way, through unknown space";
+  c.unknown_cost = 3.0;
+  AStar careful(c);
+  ASSERT_EQ(careful.search(map, Vec3(0, 0.5, 1), Vec3(4, 0.5, 1), path), AStarStatus::kFound);
+  EXPECT_GT(min_y_at_wall(path), 2.5) << "cost 3: round through the space seen free";
+  for (const Vec3& x : path) EXPECT_FALSE(map.is_occupied(x)) << x.transpose();
+}
+
+// A low bar across the way (z < 1.2) that ends at y = +-1: over it is
+// shorter, round it is level. vertical_cost 3 goes round.
+TEST(AStar, VerticalCostPrefersGoingRound) {
+  map::VoxelGridConfig gc;
+  gc.bounds = Box3(Vec3(-1, -3, 0), Vec3(5, 3, 3));
+  gc.resolution = 0.1;
+  map::VoxelGrid map(gc);
+  map.fill(map::CellState::kFree);
+  for (double y = -1.0; y <= 1.0; y += 0.05)
+    for (double z = 0.0; z < 1.2; z += 0.05) map.set_occupied(Vec3(2.0, y, z));
+  AStarConfig c;
+  c.resolution = 0.1;
+  c.margin = 2.0;
+  c.heuristic_weight = 1.0;
+  auto max_z = [](const Vec3List& path) {
+    double z = 0.0;
+    for (const Vec3& p : path) z = std::max(z, p.z());
+    return z;
+  };
+  Vec3List path;
+  AStar plain(c);
+  ASSERT_EQ(plain.search(map, Vec3(0, 0, 0.8), Vec3(4, 0, 0.8), path), AStarStatus::kFound);
+  EXPECT_GT(max_z(path), 1.15) << "cost 1: over the bar";
+  c.vertical_cost = 3.0;
+  AStar level(c);
+  ASSERT_EQ(level.search(map, Vec3(0, 0, 0.8), Vec3(4, 0, 0.8), path), AStarStatus::kFound);
+  EXPECT_LT(max_z(path), 1.0) << "cost 3: round the bar's end";
+  AStarConfig bad;
+  bad.unknown_cost = 0.5;
+  EXPECT_THROW(AStar{bad}, ConfigError);
+  bad.unknown_cost = 1.0;
+  bad.vertical_cost = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(AStar{bad}, ConfigError);
 }
 
 namespace {

@@ -294,6 +294,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"yaml syntax", WB SW "sensor: {range: 5\n", 7, "", "syntax"},
         BadCase{"negative seed", WB SW "seed: -3\n", 6, "seed", "must be >= 0"},
         BadCase{"sim dt", WB SW "sim: {dt: 0}\n", 6, "sim.dt", "(0, 0.1]"},
+        BadCase{"yaw look-ahead too long", WB SW "sensor: {yaw_look_ahead_s: 6}\n", 6, "sensor.yaw_look_ahead_s",
+                "[0, 5]"},
         BadCase{"clock skew negative", WB SW "comms:\n  clock_skew_ms: -5\n", 7, "comms.clock_skew_ms", ">= 0"},
         BadCase{"faults not a list", WB SW "faults: {drone: 1}\n", 6, "faults", "expected a list"},
         BadCase{"fault unknown kind", WB SW "faults:\n  - {drone: 1, at: 2, kind: crashed}\n", 7, "faults[0].kind",
@@ -323,6 +325,11 @@ TEST(Scenario, FaultsAndClockSkewParse) {
   EXPECT_EQ(s.faults[1].kind, FaultSpec::Kind::kDown);
   EXPECT_STREQ(to_string(FaultSpec::Kind::kDown), "down");
   EXPECT_TRUE(parse_scenario(kMinimal, "m.yaml").faults.empty());
+}
+
+TEST(Scenario, CameraYawLooksAheadOneSecondByDefault) {
+  EXPECT_DOUBLE_EQ(parse_scenario(kMinimal, "m.yaml").sensor.yaw_look_ahead_s, 1.0);
+  EXPECT_DOUBLE_EQ(parse_scenario(WB SW "sensor: {yaw_look_ahead_s: 0}\n", "y.yaml").sensor.yaw_look_ahead_s, 0.0);
 }
 
 TEST(Scenario, EmptyFileIsAnError) {

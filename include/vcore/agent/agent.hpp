@@ -213,6 +213,9 @@ class Agent {
   DroneId core_issuer() const noexcept;
   /// The current maximum speed after allocation [m/s].
   double allocated_speed() const noexcept;
+  /// The ALAS guide point g_i this drone flies to after a boundary search
+  /// (eq. 14), while it holds one [m].
+  const std::optional<Vec3>& guide_point() const noexcept;
   /// Where the drones this agent avoids are at shared time t, as it believes
   /// as of its last step: (id, position, extra margin [m]) per neighbour, a
   /// lost one on its predicted slot (for monitors and tests).

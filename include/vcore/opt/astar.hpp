@@ -23,6 +23,13 @@ struct AStarConfig {
   /// Weight on the Euclidean heuristic, >= 1 (1: optimal paths; larger:
   /// greedier, far fewer expansions; the anchors only need the topology).
   double heuristic_weight = 1.5;
+  /// Cost factor of a step into an unknown cell (with unknown_is_free), >= 1:
+  /// above 1 the search prefers space the map has seen free, and goes
+  /// through unknown space only where that saves this much length.
+  double unknown_cost = 1.0;
+  /// Cost factor of the vertical part of a step, >= 1: above 1 the search
+  /// prefers going round to going over or under.
+  double vertical_cost = 1.0;
   void validate() const;
 };
 
@@ -58,7 +65,7 @@ class AStar {
   std::vector<float> g_;
   std::vector<int> parent_;
   std::vector<unsigned> stamp_;       ///< generation when g_/parent_ are valid
-  std::vector<unsigned char> state_;  ///< 0 unknown, 1 free, 2 blocked (cached map query)
+  std::vector<unsigned char> state_;  ///< 0 not queried, 1 free, 2 blocked, 3 unknown taken as free (cached map query)
   std::vector<unsigned char> closed_;
   unsigned generation_ = 0;
   std::vector<std::pair<float, int>> heap_;

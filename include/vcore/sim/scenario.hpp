@@ -111,6 +111,10 @@ struct SensorSpec {
   /// (extension) angular ray spacing of the simulated camera in map cells at
   /// full range, > 0 (see sensing.hpp for the default's reasoning).
   double ray_spacing_cells = 3.0;
+  /// (extension) the camera looks toward where the drone will be this long
+  /// ahead on the trajectory it flies (EGO-Swarm's trajectory server points
+  /// the yaw 1 s ahead); 0 = along the current velocity [s], in [0, 5].
+  double yaw_look_ahead_s = 1.0;
 };
 
 /// `comms`: the in-process bus.
