@@ -1,6 +1,6 @@
 // vcore-sim: runs the paper's experiments (command line and scenario format: docs/scenarios.md).
 //   vcore-sim run SCENARIO.yaml [--trials N] [--seed S] [--method NAME]
-//                               [--speed V] [--jobs J] [--out DIR] [--quiet]
+//                               [--speed V] [--jobs J] [--threads T] [--out DIR] [--quiet]
 //        [--transport inproc|dds] [--time-scale X] [--domain D]
 //        [--kill I@T] [--late I@T]   (dds only: fault injection, late join)
 //   vcore-sim list-methods
@@ -96,7 +96,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string(VCORE_VERSION_STRING));
 
   std::string scenario_path, method, out_dir;
-  int trials = 0, jobs = 1;
+  int trials = 0, jobs = 1, threads = 1;
   std::uint64_t seed = 0;
   double speed = 0.0;
   bool quiet = false, no_plots = false, no_replay = false;
@@ -108,6 +108,8 @@ int main(int argc, char** argv) {
   CLI::Option* o_method = run->add_option("--method", method, "method (see list-methods)");
   CLI::Option* o_speed = run->add_option("--speed", speed, "every drone's and the core's speed [m/s]");
   run->add_option("--jobs", jobs, "parallel trials")->check(CLI::PositiveNumber);
+  run->add_option("--threads", threads, "threads within a trial (sense and plan the drones in parallel; same results)")
+      ->check(CLI::PositiveNumber);
   run->add_option("--out", out_dir, "write results.json, summary.md and figures here");
   run->add_flag("--quiet", quiet, "no progress bar");
   run->add_flag("--no-plots", no_plots, "do not run the plotting step");
@@ -180,6 +182,7 @@ int main(int argc, char** argv) {
   try {
     vcore::sim::RunOptions opt;
     opt.jobs = jobs;
+    opt.threads = threads;
     const bool tty = !quiet && isatty(STDERR_FILENO) && transport == "inproc";
     const auto t0 = std::chrono::steady_clock::now();
     if (tty) {
@@ -239,7 +242,8 @@ int main(int argc, char** argv) {
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const vcore::sim::Summary summary = vcore::sim::aggregate(results);
     std::cout << vcore::sim::format_summary_table({vcore::sim::SummaryRow{sc.name, summary}});
-    if (!quiet) std::cout << "wall time " << wall << " s for " << sc.trials << " trial(s), " << jobs << " job(s)\n";
+    if (!quiet) std::cout << "wall time " << wall << " s for " << sc.trials << " trial(s), " << jobs << " job(s)"
+                           << (threads > 1 ? ", " + std::to_string(threads) + " threads each" : std::string()) << "\n";
     if (!out_dir.empty()) {
       vcore::sim::RunInfo info;
       info.scenario = sc.name;

@@ -117,7 +117,11 @@ TrialRecord new_trial_record(const Scenario& sc, int trial, const World& world) 
 }
 
 TrialRecord run_trial(const Scenario& sc, int trial, const SimMapConfig& mc) {
-  Simulation sim(sc, trial, mc);
+  return run_trial(sc, trial, SimulationOptions{mc, 1});
+}
+
+TrialRecord run_trial(const Scenario& sc, int trial, const SimulationOptions& so) {
+  Simulation sim(sc, trial, so);
   while (sim.step()) {
   }
   return sim.finish();
@@ -125,6 +129,8 @@ TrialRecord run_trial(const Scenario& sc, int trial, const SimMapConfig& mc) {
 
 std::vector<TrialMetrics> run_trials(const Scenario& sc, const RunOptions& opt) {
   if (!is_method(sc.method)) sc.fail("method", "unknown method '" + sc.method + "' (see vcore-sim list-methods)");
+  if (opt.threads < 1) throw Error("RunOptions.threads: " + std::to_string(opt.threads) + " must be >= 1");
+  const SimulationOptions so{opt.map, opt.threads};
   const int total = sc.trials;
   std::vector<TrialMetrics> out(total);
   std::atomic<int> next{0}, done{0};
@@ -136,7 +142,7 @@ std::vector<TrialMetrics> run_trials(const Scenario& sc, const RunOptions& opt) 
       const int k = next.fetch_add(1);
       if (k >= total) return;
       try {
-        out[k] = compute_metrics(run_trial(sc, k, opt.map));
+        out[k] = compute_metrics(run_trial(sc, k, so));
       } catch (...) {
         std::lock_guard<std::mutex> lock(error_mutex);
         if (!error) error = std::current_exception();

@@ -14,6 +14,7 @@
 #include "vcore/sim/sensing.hpp"
 #include "vcore/sim/solution.hpp"
 #include "vcore/sim/truth.hpp"
+#include "worker_pool.hpp"
 
 namespace vcore::sim {
 
@@ -91,7 +92,10 @@ struct Simulation::Impl {
   double lag;
   double min_clear = std::numeric_limits<double>::infinity();
   double min_pair = std::numeric_limits<double>::infinity();
-  std::vector<comm::Message> inbox;
+  std::vector<std::vector<comm::Message>> inbox;  // per drone, this step's deliveries
+  std::vector<agent::StepResult> result;          // per drone, this step's plan
+  std::vector<std::string> error;                 // per drone: what its agent threw this step
+  detail::WorkerPool pool;
   SolutionTracker solutions;  // solution_ms (docs/scenarios.md): see vcore/sim/solution.hpp
   long steps;
   long k = 0;
@@ -107,7 +111,7 @@ struct Simulation::Impl {
     return bc;
   }
 
-  Impl(const Scenario& s, int trial, const SimMapConfig& mc, std::uint64_t seed)
+  Impl(const Scenario& s, int trial, const SimulationOptions& so, std::uint64_t seed)
       : sc(s),
         n(s.swarm.size()),
         world(build_world(s, seed)),
@@ -125,11 +129,15 @@ struct Simulation::Impl {
         last_guide(n),
         dt(s.sim.dt),
         lag(s.sim.tracking_lag),
+        inbox(n),
+        result(n),
+        error(n),
+        pool(so.threads),
         solutions(n),
         steps(static_cast<long>(std::ceil(s.time_limit / s.sim.dt))) {
     // Per-drone maps, cameras, agents.
-    const map::VoxelGridConfig gc = drone_map_config(sc, mc);
-    const DepthCameraConfig cam_cfg = DepthCameraConfig::from(sc.sensor, mc.resolution);
+    const map::VoxelGridConfig gc = drone_map_config(sc, so.map);
+    const DepthCameraConfig cam_cfg = DepthCameraConfig::from(sc.sensor, so.map.resolution);
     for (int i = 0; i < n; ++i) {
       maps.push_back(std::make_unique<map::VoxelGrid>(gc));
       cams.emplace_back(cam_cfg);
@@ -219,39 +227,56 @@ struct Simulation::Impl {
   }
 
   void sense(double t) {
-    // Each drone's own camera into its own map, at the camera rate.
-    for (int i = 0; i < n; ++i) {
-      if (gone[i]) continue;
+    // Each drone's own camera into its own map, at the camera rate (drone i
+    // touches only its camera, map, yaw and schedule: any thread may run it).
+    pool.for_each(n, [&](int i) {
+      if (gone[i]) return;
       if (t + 1e-9 >= next_sense[i]) {
         yaw[i] = camera_yaw(look_direction(i, t), yaw[i]);
         cams[i].sense(world, state[i].position, yaw[i], *maps[i]);
         next_sense[i] += cams[i].period();
       }
-    }
+    });
   }
 
   void communicate(double t) {
     bus.set_time(t);
     for (int i = 0; i < n; ++i) bus.set_position(i, state[i].position);
+    // The deliveries are taken off the bus here, in drone order; each agent
+    // reads its own at the start of the plan phase.
     for (int i = 0; i < n; ++i) {
-      if (gone[i]) continue;
-      inbox.clear();
-      bus.endpoint(i).receive(inbox);
-      for (const auto& m : inbox) agents[i].on_message(m, t + clock[i]);
+      inbox[i].clear();
+      if (!gone[i]) bus.endpoint(i).receive(inbox[i]);
+    }
+  }
+
+  /// Drone i's part of the plan phase: its messages, odometry and step. It
+  /// reads and writes only drone i's agent (which reads only its own map)
+  /// and slot i of the outputs, so any thread may run it.
+  void plan_drone(int i, double t) {
+    error[i].clear();
+    result[i] = agent::StepResult{};
+    if (gone[i]) return;
+    try {
+      for (const auto& m : inbox[i]) agents[i].on_message(m, t + clock[i]);
+      agents[i].on_odometry(state[i], t + clock[i]);
+      result[i] = agents[i].step(t + clock[i]);
+    } catch (const std::exception& e) {  // the agent promises not to throw: record, stop
+      error[i] = std::string("agent threw: ") + e.what();
     }
   }
 
   void plan(double t) {
+    pool.for_each(n, [&](int i) { plan_drone(i, t); });
+    // Applied in drone order: the bus sees the same publications in the same
+    // order for any thread count.
     for (int i = 0; i < n; ++i) {
       if (gone[i]) continue;
-      agents[i].on_odometry(state[i], t + clock[i]);
-      agent::StepResult r;
-      try {
-        r = agents[i].step(t + clock[i]);
-      } catch (const std::exception& e) {  // the agent promises not to throw: record, stop
-        fail(Failure::kPlannerError, t, i, -1, state[i].position, std::string("agent threw: ") + e.what());
+      if (!error[i].empty()) {
+        fail(Failure::kPlannerError, t, i, -1, state[i].position, error[i]);
         return;
       }
+      agent::StepResult& r = result[i];
       // The large-obstacle steps and each new ALAS guide point, for the
       // series' events (the replay page's timeline).
       append_search_events(t, t + clock[i], i, state[i].position, r, rec.events);
@@ -369,14 +394,18 @@ struct Simulation::Impl {
 };
 
 namespace {
-const Scenario& checked(const Scenario& sc) {
+const Scenario& checked(const Scenario& sc, const SimulationOptions& o) {
+  if (o.threads < 1) throw Error("SimulationOptions.threads: " + std::to_string(o.threads) + " must be >= 1");
   if (!is_method(sc.method)) sc.fail("method", "unknown method '" + sc.method + "' (see vcore-sim list-methods)");
   return sc;
 }
 }  // namespace
 
 Simulation::Simulation(const Scenario& sc, int trial, const SimMapConfig& map)
-    : impl_(std::make_unique<Impl>(checked(sc), trial, map, sc.seed + static_cast<std::uint64_t>(trial))) {}
+    : Simulation(sc, trial, SimulationOptions{map, 1}) {}
+Simulation::Simulation(const Scenario& sc, int trial, const SimulationOptions& options)
+    : impl_(std::make_unique<Impl>(checked(sc, options), trial, options,
+                                   sc.seed + static_cast<std::uint64_t>(trial))) {}
 Simulation::~Simulation() = default;
 Simulation::Simulation(Simulation&&) noexcept = default;
 Simulation& Simulation::operator=(Simulation&&) noexcept = default;

@@ -98,3 +98,92 @@ TEST(Simulation, RefusesDronesItDoesNotHaveAndUnknownMethods) {
   sc.method = "no_such_method";
   EXPECT_THROW(Simulation(sc, 0), Error);
 }
+
+namespace {
+
+// Six drones, a lossy bus with latency: the bus draws a loss per message and
+// receiver in publication order, so a publication order that depended on
+// the threads would change the trial.
+Scenario lossy_forest() {
+  return parse_scenario(R"(name: sim-threads
+seed: 5
+time_limit: 40
+world:
+  bounds: {min: [-3, -9, 0], max: [20, 9, 3]}
+  obstacles:
+    - {type: cylinder, center: [4.5, -1.5], radius: 0.4, height: 3}
+    - {type: cylinder, center: [5.5, 1.5], radius: 0.4, height: 3}
+    - {type: cylinder, center: [7.0, -4.0], radius: 0.3, height: 3}
+swarm:
+  start: [[0, -5, 1], [0, -3, 1], [0, -1, 1], [0, 1, 1], [0, 3, 1], [0, 5, 1]]
+  goal_offset: [14, 0, 0]
+  max_speed: 1.5
+comms: {latency_ms: 20, drop_rate: 0.2}
+planner:
+  time_budget_ms: 1000
+)",
+                        "sim-threads.yaml");
+}
+
+void expect_same_record(const TrialRecord& a, const TrialRecord& b, int threads) {
+  SCOPED_TRACE("threads " + std::to_string(threads));
+  EXPECT_EQ(a.failure, b.failure);
+  ASSERT_EQ(a.drones.size(), b.drones.size());
+  for (std::size_t i = 0; i < a.drones.size(); ++i) {
+    ASSERT_EQ(a.drones[i].t.size(), b.drones[i].t.size()) << "drone " << i;
+    for (std::size_t k = 0; k < a.drones[i].t.size(); ++k)
+      ASSERT_EQ(a.drones[i].position[k], b.drones[i].position[k]) << "drone " << i << " sample " << k;
+  }
+  ASSERT_EQ(a.events.size(), b.events.size());
+  for (std::size_t e = 0; e < a.events.size(); ++e) {
+    EXPECT_EQ(a.events[e].t, b.events[e].t) << "event " << e;
+    EXPECT_EQ(a.events[e].drone, b.events[e].drone) << "event " << e;
+    EXPECT_EQ(a.events[e].kind, b.events[e].kind) << "event " << e;
+  }
+  EXPECT_EQ(a.replan_ms.size(), b.replan_ms.size());
+  EXPECT_EQ(a.failed_replans, b.failed_replans);
+  EXPECT_EQ(a.core_replans, b.core_replans);
+  EXPECT_EQ(a.counters, b.counters);
+  EXPECT_EQ(a.min_inter_drone_distance, b.min_inter_drone_distance);
+}
+
+}  // namespace
+
+TEST(Simulation, AnyThreadCountGivesTheSameRecord) {
+  const Scenario sc = lossy_forest();
+  for (int threads : {2, 4}) {
+    // One thread and `threads` in lockstep: the same states after every
+    // step and the same maps along the way.
+    Simulation one(sc, 0, SimulationOptions{{}, 1});
+    Simulation many(sc, 0, SimulationOptions{{}, threads});
+    int steps = 0;
+    for (;;) {
+      const bool a = one.step(), b = many.step();
+      ASSERT_EQ(a, b) << "step " << steps;
+      if (!a) break;
+      ++steps;
+      for (int i = 0; i < sc.swarm.size(); ++i) {
+        ASSERT_EQ(one.state(i).position, many.state(i).position) << "drone " << i << " step " << steps;
+        if (steps % 100 == 0) {
+          ASSERT_EQ(one.map(i).count(map::CellState::kFree), many.map(i).count(map::CellState::kFree))
+              << "drone " << i << " step " << steps;
+        }
+      }
+    }
+    const TrialRecord ra = one.finish();
+    ASSERT_EQ(ra.failure, Failure::kNone) << ra.failure_detail;
+    // The bus lost messages: the publication order mattered in this trial.
+    bool dropped = false;
+    for (const auto& [name, value] : ra.counters) dropped = dropped || (name == "dropped" && value > 0);
+    EXPECT_TRUE(dropped);
+    EXPECT_GT(steps, 500);
+    expect_same_record(ra, many.finish(), threads);
+  }
+}
+
+TEST(Simulation, RefusesZeroThreads) {
+  EXPECT_THROW(Simulation(small_forest(), 0, SimulationOptions{{}, 0}), Error);
+  RunOptions o;
+  o.threads = 0;
+  EXPECT_THROW(run_trials(small_forest(), o), Error);
+}

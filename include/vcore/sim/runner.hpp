@@ -45,9 +45,14 @@ TrialRecord new_trial_record(const Scenario& scenario, int trial, const World& w
 /// failures (they become the trial's failure); throws vcore::Error for an
 /// invalid scenario (unknown method, ...).
 TrialRecord run_trial(const Scenario& scenario, int trial, const SimMapConfig& map = {});
+/// Same, with simulation options (threads within the trial).
+TrialRecord run_trial(const Scenario& scenario, int trial, const SimulationOptions& options);
 
 struct RunOptions {
-  int jobs = 1;  ///< worker threads (results do not depend on it)
+  int jobs = 1;  ///< trials run in parallel (results do not depend on it)
+  /// Threads within each trial (SimulationOptions::threads; results do not
+  /// depend on it), >= 1. A run uses up to jobs x threads threads.
+  int threads = 1;
   SimMapConfig map;
   /// Called after each finished trial with (done, total); may be empty.
   std::function<void(int, int)> on_progress;

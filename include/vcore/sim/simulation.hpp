@@ -17,6 +17,15 @@
 ///   5. communicate  bus deliveries due by t to each agent
 ///   6. plan     odometry and Agent::step(t) for every drone (its outbox
 ///               goes onto the bus, its trajectory is executed from now on)
+///
+/// With SimulationOptions::threads > 1 the drones of phases 4 and 6 are
+/// handled by that many threads: each drone's camera writes only its own
+/// map, and each agent reads only its own map and the messages delivered to
+/// it in phase 5; the results of phase 6 (outboxes onto the bus, events,
+/// trajectories) are then applied in drone order, exactly as with one
+/// thread. A trial's record is therefore the same for any thread count
+/// (for plans that the CPU budget does not cut: a budget-limited plan
+/// depends on the machine's timing, with any number of threads).
 ///   7. move     every drone along its trajectory over [t, t + dt]
 ///   8. check    truth on the executed segment: obstacles, bounds, bodies
 ///
@@ -42,12 +51,22 @@ struct SimMapConfig {
   double extra_inflation = 0.1;   ///< inflation = body_radius + this [m]
 };
 
+/// How a Simulation runs (none of it changes the results).
+struct SimulationOptions {
+  SimMapConfig map;
+  /// Threads that sense and plan the drones within a step, >= 1 (1: all on
+  /// the caller's thread). Started by the Simulation, joined by its destructor.
+  int threads = 1;
+};
+
 class Simulation {
  public:
   /// Trial k of the scenario (seed = scenario.seed + k): builds the world,
   /// the maps, cameras, agents and the bus; time 0, nothing sensed yet.
   /// @throws vcore::Error for an invalid scenario (unknown method, ...).
   Simulation(const Scenario& scenario, int trial, const SimMapConfig& map = {});
+  /// Same, with options (threads); throws vcore::Error for threads < 1.
+  Simulation(const Scenario& scenario, int trial, const SimulationOptions& options);
   ~Simulation();
   Simulation(Simulation&&) noexcept;
   Simulation& operator=(Simulation&&) noexcept;
