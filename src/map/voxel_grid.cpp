@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <sstream>
 #include <string>
@@ -67,7 +68,10 @@ VoxelGrid::VoxelGrid(const VoxelGridConfig& config) : config_(config) {
   dims_ = d.cast<int>();
   inv_resolution_ = 1.0 / config_.resolution;
   extent_cells_ = (config_.bounds.max() - config_.bounds.min()) * inv_resolution_;
-  raw_.assign(static_cast<std::size_t>(d.prod()), CellState::kUnknown);
+  static_assert(encode(CellState::kUnknown) == kUnknownCode && encode(CellState::kFree) == kFreeCode &&
+                    encode(CellState::kOccupied) == kOccupiedCode,
+                "cell codes");
+  raw_.reset(static_cast<std::size_t>(d.prod()));  // all kUnknown
 
   // Offsets whose cell centre lies within the inflation radius of the
   // centre of the occupied cell (including the cell itself).
@@ -82,7 +86,7 @@ VoxelGrid::VoxelGrid(const VoxelGridConfig& config) : config_(config) {
                                               (y + static_cast<std::int64_t>(dims_[1]) * z));
         }
   inflation_reach_ = reach;
-  if (inflation_offsets_.size() > 1) inflated_.assign(raw_.size(), 0);
+  if (inflation_offsets_.size() > 1) inflated_.reset(raw_.size());
 }
 
 std::int64_t VoxelGrid::index_of(const Vec3& p) const {
@@ -112,11 +116,11 @@ CellState VoxelGrid::state(const Vec3& p) const {
 
 CellState VoxelGrid::raw_state(const Vec3& p) const {
   const std::int64_t i = index_of(p);
-  return i < 0 ? CellState::kUnknown : raw_[static_cast<std::size_t>(i)];
+  return i < 0 ? CellState::kUnknown : decode(raw_[static_cast<std::size_t>(i)]);
 }
 
 std::int64_t VoxelGrid::count(CellState s) const {
-  return static_cast<std::int64_t>(std::count(raw_.begin(), raw_.end(), s));
+  return static_cast<std::int64_t>(std::count(raw_.data(), raw_.data() + raw_.size(), encode(s)));
 }
 
 void VoxelGrid::inflate_around(std::int64_t idx) {
@@ -157,26 +161,30 @@ void VoxelGrid::deflate_around(std::int64_t idx) {
 
 void VoxelGrid::rebuild_inflation() {
   if (inflated_.empty()) return;
-  std::fill(inflated_.begin(), inflated_.end(), std::uint16_t{0});
+  inflated_.reset(inflated_.size());
   const auto n = static_cast<std::int64_t>(raw_.size());
   for (std::int64_t i = 0; i < n; ++i)
-    if (raw_[static_cast<std::size_t>(i)] == CellState::kOccupied) inflate_around(i);
+    if (raw_[static_cast<std::size_t>(i)] == kOccupiedCode) inflate_around(i);
 }
 
 void VoxelGrid::set_cell(std::int64_t idx, CellState s) {
-  CellState& c = raw_[static_cast<std::size_t>(idx)];
-  if (c == s) return;
-  if (c == CellState::kOccupied) deflate_around(idx);
-  c = s;
-  if (s == CellState::kOccupied) inflate_around(idx);
+  std::uint8_t& c = raw_[static_cast<std::size_t>(idx)];
+  const std::uint8_t code = encode(s);
+  if (c == code) return;
+  if (c == kOccupiedCode) deflate_around(idx);
+  c = code;
+  if (code == kOccupiedCode) inflate_around(idx);
 }
 
 void VoxelGrid::fill(CellState s) {
-  std::fill(raw_.begin(), raw_.end(), s);
+  if (s == CellState::kUnknown)
+    raw_.reset(raw_.size());  // fresh zero pages
+  else
+    std::memset(raw_.data(), encode(s), raw_.size());
   if (s == CellState::kOccupied)
     rebuild_inflation();
   else if (!inflated_.empty())
-    std::fill(inflated_.begin(), inflated_.end(), std::uint16_t{0});
+    inflated_.reset(inflated_.size());
 }
 
 void VoxelGrid::set_occupied(const Vec3& p) {
@@ -196,16 +204,14 @@ void VoxelGrid::insert_ray(const Vec3& origin, const Vec3& end, bool end_is_hit)
   detail::Clip clip;
   if (!detail::clip_segment(g0, g1, extent_cells_, clip)) return;
   const bool end_inside = clip.t1 >= 1.0;
-  const std::int64_t nx = dims_[0], nxy = nx * dims_[1];
-  detail::walk_cells(g0, g1, clip, dims_, [&](const Eigen::Vector3i& c, bool last) {
-    const std::int64_t idx = c[0] + nx * c[1] + nxy * c[2];
+  // Free space: unknown cells become free, free and occupied ones stay.
+  std::uint8_t* raw = raw_.data();
+  detail::walk_indices(g0, g1, clip, dims_, [&](std::int64_t idx, bool last) {
     if (last && end_inside) {
       if (end_is_hit) set_cell(idx, CellState::kOccupied);
-    } else {
-      CellState& s = raw_[static_cast<std::size_t>(idx)];
-      if (s == CellState::kUnknown) s = CellState::kFree;
+    } else if (raw[idx] == kUnknownCode) {
+      raw[idx] = kFreeCode;
     }
-    return true;
   });
 }
 
@@ -247,13 +253,13 @@ RayHit VoxelGrid::raycast(const Vec3& from, const Vec3& to, bool unknown_is_free
   }
   if (!inside) return r;
   const std::int64_t nx = dims_[0], nxy = nx * dims_[1];
-  const CellState* raw = raw_.data();
+  const std::uint8_t* raw = raw_.data();
   const std::uint16_t* infl = inflated_.empty() ? nullptr : inflated_.data();
   std::int64_t hit_idx = -1;
   CellState hit_state = CellState::kFree;
   detail::walk_cells(g0, g1, clip, dims_, [&](const Eigen::Vector3i& c, bool) {
     const std::int64_t idx = c[0] + nx * c[1] + nxy * c[2];
-    CellState s = raw[idx];
+    CellState s = decode(raw[idx]);
     if (infl && infl[idx]) s = CellState::kOccupied;
     if (s == CellState::kFree || (unknown_is_free && s == CellState::kUnknown)) return true;
     hit_idx = idx;

@@ -4,11 +4,57 @@
 /// and a fast map for integrators with a bounded flight volume.
 /// (Declarations fixed by the project lead; implementation in src/map.)
 #include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <new>
+#include <utility>
 #include <vector>
 
 #include "vcore/map/occupancy_map.hpp"
 
 namespace vcore::map {
+
+namespace detail {
+/// Cell storage of a VoxelGrid: n zero-initialised values from calloc, so
+/// that the pages of a large grid that are never written cost neither time
+/// nor memory (the system maps them on first touch). Copyable.
+template <class T>
+class ZeroedCells {
+ public:
+  ZeroedCells() = default;
+  ZeroedCells(const ZeroedCells& o) {
+    reset(o.n_);
+    if (o.n_ > 0) std::memcpy(p_, o.p_, o.n_ * sizeof(T));
+  }
+  ZeroedCells(ZeroedCells&& o) noexcept : p_(std::exchange(o.p_, nullptr)), n_(std::exchange(o.n_, 0)) {}
+  ZeroedCells& operator=(ZeroedCells o) noexcept {
+    std::swap(p_, o.p_);
+    std::swap(n_, o.n_);
+    return *this;
+  }
+  ~ZeroedCells() { std::free(p_); }
+  /// n values, all zero (fresh pages; the old contents are released).
+  void reset(std::size_t n) {
+    std::free(p_);
+    p_ = nullptr;
+    n_ = 0;
+    if (n == 0) return;
+    p_ = static_cast<T*>(std::calloc(n, sizeof(T)));
+    if (p_ == nullptr) throw std::bad_alloc();
+    n_ = n;
+  }
+  std::size_t size() const noexcept { return n_; }
+  bool empty() const noexcept { return n_ == 0; }
+  T* data() noexcept { return p_; }
+  const T* data() const noexcept { return p_; }
+  T& operator[](std::size_t i) noexcept { return p_[i]; }
+  const T& operator[](std::size_t i) const noexcept { return p_[i]; }
+
+ private:
+  T* p_ = nullptr;
+  std::size_t n_ = 0;
+};
+}  // namespace detail
 
 struct VoxelGridConfig {
   Box3 bounds = Box3(Vec3(-10, -10, 0), Vec3(10, 10, 3));  ///< covered volume [m]
@@ -64,12 +110,11 @@ class VoxelGrid final : public OccupancyMap {
   /// Inflated / raw state of a cell by index (precondition: 0 <= index < cell_count()).
   CellState state_of(std::int64_t index) const noexcept {
     const auto i = static_cast<std::size_t>(index);
-    if (raw_[i] == CellState::kOccupied || (!inflated_.empty() && inflated_[i] != 0))
-      return CellState::kOccupied;
-    return raw_[i];
+    if (raw_[i] == kOccupiedCode || (!inflated_.empty() && inflated_[i] != 0)) return CellState::kOccupied;
+    return decode(raw_[i]);
   }
   CellState raw_state_of(std::int64_t index) const noexcept {
-    return raw_[static_cast<std::size_t>(index)];
+    return decode(raw_[static_cast<std::size_t>(index)]);
   }
   /// Number of cell offsets in the inflation sphere (1 when inflation < resolution / 2).
   std::size_t inflation_offset_count() const noexcept { return inflation_offsets_.size(); }
@@ -85,8 +130,13 @@ class VoxelGrid final : public OccupancyMap {
   int inflation_reach_ = 0;                     ///< max |offset| component [cells]
   VoxelGridConfig config_;
   Eigen::Vector3i dims_;
-  std::vector<CellState> raw_;
-  std::vector<std::uint16_t> inflated_;  ///< number of occupied cells within inflation
+  /// Stored cell codes: CellState XOR 2, so that the zero of fresh storage
+  /// is kUnknown (kFree is 2, kOccupied 3).
+  static constexpr std::uint8_t encode(CellState s) noexcept { return static_cast<std::uint8_t>(static_cast<unsigned>(s) ^ 2u); }
+  static constexpr CellState decode(std::uint8_t c) noexcept { return static_cast<CellState>(c ^ 2u); }
+  static constexpr std::uint8_t kUnknownCode = 0, kFreeCode = 2, kOccupiedCode = 3;
+  detail::ZeroedCells<std::uint8_t> raw_;
+  detail::ZeroedCells<std::uint16_t> inflated_;  ///< number of occupied cells within inflation
   std::vector<Eigen::Vector3i> inflation_offsets_;
 };
 
