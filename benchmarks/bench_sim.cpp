@@ -5,11 +5,13 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "vcore/map/voxel_grid.hpp"
 #include "vcore/sim/scenario.hpp"
 #include "vcore/sim/sensing.hpp"
+#include "vcore/sim/simulation.hpp"
 #include "vcore/sim/truth.hpp"
 #include "vcore/sim/world.hpp"
 
@@ -184,6 +186,44 @@ void BM_E3TrialSensingAndTruth(benchmark::State& state) {
       benchmark::Counter(27.0 * state.iterations(), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_E3TrialSensingAndTruth)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+// Where a whole trial's time goes, by phase (Simulation::phase_times, CPU
+// of the stepping thread, one thread): trial 0 of a scenario file of
+// scenarios/ at its own settings. Counters: simulated seconds, real-time
+// factor (simulated / CPU), and each phase's share of the CPU in percent.
+// One trial per run; the planner's 2 ms CPU budget makes trials differ from
+// run to run, so repeat (--benchmark_repetitions) and read the spread.
+//   bench_sim --benchmark_filter=TrialPhases --benchmark_repetitions=3
+void BM_TrialPhases(benchmark::State& state, const char* file) {
+  const Scenario s = load_scenario(std::string(VCORE_SOURCE_DIR) + "/scenarios/" + file);
+  PhaseTimes sum;
+  double simulated = 0.0;
+  for (auto _ : state) {
+    Simulation sim(s, 0);
+    while (sim.step()) {
+    }
+    simulated += sim.time();
+    const PhaseTimes& p = sim.phase_times();
+    sum.record += p.record;
+    sum.sense += p.sense;
+    sum.communicate += p.communicate;
+    sum.plan += p.plan;
+    sum.apply += p.apply;
+    sum.move += p.move;
+    sum.check += p.check;
+  }
+  const double total = sum.total();
+  state.counters["sim_s"] = simulated / state.iterations();
+  state.counters["rt_factor"] = simulated / (1e-3 * total);
+  state.counters["plan_pct"] = 100.0 * sum.plan / total;
+  state.counters["sense_pct"] = 100.0 * sum.sense / total;
+  state.counters["check_pct"] = 100.0 * sum.check / total;
+  state.counters["bus_pct"] = 100.0 * (sum.communicate + sum.apply) / total;
+  state.counters["other_pct"] = 100.0 * (sum.record + sum.move) / total;
+}
+BENCHMARK_CAPTURE(BM_TrialPhases, e3_forest, "e3-forest.yaml")->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK_CAPTURE(BM_TrialPhases, scale_16, "scale-16.yaml")->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK_CAPTURE(BM_TrialPhases, scale_64, "scale-64.yaml")->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace
 

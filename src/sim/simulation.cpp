@@ -7,6 +7,7 @@
 #include <random>
 #include <string>
 
+#include "vcore/core/cpu_budget.hpp"
 #include "vcore/core/error.hpp"
 #include "vcore/sim/bus.hpp"
 #include "vcore/sim/runner.hpp"
@@ -96,6 +97,7 @@ struct Simulation::Impl {
   std::vector<agent::StepResult> result;          // per drone, this step's plan
   std::vector<std::string> error;                 // per drone: what its agent threw this step
   detail::WorkerPool pool;
+  PhaseTimes times;
   SolutionTracker solutions;  // solution_ms (docs/scenarios.md): see vcore/sim/solution.hpp
   long steps;
   long k = 0;
@@ -268,6 +270,9 @@ struct Simulation::Impl {
 
   void plan(double t) {
     pool.for_each(n, [&](int i) { plan_drone(i, t); });
+    const double c = thread_cpu_ms();
+    times.plan += c - mark;
+    mark = c;
     // Applied in drone order: the bus sees the same publications in the same
     // order for any thread count.
     for (int i = 0; i < n; ++i) {
@@ -339,25 +344,41 @@ struct Simulation::Impl {
       }
   }
 
+  double mark = 0.0;  // thread CPU time at the end of the last timed phase [ms]
+  /// Charge the CPU time since the last mark to `phase`.
+  void lap(double& phase) {
+    const double c = thread_cpu_ms();
+    phase += c - mark;
+    mark = c;
+  }
+
   bool step() {
     if (over) return false;
+    mark = thread_cpu_ms();
     const double t = k * dt;
     record_states(t);
     apply_faults(t);
     record_core(t);
     if (all_home() || k == steps) {  // k == steps: time limit, metrics derive the timeout
       over = true;
+      lap(times.record);
       return false;
     }
+    lap(times.record);
     sense(t);
+    lap(times.sense);
     communicate(t);
-    plan(t);
+    lap(times.communicate);
+    plan(t);  // charges times.plan itself, the rest to apply
+    lap(times.apply);
     if (rec.failure != Failure::kNone) {
       over = true;
       return false;
     }
     std::vector<State> next = move(t);
+    lap(times.move);
     check(t, next);
+    lap(times.check);
     state = std::move(next);
     ++k;
     if (rec.failure != Failure::kNone) over = true;
@@ -436,6 +457,7 @@ const map::VoxelGrid& Simulation::map(int i) const {
 }
 const World& Simulation::world() const noexcept { return impl_->world; }
 const TrialRecord& Simulation::record() const noexcept { return impl_->rec; }
+const PhaseTimes& Simulation::phase_times() const noexcept { return impl_->times; }
 TrialRecord Simulation::finish() { return impl_->finish(); }
 
 }  // namespace vcore::sim

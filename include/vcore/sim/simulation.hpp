@@ -59,6 +59,20 @@ struct SimulationOptions {
   int threads = 1;
 };
 
+/// Where a Simulation's time went: CPU time of the thread calling step(),
+/// per phase, summed over the steps so far [ms]. With threads > 1 the
+/// workers' share of sense and plan is not in it (profile with one thread).
+struct PhaseTimes {
+  double record = 0.0;       ///< record, faults, arrival
+  double sense = 0.0;        ///< depth cameras into the maps
+  double communicate = 0.0;  ///< bus deliveries
+  double plan = 0.0;         ///< the agents' on_message / on_odometry / step
+  double apply = 0.0;        ///< outboxes onto the bus, events, solution tracking
+  double move = 0.0;         ///< motion along the trajectories
+  double check = 0.0;        ///< truth: obstacles, bounds, drone pairs
+  double total() const noexcept { return record + sense + communicate + plan + apply + move + check; }
+};
+
 class Simulation {
  public:
   /// Trial k of the scenario (seed = scenario.seed + k): builds the world,
@@ -93,6 +107,8 @@ class Simulation {
   const World& world() const noexcept;
   /// The record so far (series, events, failure).
   const TrialRecord& record() const noexcept;
+  /// CPU time per phase so far (see PhaseTimes).
+  const PhaseTimes& phase_times() const noexcept;
 
   /// Close the trial (final samples, counters, clearances, solution times)
   /// and hand over its record. Callable at any time; the object is spent
