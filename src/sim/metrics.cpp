@@ -162,14 +162,15 @@ std::vector<Interval> intersect(const std::vector<Interval>& x, const std::vecto
 
 /// u(t_n) = c'(t_n) / |c'(t_n)|; at rest the last nonzero direction, before
 /// the first motion the first one. All zero when the core never moves.
-Vec3List core_directions(const spline::UniformBSpline& core, const std::vector<double>& ts, double rest_speed,
-                         bool& any) {
-  Vec3List u(ts.size(), Vec3::Zero());
+/// Unit directions of a core's velocities (see compute_metrics): the last
+/// nonzero direction while at rest, the first one before it moves.
+Vec3List directions_of(const Vec3List& vel, double rest_speed, bool& any) {
+  Vec3List u(vel.size(), Vec3::Zero());
   any = false;
   std::vector<std::size_t> pending;
   Vec3 last = Vec3::Zero();
-  for (std::size_t n = 0; n < ts.size(); ++n) {
-    const Vec3 v = core.velocity(ts[n]);
+  for (std::size_t n = 0; n < vel.size(); ++n) {
+    const Vec3 v = vel[n];
     const double sp = v.norm();
     if (sp > rest_speed) {
       last = v / sp;
@@ -186,6 +187,13 @@ Vec3List core_directions(const spline::UniformBSpline& core, const std::vector<d
     }
   }
   return u;
+}
+
+Vec3List core_directions(const spline::UniformBSpline& core, const std::vector<double>& ts, double rest_speed,
+                         bool& any) {
+  Vec3List v(ts.size());
+  for (std::size_t n = 0; n < ts.size(); ++n) v[n] = core.velocity(ts[n]);
+  return directions_of(v, rest_speed, any);
 }
 
 std::vector<double> grid(double t0, double t1, double h) {
@@ -399,6 +407,45 @@ TrialMetrics compute_metrics(const TrialRecord& r, const MetricsConfig& config) 
     m.e_dev_centroid = counted > 0 ? tot_c / (mm * static_cast<double>(counted)) : kNaN;
   }
 
+  // e_dev_core: eq. 15 against the core the swarm agreed at each moment
+  // (the actual core; the reference core for a method without one, held
+  // at its end), from the start until the last drone without a fault
+  // arrived (or its record ended).
+  m.e_dev_core_per_drone.assign(n, kNaN);
+  const bool has_actual = !r.actual_core.t.empty();
+  if ((has_actual || has_core) && counted > 0) {
+    double t_last = r.start_time;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (exempt[i]) continue;
+      t_last = std::max(t_last, std::isfinite(m.arrival_time[i]) ? r.start_time + m.arrival_time[i]
+                                                                  : r.drones[i].t.back());
+    }
+    const std::vector<double> ts = grid(r.start_time, t_last, h);
+    Vec3List c(ts.size()), v(ts.size());
+    for (std::size_t k = 0; k < ts.size(); ++k) {
+      if (has_actual) {
+        c[k] = position_at(r.actual_core, ts[k]);
+        v[k] = (position_at(r.actual_core, ts[k] + 0.5 * h) - position_at(r.actual_core, ts[k] - 0.5 * h)) / h;
+      } else {
+        const double tc = std::clamp(ts[k], r.reference_core.start_time(), r.reference_core.end_time());
+        c[k] = r.reference_core.position(tc);
+        v[k] = ts[k] <= r.reference_core.end_time() ? r.reference_core.velocity(tc) : Vec3::Zero();
+      }
+    }
+    bool any = false;
+    const Vec3List u = directions_of(v, config.rest_speed, any);
+    double tot = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      double sum = 0.0;
+      for (std::size_t k = 0; k < ts.size(); ++k)
+        sum += std::abs(along(u[k], any, c[k] + r.formation_offsets[i], position_at(r.drones[i], ts[k])));
+      m.e_dev_core_per_drone[i] = sum / static_cast<double>(ts.size());
+      if (!exempt[i]) tot += sum;
+    }
+    m.e_dev_core = tot / (static_cast<double>(ts.size()) * static_cast<double>(counted));
+    m.e_dev_core_samples = static_cast<int>(ts.size());
+  }
+
   // 10 Hz series over the whole record, for plots.
   TrialSeries& se = m.series;
   double t_end = r.start_time;
@@ -462,7 +509,7 @@ Summary aggregate(const std::vector<TrialMetrics>& trials) {
     s.method = sorted.front()->method;
     s.speed = sorted.front()->speed;
   }
-  std::vector<double> len, time, edev, edevc, clear, dist, replans, latency, replan_ms, solution_ms;
+  std::vector<double> len, time, edev, edevc, edevcore, clear, dist, replans, latency, replan_ms, solution_ms;
   std::vector<double> stalls, failed_replans;
   std::vector<std::vector<double>> per_drone;
   bool same_n = true;
@@ -503,6 +550,7 @@ Summary aggregate(const std::vector<TrialMetrics>& trials) {
     time.push_back(t->traj_time);
     edev.push_back(t->e_dev);
     edevc.push_back(t->e_dev_centroid);
+    edevcore.push_back(t->e_dev_core);
     clear.push_back(t->min_obstacle_clearance);
     dist.push_back(t->min_inter_drone_distance);
     replans.push_back(t->core_replans);
@@ -518,6 +566,7 @@ Summary aggregate(const std::vector<TrialMetrics>& trials) {
   s.traj_time = mean_of(time);
   s.e_dev = mean_of(edev);
   s.e_dev_centroid = mean_of(edevc);
+  s.e_dev_core = mean_of(edevcore);
   s.min_obstacle_clearance = mean_of(clear);
   s.min_inter_drone_distance = mean_of(dist);
   s.core_replans = mean_of(replans);

@@ -153,6 +153,7 @@ std::string results_json(const RunInfo& run, const Summary& s, const std::vector
   sum["traj_length"] = num(s.traj_length);
   sum["e_dev"] = num(s.e_dev);
   sum["e_dev_centroid"] = num(s.e_dev_centroid);
+  sum["e_dev_core"] = num(s.e_dev_core);
   sum["traj_time"] = num(s.traj_time);
   sum["replan_ms"] = stats_json(s.replan_ms, true);
   sum["solution_ms"] = stats_json(s.solution_ms, false);
@@ -192,12 +193,15 @@ std::string results_json(const RunInfo& run, const Summary& s, const std::vector
     r["min_obstacle_clearance"] = num(t->min_obstacle_clearance);
     r["min_inter_drone_distance"] = num(t->min_inter_drone_distance);
     r["e_dev_centroid"] = num(t->e_dev_centroid);
+    r["e_dev_core"] = num(t->e_dev_core);
     r["failure_time"] = t->success ? Json(nullptr) : num(t->failure_time);
     r["failure_detail"] = t->success ? Json(nullptr) : Json(t->failure_detail);
     r["method"] = t->method;
     r["speed"] = num(t->speed);
     r["e_dev_per_drone"] = list_exact(t->e_dev_per_drone);
     r["e_dev_centroid_per_drone"] = list_exact(t->e_dev_centroid_per_drone);
+    r["e_dev_core_per_drone"] = list_exact(t->e_dev_core_per_drone);
+    r["e_dev_core_samples"] = t->e_dev_core_samples;
     r["e_dev_samples"] = t->e_dev_samples;
     r["arrival_time"] = list_exact(t->arrival_time);
     r["replan_ms"] = stats_json(stats_of(t->replan_ms), true);
@@ -315,15 +319,16 @@ std::string summary_markdown(const std::vector<SummaryRow>& rows) {
     os << "\n";
   }
   os << "\n## Details\n\n";
-  os << "| method | speed (m/s) | e_dev centroid (m) | min clearance (m) | min drone dist (m) | core replans | "
+  os << "| method | speed (m/s) | e_dev core (m) | e_dev centroid (m) | min clearance (m) | min drone dist (m) | core replans | "
         "replan ms median / p99 / max (count) | solution ms median / max (count) | failures |\n";
-  os << "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |\n";
+  os << "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |\n";
   for (const SummaryRow& r : rows) {
     const Summary& s = r.summary;
     std::string fails;
     for (const auto& [f, c] : s.failures) fails += (fails.empty() ? "" : ", ") + std::string(to_string(f)) + " " + std::to_string(c);
     if (fails.empty()) fails = "none";
-    os << "| " << s.method << " | " << fmt_speed(s.speed) << " | " << fmt(s.e_dev_centroid, 2) << " | "
+    os << "| " << s.method << " | " << fmt_speed(s.speed) << " | " << fmt(s.e_dev_core, 2) << " | "
+       << fmt(s.e_dev_centroid, 2) << " | "
        << fmt(s.min_obstacle_clearance, 2) << " | " << fmt(s.min_inter_drone_distance, 2) << " | "
        << fmt(s.core_replans, 2) << " | " << fmt(s.replan_ms.median, 3) << " / " << fmt(s.replan_ms.p99, 3) << " / "
        << fmt(s.replan_ms.max, 3) << " (" << s.replan_ms.count << ") | " << fmt(s.solution_ms.median, 3) << " / "

@@ -106,6 +106,31 @@ TEST(Metrics, StraightLineLagAndSideOffset) {
   EXPECT_NEAR(m.series.core_end_time, 10.0, 1e-12);
 }
 
+// e_dev_core: against the core the planners flew (here 0.5 m behind the
+// reference): drone 0, 0.5 m behind the reference slot, is exactly on its
+// agreed slot; drone 1 is 0.5 m ahead of it. Without an actual core (a
+// baseline) it is measured against the reference core, until the last
+// drone arrives (t = 10.0: 101 samples).
+TEST(Metrics, DevCoreIsAgainstTheAgreedCoreUntilTheLastArrival) {
+  vs::TrialRecord r = two_drone_line();
+  const vs::TrialMetrics base = vs::compute_metrics(r);
+  EXPECT_EQ(base.e_dev_core_samples, 101);
+  EXPECT_NEAR(base.e_dev_core, base.e_dev, 1e-9);
+  r.actual_core = sample([](double t) { return Vec3(std::min(t - 0.5, 9.5), 0, 1); }, 0.0, 10.5, 0.1, false);
+  const vs::TrialMetrics m = vs::compute_metrics(r);
+  ASSERT_EQ(m.e_dev_core_per_drone.size(), 2u);
+  EXPECT_NEAR(m.e_dev_core_per_drone[0], 0.0, 1e-9);
+  EXPECT_NEAR(m.e_dev_core_per_drone[1], 0.5, 1e-9);
+  EXPECT_NEAR(m.e_dev_core, 0.25, 1e-9);
+  EXPECT_NEAR(m.e_dev_per_drone[0], 0.5, 1e-9) << "e_dev stays against the reference core";
+  // A drone that arrives after the reference core ended is still sampled.
+  r.drones[0] = sample([](double t) { return Vec3(std::min(0.8 * t, 10.0), -1, 1); }, 0.0, 13.0, 0.01);
+  const vs::TrialMetrics late = vs::compute_metrics(r);
+  EXPECT_EQ(late.e_dev_samples, 101);
+  EXPECT_NEAR(late.arrival_time[0], 11.875, 1e-9);  // 0.8 t = 9.5
+  EXPECT_EQ(late.e_dev_core_samples, 119);           // 0, 0.1, ..., 11.8
+}
+
 TEST(Metrics, SpeedFromFiniteDifferencesWhenNoVelocity) {
   vs::TrialRecord r = two_drone_line();
   for (auto& d : r.drones) d.velocity.clear();
@@ -426,7 +451,7 @@ TEST(Results, JsonHasEveryContractField) {
   EXPECT_EQ(j["trials"], 2);
   EXPECT_EQ(j["seed"], 1);
   const auto& js = j["summary"];
-  for (const char* k : {"success_rate", "traj_length", "e_dev", "e_dev_centroid", "traj_time", "replan_ms",
+  for (const char* k : {"success_rate", "traj_length", "e_dev", "e_dev_centroid", "e_dev_core", "traj_time", "replan_ms",
                         "solution_ms", "failures", "max_stall_s", "failed_replans"})
     EXPECT_TRUE(js.contains(k)) << k;
   for (const char* k : {"median", "max"}) EXPECT_TRUE(js["max_stall_s"].contains(k)) << k;
@@ -445,7 +470,7 @@ TEST(Results, JsonHasEveryContractField) {
   ASSERT_EQ(j["runs"].size(), 2u);
   const auto& a = j["runs"][0];  // sorted by trial
   for (const char* k : {"trial", "seed", "success", "failure", "traj_length", "e_dev", "traj_time", "core_replans",
-                        "min_obstacle_clearance", "min_inter_drone_distance", "e_dev_centroid", "max_stall_s",
+                        "min_obstacle_clearance", "min_inter_drone_distance", "e_dev_centroid", "e_dev_core", "max_stall_s",
                         "failed_replans"})
     EXPECT_TRUE(a.contains(k)) << k;
   EXPECT_EQ(a["trial"], 0);

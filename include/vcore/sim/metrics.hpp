@@ -176,6 +176,11 @@ struct TrialMetrics {
   std::vector<double> arrival_time;  ///< s from t_s, per drone: first entry into its goal ball (NaN: never)
   double e_dev = kNaN;               ///< m, eq. 15 against the reference core
   double e_dev_centroid = kNaN;      ///< m, eq. 15 against the actual centroid (shape only)
+  /// m, eq. 15 against the core the swarm agreed at each moment, sampled
+  /// until the last drone arrives (see compute_metrics).
+  double e_dev_core = kNaN;
+  std::vector<double> e_dev_core_per_drone;      ///< m
+  int e_dev_core_samples = 0;                    ///< its M
   std::vector<double> e_dev_per_drone;           ///< m, eq. 15's inner mean per drone
   std::vector<double> e_dev_centroid_per_drone;  ///< m
   int e_dev_samples = 0;                         ///< M of eq. 15
@@ -214,6 +219,12 @@ inline constexpr double kStallSpeed = 0.1;
 /// A drone's position after its record ends is held (it rests where it stopped).
 /// e_dev_centroid: the same u and samples, c replaced by the actual centroid
 /// of the drones and o_i by the offsets minus their mean.
+/// e_dev_core: eq. 15 with c the core the swarm actually agreed at each
+/// moment (record.actual_core, as its first drone in the world held it;
+/// the reference core, held at its end, for a method without a core), u its
+/// direction of motion (central difference over one sample), sampled from
+/// the start until the last drone without a fault arrived (or its record
+/// ended): a re-planned core round a wall, and the whole flight.
 /// @throws InvalidArgument for an inconsistent record (sizes, empty series, non-finite values).
 TrialMetrics compute_metrics(const TrialRecord& record, const MetricsConfig& config = {});
 
@@ -241,6 +252,7 @@ struct Summary {
   double traj_time = kNaN;     ///< s, mean over successful
   double e_dev = kNaN;         ///< m, mean over successful
   double e_dev_centroid = kNaN;
+  double e_dev_core = kNaN;    ///< m, mean over successful
   std::vector<double> e_dev_per_drone;  ///< m, mean over successful (empty if drone counts differ)
   double min_obstacle_clearance = kNaN;      ///< m, mean over successful
   double min_inter_drone_distance = kNaN;    ///< m, mean over successful
