@@ -498,7 +498,7 @@ struct Agent::Impl {
       while (t < t_end && (core->position(t) + off - s.position).norm() < horizon) t += step;
       if (consecutive_failures >= 2) {
         // Guide the initial guess along the core path (which was planned
-        // around the large obstacle), one point per metre.
+        // around the large obstacle), one point per metre (counted in replan()).
         Vec3 last = s.position;
         for (double u = t_progress; u < std::min(t, t_end); u += step) {
           const Vec3 p = core->position(u);
@@ -858,6 +858,7 @@ struct Agent::Impl {
         // swarm down by slowing its core (speed allocation follows).
         const Vec3 away = a.endpoint - a.collision_point;
         const Vec3 g_c = a.endpoint + tmpl.radius() * (away.norm() > 1e-9 ? Vec3(away.normalized()) : Vec3::Zero());
+        ++stats.unresolved_searches;
         if (replan_core_through(g_c, a.collision_point, now, 0.6, r)) set_guide(g_c, now, r);
         search_cooldown_until = now + 1.0;
         break;
@@ -1158,9 +1159,15 @@ struct Agent::Impl {
     }
     // A drone that failed twice in a row plans without J_v until it has a
     // plan again: the core pulls it toward a slot the obstacle blocks.
-    if (cfg.mode == FormationMode::kVirtualCore && core && cfg.lambda_core > 0 && consecutive_failures < 2 && !escaping &&
-        !(now < detour_until && !detour.empty()))
-      req.extra_terms.push_back(opt::WeightedTerm{cfg.lambda_core, &core_penalty});
+    if (cfg.mode == FormationMode::kVirtualCore && core && cfg.lambda_core > 0) {
+      if (consecutive_failures < 2 && !escaping && !(now < detour_until && !detour.empty()))
+        req.extra_terms.push_back(opt::WeightedTerm{cfg.lambda_core, &core_penalty});
+      else
+        ++stats.core_term_dropped;
+      if (!req.via_points.empty() && consecutive_failures >= 2 && !escaping && !guide &&
+          !(now < detour_until && !detour.empty()))
+        ++stats.core_path_guides;
+    }
     if (cfg.mode == FormationMode::kLaplacian && laplacian && cfg.lambda_core > 0 && !escaping)
       req.extra_terms.push_back(opt::WeightedTerm{cfg.lambda_core, &*laplacian});
     // A drone whose plans keep failing (braking or hovering) has time to
@@ -1178,6 +1185,7 @@ struct Agent::Impl {
       // drone behind its slot): fly the feasible plan toward the slot and
       // let the speed allocation close the gap. One budget for both plans.
       req.extra_terms.clear();
+      ++stats.core_term_dropped_limits;
       req.time_budget_ms = budget_left;
       pr = planner.plan(req);
     }
@@ -1221,9 +1229,10 @@ struct Agent::Impl {
       log(LogLevel::kDebug, os.str());
     }
     // Keep the old trajectory while it is safe for a while; otherwise stop.
-    const bool old_ok = traj && now < traj->end_time() &&
-                        !opt::first_collision(*traj, *map, now, std::min(traj->end_time(), now + 1.0), 0.05) &&
-                        !drone_conflict(now);
+    const bool old_free = traj && now < traj->end_time() &&
+                          !opt::first_collision(*traj, *map, now, std::min(traj->end_time(), now + 1.0), 0.05);
+    const bool old_ok = old_free && !drone_conflict(now);
+    if (old_free && !old_ok) ++stats.conflict_stops;
     if (old_ok) {
       r.status = AgentStatus::kPlanFailed;
       last_replan = now - cfg.replan_period + retry_delay();

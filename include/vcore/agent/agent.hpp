@@ -170,6 +170,13 @@ struct AgentStats {
   std::uint64_t large_obstacles = 0;
   std::uint64_t detours = 0;        ///< detour paths adopted after progress stalled
   std::uint64_t escapes = 0;        ///< escape-point plans of a hovering drone
+  // Our additions to the paper's method (docs/architecture.md, "Beyond the
+  // paper"): how often each one fired.
+  std::uint64_t core_term_dropped = 0;         ///< plans without J_v after two failed plans in a row (or on a detour)
+  std::uint64_t core_term_dropped_limits = 0;  ///< second plans without J_v because the first exceeded the limits
+  std::uint64_t core_path_guides = 0;          ///< plans guided along the core's path after failed plans
+  std::uint64_t conflict_stops = 0;            ///< stops because the kept trajectory came too close to a neighbour
+  std::uint64_t unresolved_searches = 0;       ///< searches nobody resolved: core through the farthest endpoint, slowed
   // Delivery (docs/integration.md, "Delivery").
   std::uint64_t messages_stale = 0;      ///< refused as older than held (part of messages_refused)
   std::uint64_t trajectory_resends = 0;  ///< own trajectory re-sent unchanged (or hold announcements)
