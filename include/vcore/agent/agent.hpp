@@ -170,8 +170,8 @@ struct AgentStats {
   std::uint64_t large_obstacles = 0;
   std::uint64_t detours = 0;        ///< detour paths adopted after progress stalled
   std::uint64_t escapes = 0;        ///< escape-point plans of a hovering drone
-  // Our additions to the paper's method (docs/architecture.md, "Beyond the
-  // paper"): how often each one fired.
+  // Our additions to the paper's method (docs/architecture.md, "The agent's
+  // step"): how often each one fired.
   std::uint64_t core_term_dropped = 0;         ///< plans without J_v after two failed plans in a row (or on a detour)
   std::uint64_t core_term_dropped_limits = 0;  ///< second plans without J_v because the first exceeded the limits
   std::uint64_t core_path_guides = 0;          ///< plans guided along the core's path after failed plans
