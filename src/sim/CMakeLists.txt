@@ -9,7 +9,7 @@ target_link_libraries(vcore_sim
   PUBLIC vcore::vcore
   PRIVATE fcl yaml-cpp nlohmann_json::nlohmann_json $<BUILD_INTERFACE:vcore_warnings>)
 
-target_sources(vcore_sim PRIVATE scenario.cpp)
+target_sources(vcore_sim PRIVATE scenario_yaml.cpp scenario.cpp)
 target_sources(vcore_sim PRIVATE world.cpp)
 target_sources(vcore_sim PRIVATE bus.cpp)
 target_sources(vcore_sim PRIVATE sensing.cpp)

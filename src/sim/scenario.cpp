@@ -1,17 +1,9 @@
+// Step 2 of loading a scenario: validate() checks every value of a Scenario
+// (step 1, YAML to a Scenario, is scenario_yaml.cpp); plus the error type,
+// line lookup and the command-line overrides.
 #include "vcore/sim/scenario.hpp"
 
-// yaml-cpp 0.7's node/impl.h trips GCC 12's -Wdangling-pointer (a false
-// positive in the library header, instantiated here).
-#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 12
-#pragma GCC diagnostic ignored "-Wdangling-pointer"
-#endif
-#include <yaml-cpp/yaml.h>
-
-#include <algorithm>
 #include <cmath>
-#include <fstream>
-#include <initializer_list>
-#include <set>
 #include <sstream>
 
 #include "vcore/sim/world.hpp"
@@ -34,505 +26,6 @@ std::string num(double v) {
   os.precision(10);
   os << v;
   return os.str();
-}
-
-/// Parsing context: file name and the path -> line table being filled.
-struct Parser {
-  std::string file;
-  std::map<std::string, int>& lines;
-
-  [[noreturn]] void fail(int line, const std::string& field, const std::string& msg) const {
-    throw ScenarioError(file, line, field, msg);
-  }
-
-  static int line_of(const YAML::Node& n) { return n.Mark().line + 1; }
-
-  /// A node that must be a mapping, with only `allowed` keys (each once).
-  /// Records the line of every key as path.key. Returns key -> (key line).
-  void check_map(const YAML::Node& n, int line, const std::string& path,
-                 std::initializer_list<const char*> allowed) const {
-    if (!n.IsMap()) fail(line, path, "expected a mapping (key: value pairs)");
-    std::set<std::string> seen;
-    for (auto it = n.begin(); it != n.end(); ++it) {
-      // A copy: `it->first` lives in the iterator's temporary value (binding a
-      // reference to it was a stack-use-after-scope under ASan).
-      const YAML::Node k = it->first;
-      const int kl = line_of(k);
-      if (!k.IsScalar()) fail(kl, path, "a key must be a plain name");
-      const std::string key = k.Scalar();
-      const std::string sub = path.empty() ? key : path + "." + key;
-      bool ok = false;
-      for (const char* a : allowed) ok = ok || key == a;
-      if (!ok) {
-        std::string list;
-        for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
-        fail(kl, sub, "unknown key '" + key + "' (allowed here: " + list + ")");
-      }
-      if (!seen.insert(key).second) fail(kl, sub, "duplicate key '" + key + "'");
-      lines[sub] = kl;
-    }
-  }
-
-  static std::string join(const std::string& path, const std::string& key) {
-    return path.empty() ? key : path + "." + key;
-  }
-
-  /// The value of `key` in map `n` if present and not null.
-  static std::optional<YAML::Node> child(const YAML::Node& n, const char* key) {
-    for (auto it = n.begin(); it != n.end(); ++it) {
-      if (it->first.IsScalar() && it->first.Scalar() == key) {
-        if (it->second.IsNull()) return std::nullopt;
-        return it->second;
-      }
-    }
-    return std::nullopt;
-  }
-
-  int key_line(const std::string& path) const {
-    auto it = lines.find(path);
-    return it == lines.end() ? 0 : it->second;
-  }
-
-  double to_double(const YAML::Node& v, int line, const std::string& path) const {
-    if (!v.IsScalar()) fail(line, path, "expected a number");
-    double d = 0;
-    try {
-      d = v.as<double>();
-    } catch (const YAML::Exception&) {
-      fail(line, path, "expected a number, got '" + v.Scalar() + "'");
-    }
-    if (!std::isfinite(d)) fail(line, path, "expected a finite number, got '" + v.Scalar() + "'");
-    return d;
-  }
-
-  long long to_int(const YAML::Node& v, int line, const std::string& path) const {
-    if (!v.IsScalar()) fail(line, path, "expected an integer");
-    try {
-      return v.as<long long>();
-    } catch (const YAML::Exception&) {
-      fail(line, path, "expected an integer, got '" + v.Scalar() + "'");
-    }
-  }
-
-  bool to_bool(const YAML::Node& v, int line, const std::string& path) const {
-    if (!v.IsScalar()) fail(line, path, "expected true or false");
-    try {
-      return v.as<bool>();
-    } catch (const YAML::Exception&) {
-      fail(line, path, "expected true or false, got '" + v.Scalar() + "'");
-    }
-  }
-
-  std::string to_string(const YAML::Node& v, int line, const std::string& path) const {
-    if (!v.IsScalar()) fail(line, path, "expected a text value");
-    return v.Scalar();
-  }
-
-  /// A sequence of exactly `n` numbers.
-  Eigen::VectorXd to_vec(const YAML::Node& v, int line, const std::string& path, int n) const {
-    if (!v.IsSequence())
-      fail(line, path, "expected a list of " + std::to_string(n) + " numbers");
-    if (static_cast<int>(v.size()) != n)
-      fail(line, path, "expected " + std::to_string(n) + " numbers, got " + std::to_string(v.size()));
-    Eigen::VectorXd out(n);
-    for (int i = 0; i < n; ++i) {
-      const std::string sub = path + "[" + std::to_string(i) + "]";
-      const int l = line_of(v[i]);
-      lines[sub] = l;
-      out[i] = to_double(v[i], l, sub);
-    }
-    return out;
-  }
-
-  // --- optional field readers: leave `out` untouched when absent ---------
-  bool opt_double(const YAML::Node& m, const std::string& path, const char* key, double& out) const {
-    auto v = child(m, key);
-    if (!v) return false;
-    const std::string sub = join(path, key);
-    out = to_double(*v, key_line(sub), sub);
-    return true;
-  }
-  bool opt_bool(const YAML::Node& m, const std::string& path, const char* key, bool& out) const {
-    auto v = child(m, key);
-    if (!v) return false;
-    const std::string sub = join(path, key);
-    out = to_bool(*v, key_line(sub), sub);
-    return true;
-  }
-
-  void check(bool ok, const std::string& path, const std::string& msg) const {
-    if (!ok) fail(key_line(path), path, msg);
-  }
-};
-
-Vec3 as3(const Eigen::VectorXd& v) { return Vec3(v[0], v[1], v[2]); }
-Vec2 as2(const Eigen::VectorXd& v) { return Vec2(v[0], v[1]); }
-
-void parse_bounds(const Parser& P, const YAML::Node& n, const std::string& path, Box3& out) {
-  P.check_map(n, P.key_line(path), path, {"min", "max"});
-  auto mn = Parser::child(n, "min");
-  auto mx = Parser::child(n, "max");
-  if (!mn) P.fail(P.key_line(path), path + ".min", "missing required field 'min'");
-  if (!mx) P.fail(P.key_line(path), path + ".max", "missing required field 'max'");
-  const Vec3 lo = as3(P.to_vec(*mn, P.key_line(path + ".min"), path + ".min", 3));
-  const Vec3 hi = as3(P.to_vec(*mx, P.key_line(path + ".max"), path + ".max", 3));
-  for (int i = 0; i < 3; ++i)
-    if (!(lo[i] < hi[i]))
-      P.fail(P.key_line(path + ".min"), path + ".min[" + std::to_string(i) + "]",
-             "bounds min " + num(lo[i]) + " must be below max " + num(hi[i]));
-  out = Box3(lo, hi);
-}
-
-ObstacleSpec parse_obstacle(const Parser& P, const YAML::Node& n, int line, const std::string& path) {
-  if (!n.IsMap()) P.fail(line, path, "expected a mapping with 'type: cylinder' or 'type: box'");
-  auto t = Parser::child(n, "type");
-  if (!t) P.fail(line, path + ".type", "missing required field 'type' (cylinder | box)");
-  const std::string type = P.to_string(*t, Parser::line_of(*t), path + ".type");
-  ObstacleSpec o;
-  o.line = line;
-  if (type == "cylinder") {
-    o.type = ObstacleSpec::Type::kCylinder;
-    P.check_map(n, line, path, {"type", "center", "radius", "height", "jitter"});
-    auto c = Parser::child(n, "center");
-    if (!c) P.fail(line, path + ".center", "missing required field 'center' ([x, y])");
-    const Vec2 c2 = as2(P.to_vec(*c, P.key_line(path + ".center"), path + ".center", 2));
-    o.center = Vec3(c2.x(), c2.y(), 0.0);
-    if (!P.opt_double(n, path, "radius", o.radius))
-      P.fail(line, path + ".radius", "missing required field 'radius'");
-    P.check(o.radius > 0, path + ".radius", "radius " + num(o.radius) + " must be > 0");
-    P.opt_double(n, path, "height", o.height);
-    P.check(o.height > 0, path + ".height", "height " + num(o.height) + " must be > 0");
-    if (auto j = Parser::child(n, "jitter")) {
-      const Vec2 j2 = as2(P.to_vec(*j, P.key_line(path + ".jitter"), path + ".jitter", 2));
-      o.jitter = Vec3(j2.x(), j2.y(), 0.0);
-    }
-  } else if (type == "box") {
-    o.type = ObstacleSpec::Type::kBox;
-    P.check_map(n, line, path, {"type", "center", "size", "yaw_deg", "jitter"});
-    auto c = Parser::child(n, "center");
-    if (!c) P.fail(line, path + ".center", "missing required field 'center' ([x, y, z])");
-    o.center = as3(P.to_vec(*c, P.key_line(path + ".center"), path + ".center", 3));
-    auto s = Parser::child(n, "size");
-    if (!s) P.fail(line, path + ".size", "missing required field 'size' ([sx, sy, sz])");
-    o.size = as3(P.to_vec(*s, P.key_line(path + ".size"), path + ".size", 3));
-    for (int i = 0; i < 3; ++i)
-      if (!(o.size[i] > 0))
-        P.fail(P.key_line(path + ".size"), path + ".size[" + std::to_string(i) + "]",
-               "size " + num(o.size[i]) + " must be > 0");
-    o.height = o.size.z();
-    P.opt_double(n, path, "yaw_deg", o.yaw_deg);
-    if (auto j = Parser::child(n, "jitter"))
-      o.jitter = as3(P.to_vec(*j, P.key_line(path + ".jitter"), path + ".jitter", 3));
-  } else {
-    P.fail(Parser::line_of(*t), path + ".type", "unknown obstacle type '" + type + "' (cylinder | box)");
-  }
-  for (int i = 0; i < 3; ++i)
-    if (!(o.jitter[i] >= 0))
-      P.fail(P.key_line(path + ".jitter"), path + ".jitter[" + std::to_string(i) + "]",
-             "jitter " + num(o.jitter[i]) + " must be >= 0");
-  return o;
-}
-
-ForestSpec parse_generator(const Parser& P, const YAML::Node& n, int line, const std::string& path) {
-  if (!n.IsMap()) P.fail(line, path, "expected a mapping with 'type: forest'");
-  auto t = Parser::child(n, "type");
-  if (!t) P.fail(line, path + ".type", "missing required field 'type' (forest)");
-  const std::string type = P.to_string(*t, Parser::line_of(*t), path + ".type");
-  if (type != "forest")
-    P.fail(Parser::line_of(*t), path + ".type", "unknown generator type '" + type + "' (forest)");
-  P.check_map(n, line, path, {"type", "region", "count", "radius", "height", "min_gap", "keep_clear"});
-  ForestSpec f;
-  f.line = line;
-  auto r = Parser::child(n, "region");
-  if (!r) P.fail(line, path + ".region", "missing required field 'region' ({min: [x, y], max: [x, y]})");
-  const std::string rp = path + ".region";
-  P.check_map(*r, P.key_line(rp), rp, {"min", "max"});
-  auto mn = Parser::child(*r, "min");
-  auto mx = Parser::child(*r, "max");
-  if (!mn) P.fail(P.key_line(rp), rp + ".min", "missing required field 'min'");
-  if (!mx) P.fail(P.key_line(rp), rp + ".max", "missing required field 'max'");
-  f.region_min = as2(P.to_vec(*mn, P.key_line(rp + ".min"), rp + ".min", 2));
-  f.region_max = as2(P.to_vec(*mx, P.key_line(rp + ".max"), rp + ".max", 2));
-  for (int i = 0; i < 2; ++i)
-    if (!(f.region_min[i] < f.region_max[i]))
-      P.fail(P.key_line(rp + ".min"), rp + ".min[" + std::to_string(i) + "]",
-             "region min " + num(f.region_min[i]) + " must be below max " + num(f.region_max[i]));
-  auto c = Parser::child(n, "count");
-  if (!c) P.fail(line, path + ".count", "missing required field 'count'");
-  const long long count = P.to_int(*c, P.key_line(path + ".count"), path + ".count");
-  P.check(count >= 0 && count <= 100000, path + ".count",
-          "count " + std::to_string(count) + " must be in [0, 100000]");
-  f.count = static_cast<int>(count);
-  if (auto rad = Parser::child(n, "radius")) {
-    const std::string sp = path + ".radius";
-    if (rad->IsScalar()) {  // (extension) a fixed radius
-      f.radius_min = f.radius_max = P.to_double(*rad, P.key_line(sp), sp);
-    } else {
-      const Vec2 rr = as2(P.to_vec(*rad, P.key_line(sp), sp, 2));
-      f.radius_min = rr[0];
-      f.radius_max = rr[1];
-    }
-    P.check(f.radius_min > 0, sp, "radius " + num(f.radius_min) + " must be > 0");
-    P.check(f.radius_min <= f.radius_max, sp,
-            "radius range [" + num(f.radius_min) + ", " + num(f.radius_max) + "] must have lo <= hi");
-  }
-  P.opt_double(n, path, "height", f.height);
-  P.check(f.height > 0, path + ".height", "height " + num(f.height) + " must be > 0");
-  P.opt_double(n, path, "min_gap", f.min_gap);
-  P.check(f.min_gap >= 0, path + ".min_gap", "min_gap " + num(f.min_gap) + " must be >= 0");
-  P.opt_double(n, path, "keep_clear", f.keep_clear);
-  P.check(f.keep_clear >= 0, path + ".keep_clear", "keep_clear " + num(f.keep_clear) + " must be >= 0");
-  return f;
-}
-
-Vec3List parse_points(const Parser& P, const YAML::Node& n, const std::string& path) {
-  const int line = P.key_line(path);
-  if (!n.IsSequence()) P.fail(line, path, "expected a list of [x, y, z] rows");
-  Vec3List out;
-  for (std::size_t i = 0; i < n.size(); ++i) {
-    const std::string sub = path + "[" + std::to_string(i) + "]";
-    const int l = Parser::line_of(n[i]);
-    P.lines[sub] = l;
-    out.push_back(as3(P.to_vec(n[i], l, sub, 3)));
-  }
-  return out;
-}
-
-Scenario parse_root(const YAML::Node& root, const std::string& file_name) {
-  Scenario s;
-  s.file = file_name;
-  {
-    std::string base = file_name;
-    const auto slash = base.find_last_of("/\\");
-    if (slash != std::string::npos) base = base.substr(slash + 1);
-    const auto dot = base.find_last_of('.');
-    if (dot != std::string::npos && dot > 0) base = base.substr(0, dot);
-    s.name = base;
-  }
-  Parser P{file_name, s.lines};
-  if (!root.IsDefined() || root.IsNull()) P.fail(0, "", "empty scenario (world and swarm are required)");
-  P.check_map(root, Parser::line_of(root), "",
-              {"name", "seed", "trials", "method", "time_limit", "world", "swarm", "core", "sensor",
-               "comms", "faults", "planner", "sim"});
-
-  if (auto v = Parser::child(root, "name")) s.name = P.to_string(*v, P.key_line("name"), "name");
-  if (auto v = Parser::child(root, "seed")) {
-    const long long seed = P.to_int(*v, P.key_line("seed"), "seed");
-    P.check(seed >= 0, "seed", "seed " + std::to_string(seed) + " must be >= 0");
-    s.seed = static_cast<std::uint64_t>(seed);
-  }
-  if (auto v = Parser::child(root, "trials")) {
-    const long long t = P.to_int(*v, P.key_line("trials"), "trials");
-    P.check(t >= 1 && t <= 1000000, "trials", "trials " + std::to_string(t) + " must be >= 1");
-    s.trials = static_cast<int>(t);
-  }
-  if (auto v = Parser::child(root, "method")) s.method = P.to_string(*v, P.key_line("method"), "method");
-  P.opt_double(root, "", "time_limit", s.time_limit);
-  P.check(s.time_limit > 0, "time_limit", "time_limit " + num(s.time_limit) + " must be > 0");
-
-  // world -------------------------------------------------------------------
-  auto world = Parser::child(root, "world");
-  if (!world) P.fail(Parser::line_of(root), "world", "missing required field 'world'");
-  P.check_map(*world, P.key_line("world"), "world", {"bounds", "obstacles", "generators"});
-  auto bounds = Parser::child(*world, "bounds");
-  if (!bounds) P.fail(P.key_line("world"), "world.bounds", "missing required field 'bounds'");
-  parse_bounds(P, *bounds, "world.bounds", s.world.bounds);
-  if (auto obs = Parser::child(*world, "obstacles")) {
-    if (!obs->IsSequence()) P.fail(P.key_line("world.obstacles"), "world.obstacles", "expected a list");
-    for (std::size_t i = 0; i < obs->size(); ++i) {
-      const std::string sub = "world.obstacles[" + std::to_string(i) + "]";
-      const int l = Parser::line_of((*obs)[i]);
-      s.lines[sub] = l;
-      s.world.obstacles.push_back(parse_obstacle(P, (*obs)[i], l, sub));
-    }
-  }
-  if (auto gen = Parser::child(*world, "generators")) {
-    if (!gen->IsSequence()) P.fail(P.key_line("world.generators"), "world.generators", "expected a list");
-    for (std::size_t i = 0; i < gen->size(); ++i) {
-      const std::string sub = "world.generators[" + std::to_string(i) + "]";
-      const int l = Parser::line_of((*gen)[i]);
-      s.lines[sub] = l;
-      s.world.generators.push_back(parse_generator(P, (*gen)[i], l, sub));
-    }
-  }
-
-  // swarm -------------------------------------------------------------------
-  auto swarm = Parser::child(root, "swarm");
-  if (!swarm) P.fail(Parser::line_of(root), "swarm", "missing required field 'swarm'");
-  P.check_map(*swarm, P.key_line("swarm"), "swarm",
-              {"start", "goal_offset", "goals", "max_speed", "max_acc", "body_radius"});
-  auto start = Parser::child(*swarm, "start");
-  if (!start) P.fail(P.key_line("swarm"), "swarm.start", "missing required field 'start'");
-  s.swarm.start = parse_points(P, *start, "swarm.start");
-  const int n = s.swarm.size();
-  P.check(n >= 1, "swarm.start", "the swarm needs at least one drone (N = 0)");
-  auto off = Parser::child(*swarm, "goal_offset");
-  auto goals = Parser::child(*swarm, "goals");
-  if (off && goals)
-    P.fail(P.key_line("swarm.goals"), "swarm.goals", "give either goal_offset or goals, not both");
-  if (!off && !goals)
-    P.fail(P.key_line("swarm"), "swarm.goal_offset", "missing required field 'goal_offset' (or 'goals')");
-  if (off) {
-    s.swarm.goal_offset = as3(P.to_vec(*off, P.key_line("swarm.goal_offset"), "swarm.goal_offset", 3));
-    for (const Vec3& p : s.swarm.start) s.swarm.goals.push_back(p + *s.swarm.goal_offset);
-  } else {
-    s.swarm.goals = parse_points(P, *goals, "swarm.goals");
-    P.check(static_cast<int>(s.swarm.goals.size()) == n, "swarm.goals",
-            "expected one goal per drone: " + std::to_string(n) + " starts but " +
-                std::to_string(s.swarm.goals.size()) + " goals");
-  }
-  s.swarm.max_speed.assign(n, 1.5);
-  if (auto ms = Parser::child(*swarm, "max_speed")) {
-    const std::string sp = "swarm.max_speed";
-    if (ms->IsSequence()) {
-      const Eigen::VectorXd v = P.to_vec(*ms, P.key_line(sp), sp, n);
-      for (int i = 0; i < n; ++i) s.swarm.max_speed[i] = v[i];
-    } else {
-      s.swarm.max_speed.assign(n, P.to_double(*ms, P.key_line(sp), sp));
-    }
-    for (int i = 0; i < n; ++i)
-      if (!(s.swarm.max_speed[i] > 0)) {
-        const std::string f = ms->IsSequence() ? sp + "[" + std::to_string(i) + "]" : sp;
-        P.fail(s.line_of(f), f, "max_speed " + num(s.swarm.max_speed[i]) + " must be > 0");
-      }
-  }
-  P.opt_double(*swarm, "swarm", "max_acc", s.swarm.max_acc);
-  P.check(s.swarm.max_acc > 0, "swarm.max_acc", "max_acc " + num(s.swarm.max_acc) + " must be > 0");
-  P.opt_double(*swarm, "swarm", "body_radius", s.swarm.body_radius);
-  P.check(s.swarm.body_radius > 0, "swarm.body_radius",
-          "body_radius " + num(s.swarm.body_radius) + " must be > 0");
-
-  // core --------------------------------------------------------------------
-  s.core.speed = *std::min_element(s.swarm.max_speed.begin(), s.swarm.max_speed.end());
-  if (auto core = Parser::child(root, "core")) {
-    P.check_map(*core, P.key_line("core"), "core", {"speed", "radius_margin"});
-    s.core.speed_given = P.opt_double(*core, "core", "speed", s.core.speed);
-    P.check(s.core.speed > 0, "core.speed", "speed " + num(s.core.speed) + " must be > 0");
-    P.opt_double(*core, "core", "radius_margin", s.core.radius_margin);
-    P.check(s.core.radius_margin > 0, "core.radius_margin",
-            "radius_margin " + num(s.core.radius_margin) +
-                " must be > 0 (R = xi_max + radius_margin must be above xi_max)");
-  }
-
-  // sensor ------------------------------------------------------------------
-  if (auto sensor = Parser::child(root, "sensor")) {
-    P.check_map(*sensor, P.key_line("sensor"), "sensor", {"fov_deg", "range", "rate_hz", "ray_spacing_cells", "yaw_look_ahead_s"});
-    if (auto fov = Parser::child(*sensor, "fov_deg")) {
-      const Vec2 f = as2(P.to_vec(*fov, P.key_line("sensor.fov_deg"), "sensor.fov_deg", 2));
-      s.sensor.fov_h_deg = f[0];
-      s.sensor.fov_v_deg = f[1];
-      for (int i = 0; i < 2; ++i)
-        if (!(f[i] > 0 && f[i] < 180)) {
-          const std::string fp = "sensor.fov_deg[" + std::to_string(i) + "]";
-          P.fail(s.line_of(fp), fp, "field of view " + num(f[i]) + " deg must be in (0, 180)");
-        }
-    }
-    P.opt_double(*sensor, "sensor", "range", s.sensor.range);
-    P.check(s.sensor.range > 0, "sensor.range", "range " + num(s.sensor.range) + " must be > 0");
-    P.opt_double(*sensor, "sensor", "rate_hz", s.sensor.rate_hz);
-    P.check(s.sensor.rate_hz > 0, "sensor.rate_hz", "rate_hz " + num(s.sensor.rate_hz) + " must be > 0");
-    P.opt_double(*sensor, "sensor", "ray_spacing_cells", s.sensor.ray_spacing_cells);
-    P.check(s.sensor.ray_spacing_cells >= 0.25 && s.sensor.ray_spacing_cells <= 50, "sensor.ray_spacing_cells",
-            "ray_spacing_cells " + num(s.sensor.ray_spacing_cells) + " must be in [0.25, 50]");
-    P.opt_double(*sensor, "sensor", "yaw_look_ahead_s", s.sensor.yaw_look_ahead_s);
-    P.check(s.sensor.yaw_look_ahead_s >= 0 && s.sensor.yaw_look_ahead_s <= 5, "sensor.yaw_look_ahead_s",
-            "yaw_look_ahead_s " + num(s.sensor.yaw_look_ahead_s) + " must be in [0, 5]");
-  }
-
-  // comms -------------------------------------------------------------------
-  if (auto comms = Parser::child(root, "comms")) {
-    P.check_map(*comms, P.key_line("comms"), "comms", {"latency_ms", "drop_rate", "range_m", "clock_skew_ms"});
-    P.opt_double(*comms, "comms", "clock_skew_ms", s.comms.clock_skew_ms);
-    P.check(s.comms.clock_skew_ms >= 0, "comms.clock_skew_ms",
-            "clock_skew_ms " + num(s.comms.clock_skew_ms) + " must be >= 0");
-    P.opt_double(*comms, "comms", "latency_ms", s.comms.latency_ms);
-    P.check(s.comms.latency_ms >= 0, "comms.latency_ms",
-            "latency_ms " + num(s.comms.latency_ms) + " must be >= 0");
-    P.opt_double(*comms, "comms", "drop_rate", s.comms.drop_rate);
-    P.check(s.comms.drop_rate >= 0 && s.comms.drop_rate <= 1, "comms.drop_rate",
-            "drop_rate " + num(s.comms.drop_rate) + " must be in [0, 1]");
-    double r = 0;
-    if (P.opt_double(*comms, "comms", "range_m", r)) {
-      P.check(r > 0, "comms.range_m", "range_m " + num(r) + " must be > 0");
-      s.comms.range_m = r;
-    }
-  }
-
-  // faults ------------------------------------------------------------------
-  if (auto fl = Parser::child(root, "faults")) {
-    if (!fl->IsSequence()) P.fail(P.key_line("faults"), "faults", "expected a list of {drone, at, kind}");
-    for (std::size_t i = 0; i < fl->size(); ++i) {
-      const std::string path = "faults[" + std::to_string(i) + "]";
-      const YAML::Node e = (*fl)[i];
-      const int line = Parser::line_of(e);
-      P.lines[path] = line;
-      P.check_map(e, line, path, {"drone", "at", "kind"});
-      FaultSpec f;
-      const auto d = Parser::child(e, "drone");
-      if (!d) P.fail(line, path + ".drone", "missing: which drone fails (0 .. N-1)");
-      const long long id = P.to_int(*d, P.key_line(path + ".drone"), path + ".drone");
-      P.check(id >= 0 && id <= 1000000, path + ".drone", "drone " + std::to_string(id) + " must be a drone index >= 0");
-      f.drone = static_cast<int>(id);
-      if (!P.opt_double(e, path, "at", f.at)) P.fail(line, path + ".at", "missing: when the drone fails [s]");
-      P.check(f.at >= 0, path + ".at", "at " + num(f.at) + " must be >= 0");
-      const auto k = Parser::child(e, "kind");
-      if (!k) P.fail(line, path + ".kind", "missing: silent or down");
-      const std::string kind = P.to_string(*k, P.key_line(path + ".kind"), path + ".kind");
-      if (kind == "silent") f.kind = FaultSpec::Kind::kSilent;
-      else if (kind == "down") f.kind = FaultSpec::Kind::kDown;
-      else P.fail(P.key_line(path + ".kind"), path + ".kind", "unknown kind '" + kind + "' (allowed: silent, down)");
-      s.faults.push_back(f);
-    }
-  }
-
-  // planner -----------------------------------------------------------------
-  if (auto pl = Parser::child(root, "planner")) {
-    P.check_map(*pl, P.key_line("planner"), "planner",
-                {"lambda", "large_obstacle_delta", "deviation_tau", "check_horizon", "speed_allocation",
-                 "speed_allocation_start", "large_obstacle_handling", "time_budget_ms"});
-    if (auto lam = Parser::child(*pl, "lambda")) {
-      const std::string lp = "planner.lambda";
-      P.check_map(*lam, P.key_line(lp), lp, {"smooth", "feasibility", "collision", "swarm", "core"});
-      LambdaSpec& L = s.planner.lambda;
-      const std::pair<const char*, double*> terms[] = {{"smooth", &L.smooth},
-                                                       {"feasibility", &L.feasibility},
-                                                       {"collision", &L.collision},
-                                                       {"swarm", &L.swarm},
-                                                       {"core", &L.core}};
-      for (const auto& [key, ptr] : terms) {
-        P.opt_double(*lam, lp, key, *ptr);
-        P.check(*ptr >= 0, lp + "." + key, std::string("weight ") + num(*ptr) + " must be >= 0");
-      }
-    }
-    PlannerSpec& p = s.planner;
-    P.opt_double(*pl, "planner", "large_obstacle_delta", p.large_obstacle_delta);
-    P.check(p.large_obstacle_delta > 0, "planner.large_obstacle_delta",
-            "large_obstacle_delta " + num(p.large_obstacle_delta) + " must be > 0");
-    P.opt_double(*pl, "planner", "deviation_tau", p.deviation_tau);
-    P.check(p.deviation_tau > 0, "planner.deviation_tau", "deviation_tau " + num(p.deviation_tau) + " must be > 0");
-    P.opt_double(*pl, "planner", "check_horizon", p.check_horizon);
-    P.check(p.check_horizon > 0, "planner.check_horizon", "check_horizon " + num(p.check_horizon) + " must be > 0");
-    P.opt_bool(*pl, "planner", "speed_allocation", p.speed_allocation);
-    P.opt_double(*pl, "planner", "speed_allocation_start", p.speed_allocation_start);
-    P.check(p.speed_allocation_start >= 0, "planner.speed_allocation_start",
-            "speed_allocation_start " + num(p.speed_allocation_start) + " must be >= 0");
-    P.opt_bool(*pl, "planner", "large_obstacle_handling", p.large_obstacle_handling);
-    P.opt_double(*pl, "planner", "time_budget_ms", p.time_budget_ms);
-    P.check(std::isfinite(p.time_budget_ms) && p.time_budget_ms > 0, "planner.time_budget_ms",
-            "time_budget_ms " + num(p.time_budget_ms) + " must be finite and > 0");
-  }
-
-  // sim (extension) -----------------------------------------------------------
-  if (auto sim = Parser::child(root, "sim")) {
-    P.check_map(*sim, P.key_line("sim"), "sim", {"dt", "tracking_lag"});
-    P.opt_double(*sim, "sim", "dt", s.sim.dt);
-    P.check(s.sim.dt > 0 && s.sim.dt <= 0.1, "sim.dt", "dt " + num(s.sim.dt) + " must be in (0, 0.1] s");
-    P.opt_double(*sim, "sim", "tracking_lag", s.sim.tracking_lag);
-    P.check(s.sim.tracking_lag >= 0, "sim.tracking_lag",
-            "tracking_lag " + num(s.sim.tracking_lag) + " must be >= 0");
-  }
-  validate(s);
-  return s;
 }
 
 }  // namespace
@@ -568,33 +61,156 @@ const char* to_string(FaultSpec::Kind k) noexcept {
   return "?";
 }
 
-void validate(const Scenario& s) {
-  const int n = s.swarm.size();
-  if (n < 1) s.fail("swarm.start", "the swarm needs at least one drone (N = 0)");
-  for (std::size_t i = 0; i < s.faults.size(); ++i) {
-    const FaultSpec& f = s.faults[i];
-    const std::string path = "faults[" + std::to_string(i) + "]";
-    if (f.drone < 0 || f.drone >= n)
-      s.fail(path + ".drone", "drone " + std::to_string(f.drone) + " is not in the swarm (0 .. " +
-                                  std::to_string(n - 1) + ")");
-    if (!std::isfinite(f.at) || f.at < 0) s.fail(path + ".at", "at " + num(f.at) + " must be finite and >= 0");
-    for (std::size_t j = 0; j < i; ++j)
-      if (s.faults[j].drone == f.drone)
-        s.fail(path + ".drone", "drone " + std::to_string(f.drone) + " already has a fault (faults[" +
-                                    std::to_string(j) + "])");
+namespace {
+
+/// The value checks of one scenario, each naming its field at its line.
+struct Checker {
+  const Scenario& s;
+
+  void positive(double v, const std::string& field, const std::string& name, const std::string& why = "") const {
+    if (!(std::isfinite(v) && v > 0)) s.fail(field, name + " " + num(v) + " must be > 0" + why);
   }
-  if (!std::isfinite(s.comms.clock_skew_ms) || s.comms.clock_skew_ms < 0)
-    s.fail("comms.clock_skew_ms", "clock_skew_ms " + num(s.comms.clock_skew_ms) + " must be finite and >= 0");
-  if (static_cast<int>(s.swarm.goals.size()) != n)
-    s.fail("swarm.goals", "expected one goal per drone: " + std::to_string(n) + " starts but " +
-                              std::to_string(s.swarm.goals.size()) + " goals");
-  if (static_cast<int>(s.swarm.max_speed.size()) != n)
-    s.fail("swarm.max_speed", "expected one max_speed per drone");
+  void non_negative(double v, const std::string& field, const std::string& name) const {
+    if (!(std::isfinite(v) && v >= 0)) s.fail(field, name + " " + num(v) + " must be >= 0");
+  }
+  void in_range(double v, double lo, double hi, const std::string& field, const std::string& name,
+                const std::string& range) const {
+    if (!(v >= lo && v <= hi)) s.fail(field, name + " " + num(v) + " must be in " + range);
+  }
+  /// "path[i]" when the file gave a list there, else "path".
+  std::string element(const std::string& path, std::size_t i) const {
+    const std::string e = path + "[" + std::to_string(i) + "]";
+    return s.lines.count(e) ? e : path;
+  }
+
+  void top() const {
+    if (s.trials < 1) s.fail("trials", "trials " + std::to_string(s.trials) + " must be >= 1");
+    positive(s.time_limit, "time_limit", "time_limit");
+  }
+
+  void world() const {
+    const Box3& b = s.world.bounds;
+    for (int i = 0; i < 3; ++i)
+      if (!(std::isfinite(b.min()[i]) && std::isfinite(b.max()[i]) && b.min()[i] < b.max()[i]))
+        s.fail("world.bounds.min[" + std::to_string(i) + "]",
+               "bounds min " + num(b.min()[i]) + " must be below max " + num(b.max()[i]));
+    for (std::size_t k = 0; k < s.world.obstacles.size(); ++k) {
+      const ObstacleSpec& o = s.world.obstacles[k];
+      const std::string path = "world.obstacles[" + std::to_string(k) + "]";
+      if (o.type == ObstacleSpec::Type::kCylinder) {
+        positive(o.radius, path + ".radius", "radius");
+        positive(o.height, path + ".height", "height");
+      } else {
+        for (int i = 0; i < 3; ++i) positive(o.size[i], path + ".size[" + std::to_string(i) + "]", "size");
+      }
+      for (int i = 0; i < 3; ++i) non_negative(o.jitter[i], path + ".jitter[" + std::to_string(i) + "]", "jitter");
+    }
+    for (std::size_t k = 0; k < s.world.generators.size(); ++k) {
+      const ForestSpec& f = s.world.generators[k];
+      const std::string path = "world.generators[" + std::to_string(k) + "]";
+      const std::string rp = path + ".region";
+      for (int i = 0; i < 2; ++i)
+        if (!(f.region_min[i] < f.region_max[i]))
+          s.fail(rp + ".min[" + std::to_string(i) + "]",
+                 "region min " + num(f.region_min[i]) + " must be below max " + num(f.region_max[i]));
+      if (f.count < 0 || f.count > 100000)
+        s.fail(path + ".count", "count " + std::to_string(f.count) + " must be in [0, 100000]");
+      positive(f.radius_min, path + ".radius", "radius");
+      if (!(f.radius_min <= f.radius_max))
+        s.fail(path + ".radius",
+               "radius range [" + num(f.radius_min) + ", " + num(f.radius_max) + "] must have lo <= hi");
+      positive(f.height, path + ".height", "height");
+      non_negative(f.min_gap, path + ".min_gap", "min_gap");
+      non_negative(f.keep_clear, path + ".keep_clear", "keep_clear");
+    }
+  }
+
+  void swarm() const {
+    const int n = s.swarm.size();
+    if (n < 1) s.fail("swarm.start", "the swarm needs at least one drone (N = 0)");
+    if (static_cast<int>(s.swarm.goals.size()) != n)
+      s.fail("swarm.goals", "expected one goal per drone: " + std::to_string(n) + " starts but " +
+                                std::to_string(s.swarm.goals.size()) + " goals");
+    if (static_cast<int>(s.swarm.max_speed.size()) != n)
+      s.fail("swarm.max_speed", "expected one max_speed per drone");
+    for (int i = 0; i < n; ++i)
+      positive(s.swarm.max_speed[i], element("swarm.max_speed", i), "max_speed");
+    positive(s.swarm.max_acc, "swarm.max_acc", "max_acc");
+    positive(s.swarm.body_radius, "swarm.body_radius", "body_radius");
+    positive(s.core.speed, "core.speed", "speed");
+    positive(s.core.radius_margin, "core.radius_margin", "radius_margin",
+             " (R = xi_max + radius_margin must be above xi_max)");
+  }
+
+  void sensor() const {
+    const double fov[2] = {s.sensor.fov_h_deg, s.sensor.fov_v_deg};
+    for (int i = 0; i < 2; ++i)
+      if (!(fov[i] > 0 && fov[i] < 180))
+        s.fail("sensor.fov_deg[" + std::to_string(i) + "]", "field of view " + num(fov[i]) + " deg must be in (0, 180)");
+    positive(s.sensor.range, "sensor.range", "range");
+    positive(s.sensor.rate_hz, "sensor.rate_hz", "rate_hz");
+    in_range(s.sensor.ray_spacing_cells, 0.25, 50, "sensor.ray_spacing_cells", "ray_spacing_cells", "[0.25, 50]");
+    in_range(s.sensor.yaw_look_ahead_s, 0, 5, "sensor.yaw_look_ahead_s", "yaw_look_ahead_s", "[0, 5]");
+  }
+
+  void comms() const {
+    non_negative(s.comms.clock_skew_ms, "comms.clock_skew_ms", "clock_skew_ms");
+    non_negative(s.comms.latency_ms, "comms.latency_ms", "latency_ms");
+    in_range(s.comms.drop_rate, 0, 1, "comms.drop_rate", "drop_rate", "[0, 1]");
+    if (s.comms.range_m) positive(*s.comms.range_m, "comms.range_m", "range_m");
+  }
+
+  void faults() const {
+    const int n = s.swarm.size();
+    for (std::size_t i = 0; i < s.faults.size(); ++i) {
+      const FaultSpec& f = s.faults[i];
+      const std::string path = "faults[" + std::to_string(i) + "]";
+      if (f.drone < 0) s.fail(path + ".drone", "drone " + std::to_string(f.drone) + " must be a drone index >= 0");
+      if (f.drone >= n)
+        s.fail(path + ".drone", "drone " + std::to_string(f.drone) + " is not in the swarm (0 .. " +
+                                    std::to_string(n - 1) + ")");
+      if (!std::isfinite(f.at) || f.at < 0) s.fail(path + ".at", "at " + num(f.at) + " must be finite and >= 0");
+      for (std::size_t j = 0; j < i; ++j)
+        if (s.faults[j].drone == f.drone)
+          s.fail(path + ".drone", "drone " + std::to_string(f.drone) + " already has a fault (faults[" +
+                                      std::to_string(j) + "])");
+    }
+  }
+
+  void planner() const {
+    const LambdaSpec& L = s.planner.lambda;
+    const std::pair<const char*, double> terms[] = {
+        {"smooth", L.smooth}, {"feasibility", L.feasibility}, {"collision", L.collision}, {"swarm", L.swarm}, {"core", L.core}};
+    for (const auto& [key, w] : terms)
+      if (!(std::isfinite(w) && w >= 0))
+        s.fail(std::string("planner.lambda.") + key, "weight " + num(w) + " must be >= 0");
+    const PlannerSpec& p = s.planner;
+    positive(p.large_obstacle_delta, "planner.large_obstacle_delta", "large_obstacle_delta");
+    positive(p.deviation_tau, "planner.deviation_tau", "deviation_tau");
+    positive(p.check_horizon, "planner.check_horizon", "check_horizon");
+    non_negative(p.speed_allocation_start, "planner.speed_allocation_start", "speed_allocation_start");
+    if (!(std::isfinite(p.time_budget_ms) && p.time_budget_ms > 0))
+      s.fail("planner.time_budget_ms", "time_budget_ms " + num(p.time_budget_ms) + " must be finite and > 0");
+    if (!(s.sim.dt > 0 && s.sim.dt <= 0.1)) s.fail("sim.dt", "dt " + num(s.sim.dt) + " must be in (0, 0.1] s");
+    non_negative(s.sim.tracking_lag, "sim.tracking_lag", "tracking_lag");
+  }
+};
+
+}  // namespace
+
+void validate(const Scenario& s) {
+  // Each field's value, in the order of the file format; then the rules
+  // across fields.
+  const Checker c{s};
+  c.top();
+  c.world();
+  c.swarm();
+  c.sensor();
+  c.comms();
+  c.faults();
+  c.planner();
+  const int n = s.swarm.size();
   const double r = s.swarm.body_radius;
-  if (!(r > 0)) s.fail("swarm.body_radius", "body_radius " + num(r) + " must be > 0");
-  for (int i = 0; i < 3; ++i)
-    if (!(s.world.bounds.min()[i] < s.world.bounds.max()[i]))
-      s.fail("world.bounds.min", "bounds min must be below max");
   const std::string goal_field = s.swarm.goal_offset ? "swarm.goal_offset" : "swarm.goals";
   auto goal_name = [&](int i) {
     return s.swarm.goal_offset ? goal_field : goal_field + "[" + std::to_string(i) + "]";
@@ -633,32 +249,6 @@ void validate(const Scenario& s) {
                        num(d) + " m apart, closer than 2 body radii (" + num(2 * r) + " m)");
     }
   }
-}
-
-Scenario parse_scenario(const std::string& yaml_text, const std::string& file_name) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml_text);
-  } catch (const YAML::ParserException& e) {
-    throw ScenarioError(file_name, e.mark.line + 1, "", "YAML syntax error: " + e.msg);
-  } catch (const YAML::Exception& e) {
-    throw ScenarioError(file_name, e.mark.line + 1, "", std::string("YAML error: ") + e.what());
-  }
-  try {
-    return parse_root(root, file_name);
-  } catch (const ScenarioError&) {
-    throw;
-  } catch (const YAML::Exception& e) {  // should not happen; translate anyway
-    throw ScenarioError(file_name, e.mark.line + 1, "", std::string("YAML error: ") + e.what());
-  }
-}
-
-Scenario load_scenario(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ScenarioError(path, 0, "", "cannot open the scenario file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_scenario(ss.str(), path);
 }
 
 void apply_overrides(Scenario& s, const Overrides& o) {

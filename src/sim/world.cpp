@@ -4,6 +4,8 @@
 #include <cmath>
 #include <random>
 
+#include "vcore/sim/scenario.hpp"  // build_world(const Scenario&, ...)
+
 namespace vcore::sim {
 
 namespace {

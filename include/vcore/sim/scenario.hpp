@@ -3,6 +3,12 @@
 /// The scenario file (format: docs/scenarios.md, "Scenario file") as a
 /// value type, its YAML loader and the command-line overrides.
 ///
+/// Loading is two steps: read_scenario() turns YAML into a Scenario (types,
+/// shapes, required fields, unknown keys, the line of every node), then
+/// validate() checks the values (ranges, counts, starts and goals against
+/// bounds and obstacles). parse_scenario() and load_scenario() do both.
+/// Either step's error names the file, the line and the field.
+///
 /// Every key of the format is here under the name it has in the file
 /// (nested structs follow the nesting of the YAML). Defaults are the
 /// documented ones, the paper's section IV-A values where the paper gives
@@ -18,6 +24,7 @@
 
 #include "vcore/core/error.hpp"
 #include "vcore/core/types.hpp"
+#include "vcore/sim/world_spec.hpp"
 
 namespace vcore::sim {
 
@@ -39,43 +46,6 @@ class ScenarioError : public vcore::Error {
   int line_;
   std::string field_;
   std::string message_;
-};
-
-/// One fixed obstacle of `world.obstacles`.
-struct ObstacleSpec {
-  enum class Type { kCylinder, kBox };
-  Type type = Type::kCylinder;
-  /// Cylinder: `center: [x, y]` (z = 0 is its base, z is stored as 0).
-  /// Box: `center: [x, y, z]`, its centroid. [m]
-  Vec3 center = Vec3::Zero();
-  double radius = 0.0;  ///< cylinder radius [m], > 0 (cylinder only, required)
-  double height = 3.0;  ///< cylinder height from z = 0 [m], > 0 (cylinder only)
-  Vec3 size = Vec3::Zero();  ///< box edge lengths along its own x, y, z [m], > 0 (box only, required)
-  double yaw_deg = 0.0;      ///< box rotation about +z [deg] (box only)
-  /// Per-trial jitter: the centre moves by a uniform draw in [-jitter, +jitter]
-  /// per component (box: [3]; cylinder (extension): [2], z stored 0). [m], >= 0
-  Vec3 jitter = Vec3::Zero();
-  int line = 0;  ///< line of this obstacle in the file
-};
-
-/// `world.generators[i]` with `type: forest`: random vertical trunks.
-struct ForestSpec {
-  Vec2 region_min = Vec2::Zero();  ///< region.min [m] (required)
-  Vec2 region_max = Vec2::Zero();  ///< region.max [m] (required)
-  int count = 0;                   ///< number of trunks (required), >= 0
-  double radius_min = 0.2;         ///< radius: [lo, hi], uniform [m]
-  double radius_max = 0.5;
-  double height = 3.0;             ///< trunk height from z = 0 [m]
-  double min_gap = 0.8;            ///< min free space between trunk surfaces [m]
-  double keep_clear = 1.5;         ///< no trunk surface within this of a start or goal [m]
-  int line = 0;
-};
-
-/// `world`.
-struct WorldSpec {
-  Box3 bounds;  ///< flight volume; leaving it is a failure [m] (required)
-  std::vector<ObstacleSpec> obstacles;  ///< default none
-  std::vector<ForestSpec> generators;   ///< default none (only `forest` exists)
 };
 
 /// `swarm`. N = start.size() drones.
@@ -197,8 +167,13 @@ struct Scenario {
   [[noreturn]] void fail(const std::string& field, const std::string& message) const;
 };
 
-/// Parse a scenario from YAML text. `file_name` is used for messages and for
-/// the default name. Throws ScenarioError (never a yaml-cpp exception).
+/// Step 1: YAML text to a Scenario, without checking the values (a radius
+/// of 0 is read as 0). Throws ScenarioError for YAML syntax, a wrong type or
+/// shape (a text where a number belongs, a list of the wrong length), a
+/// missing required field or an unknown key (never a yaml-cpp exception).
+/// `file_name` is used for messages and for the default name.
+Scenario read_scenario(const std::string& yaml_text, const std::string& file_name);
+/// read_scenario() then validate(). Throws ScenarioError.
 Scenario parse_scenario(const std::string& yaml_text, const std::string& file_name);
 /// Read and parse a file; a missing/unreadable file is a ScenarioError (line 0).
 Scenario load_scenario(const std::string& path);
@@ -216,9 +191,12 @@ struct Overrides {
 /// "<command line>", line 0 and field "--trials" / "--speed".
 void apply_overrides(Scenario& scenario, const Overrides& overrides);
 
-/// Check the cross-field rules (starts in obstacles, spacing, bounds...) of
-/// an in-memory scenario; parse_scenario calls it, call it again after
-/// editing a Scenario by hand. Throws ScenarioError.
+/// Step 2: check every value of a Scenario: each field's range (the ones
+/// docs/scenarios.md gives), counts (one goal and speed per drone, faults of
+/// drones that exist) and the cross-field rules (starts and goals inside
+/// the bounds and clear of the fixed obstacles, starts 2 body radii apart).
+/// parse_scenario calls it; call it again after editing a Scenario by hand.
+/// Throws ScenarioError naming the field and its line (line_of).
 void validate(const Scenario& scenario);
 
 }  // namespace vcore::sim

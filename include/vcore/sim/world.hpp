@@ -9,9 +9,11 @@
 #include <vector>
 
 #include "vcore/core/types.hpp"
-#include "vcore/sim/scenario.hpp"
+#include "vcore/sim/world_spec.hpp"
 
 namespace vcore::sim {
+
+struct Scenario;  // vcore/sim/scenario.hpp
 
 /// A vertical solid cylinder standing on z = 0 up to z = height.
 struct Cylinder {
@@ -97,7 +99,8 @@ class World {
 /// Generators that give up report placed < requested in
 /// World::generator_reports(); it is not an error.
 World build_world(const WorldSpec& spec, std::uint64_t trial_seed, const Vec3List& clear_points);
-/// Same, keeping the generators clear of every start and goal of the swarm.
+/// Same, keeping the generators clear of every start and goal of the swarm
+/// (include vcore/sim/scenario.hpp to call it).
 World build_world(const Scenario& scenario, std::uint64_t trial_seed);
 
 }  // namespace vcore::sim
