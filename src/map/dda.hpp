@@ -83,7 +83,8 @@ bool walk_cells(const Eigen::Vector3d& g0, const Eigen::Vector3d& g1, const Clip
 
 /// The same walk as walk_cells (the same cells in the same order), as
 /// linear indices x + sx y + sxy z of a row-major grid of `dims`:
-/// visit(std::int64_t index, bool last) for every cell, no early stop.
+/// visit(std::int64_t index, int x, int y, int z, bool last) for every
+/// cell, no early stop.
 /// The depth camera's hot loop: scalar state in registers and the axis
 /// choice by selects instead of branches (a diagonal ray's axis order is
 /// what a branch predictor cannot learn).
@@ -94,12 +95,14 @@ void walk_indices(const Eigen::Vector3d& g0, const Eigen::Vector3d& g1, const Cl
   const std::int64_t stride[3] = {1, dims[0], static_cast<std::int64_t>(dims[0]) * dims[1]};
   std::int64_t idx = 0, step[3];
   double t_max[3], t_delta[3];
-  int left[3];  // cells still to go along each axis
+  int left[3], cell[3], unit[3];  // cells still to go along each axis; the cell; +-1 or 0
   for (int k = 0; k < 3; ++k) {
     const double a = g0[k] + clip.t0 * d[k], b = g0[k] + clip.t1 * d[k];
     const int c = std::clamp(static_cast<int>(std::floor(a)), 0, dims[k] - 1);
     const int e = std::clamp(static_cast<int>(std::floor(b)), 0, dims[k] - 1);
     idx += c * stride[k];
+    cell[k] = c;
+    unit[k] = d[k] > 0.0 ? 1 : (d[k] < 0.0 ? -1 : 0);
     // e - c has the sign of d[k] (or is 0): both ends lie on the same line.
     left[k] = e > c ? e - c : c - e;
     if (d[k] > 0.0) {
@@ -117,8 +120,8 @@ void walk_indices(const Eigen::Vector3d& g0, const Eigen::Vector3d& g1, const Cl
     // An axis still to go with an infinite t_max (|d| below ~1e-300) would
     // tie with the exhausted axes' +inf below: take the general walk.
     if (left[k] > 0 && !(t_max[k] < HUGE_VAL && t_delta[k] < HUGE_VAL)) {
-      walk_cells(g0, g1, clip, dims, [&](const Eigen::Vector3i& cell, bool last) {
-        visit(cell[0] + stride[1] * cell[1] + stride[2] * cell[2], last);
+      walk_cells(g0, g1, clip, dims, [&](const Eigen::Vector3i& at, bool last) {
+        visit(at[0] + stride[1] * at[1] + stride[2] * at[2], at[0], at[1], at[2], last);
         return true;
       });
       return;
@@ -129,12 +132,16 @@ void walk_indices(const Eigen::Vector3d& g0, const Eigen::Vector3d& g1, const Cl
   double tx = left[0] > 0 ? t_max[0] : HUGE_VAL, ty = left[1] > 0 ? t_max[1] : HUGE_VAL,
          tz = left[2] > 0 ? t_max[2] : HUGE_VAL;
   int lx = left[0], ly = left[1], lz = left[2];
+  int x = cell[0], y = cell[1], z = cell[2];
   for (int n = lx + ly + lz; n > 0; --n) {
-    visit(idx, false);
+    visit(idx, x, y, z, false);
     const bool sx = tx <= ty && tx <= tz;
     const bool sy = !sx && ty <= tz;
     const bool sz = !sx && !sy;
     idx += sx ? step[0] : (sy ? step[1] : step[2]);
+    x += sx ? unit[0] : 0;
+    y += sy ? unit[1] : 0;
+    z += sz ? unit[2] : 0;
     lx -= sx;
     ly -= sy;
     lz -= sz;
@@ -142,7 +149,7 @@ void walk_indices(const Eigen::Vector3d& g0, const Eigen::Vector3d& g1, const Cl
     ty = sy ? (ly > 0 ? ty + t_delta[1] : HUGE_VAL) : ty;
     tz = sz ? (lz > 0 ? tz + t_delta[2] : HUGE_VAL) : tz;
   }
-  visit(idx, true);
+  visit(idx, x, y, z, true);
 }
 
 }  // namespace vcore::map::detail

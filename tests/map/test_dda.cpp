@@ -51,12 +51,14 @@ TEST(Dda, IndexWalkVisitsTheCellsOfTheDdaWalkInOrder) {
     ++walked;
     std::vector<bool> last_a, last_b;
     const std::vector<std::int64_t> a = by_cells(g0, g1, clip, dims, last_a);
-    std::vector<std::int64_t> b;
-    detail::walk_indices(g0, g1, clip, dims, [&](std::int64_t i, bool l) {
+    std::vector<std::int64_t> b, b_xyz;
+    detail::walk_indices(g0, g1, clip, dims, [&](std::int64_t i, int x, int y, int z, bool l) {
       b.push_back(i);
+      b_xyz.push_back(x + std::int64_t(dims[0]) * (y + std::int64_t(dims[1]) * z));
       last_b.push_back(l);
     });
     ASSERT_EQ(a, b) << "segment (" << g0.transpose() << ") -> (" << g1.transpose() << ")";
+    ASSERT_EQ(b, b_xyz) << "the coordinates passed are the index's";
     ASSERT_EQ(last_a, last_b);
   }
   EXPECT_GT(walked, 5000);
@@ -86,4 +88,62 @@ TEST(Dda, GridCopiesMovesAndRefills) {
   g.fill(CellState::kFree);
   EXPECT_EQ(g.count(CellState::kFree), g.cell_count());
   EXPECT_EQ(g.raw_state(Vec3(1, 1, 1)), CellState::kFree);
+}
+
+// insert_ray against its definition, written out on the general DDA walk:
+// every cell before the end that is unknown becomes free, the end cell
+// (inside the bounds) becomes occupied on a hit. Many rays from a few
+// origins, so that most of them cross space already known (the blocks that
+// insert_ray skips), on a grid whose size is no multiple of the block.
+TEST(Dda, InsertRayGivesTheMapOfItsDefinition) {
+  VoxelGridConfig c;
+  c.bounds = Box3(Vec3(-1.03, -2.0, 0.0), Vec3(3.35, 1.77, 1.31));
+  c.resolution = 0.1;
+  c.inflation = 0.2;
+  VoxelGrid fast(c), ref(c);
+  const Vec3 lo = c.bounds.min();
+  const Eigen::Vector3i dims = ref.dims();
+  const double inv = 1.0 / c.resolution;  // as VoxelGrid scales (same rounding)
+  const Eigen::Vector3d ext = (c.bounds.max() - lo) * inv;
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  auto point = [&](double margin) {
+    return Vec3(lo.x() - margin + u(rng) * (ext.x() * 0.1 + 2 * margin), lo.y() - margin + u(rng) * (ext.y() * 0.1 + 2 * margin),
+                lo.z() - margin + u(rng) * (ext.z() * 0.1 + 2 * margin));
+  };
+  for (int frame = 0; frame < 40; ++frame) {
+    const Vec3 origin = point(0.0);
+    for (int r = 0; r < 300; ++r) {
+      const Vec3 end = point(0.5);
+      const bool hit = u(rng) < 0.3;
+      fast.insert_ray(origin, end, hit);
+      const Eigen::Vector3d g0 = (origin - lo) * inv, g1 = (end - lo) * inv;
+      detail::Clip clip;
+      if (!detail::clip_segment(g0, g1, ext, clip)) continue;
+      const bool end_inside = clip.t1 >= 1.0;
+      detail::walk_cells(g0, g1, clip, dims, [&](const Eigen::Vector3i& cell, bool last) {
+        // The cell's centre, or a point of it inside the bounds (the top
+        // layer of cells reaches beyond them).
+        const Vec3 p = (lo + c.resolution * (cell.cast<double>() + Vec3::Constant(0.5)))
+                           .cwiseMin(c.bounds.max() - Vec3::Constant(1e-7));
+        if (last && end_inside) {
+          if (hit) ref.set_occupied(p);
+        } else if (ref.raw_state(p) == CellState::kUnknown) {
+          ref.set_free(p);
+        }
+        return true;
+      });
+    }
+    for (std::int64_t i = 0; i < ref.cell_count(); ++i)
+      ASSERT_EQ(fast.raw_state_of(i), ref.raw_state_of(i)) << "cell " << i << " after frame " << frame;
+    for (std::int64_t i = 0; i < ref.cell_count(); ++i)
+      ASSERT_EQ(fast.state_of(i), ref.state_of(i)) << "inflated cell " << i << " after frame " << frame;
+  }
+  EXPECT_GT(ref.count(CellState::kFree), ref.cell_count() / 2) << "most space seen: blocks were skipped";
+  EXPECT_GT(ref.count(CellState::kOccupied), 100);
+  // A refill to unknown starts the counts over: the same rays mark the same cells again.
+  fast.fill(CellState::kUnknown);
+  fast.insert_ray(lo + Vec3(0.05, 0.05, 0.05), lo + Vec3(2.0, 1.5, 1.0), true);
+  EXPECT_GT(fast.count(CellState::kFree), 20);
+  EXPECT_EQ(fast.count(CellState::kOccupied), 1);
 }
