@@ -72,9 +72,6 @@ VoxelGrid::VoxelGrid(const VoxelGridConfig& config) : config_(config) {
                     encode(CellState::kOccupied) == kOccupiedCode,
                 "cell codes");
   raw_.reset(static_cast<std::size_t>(d.prod()));  // all kUnknown
-  const int edge = 1 << kBlockShift;
-  for (int a = 0; a < 3; ++a) block_dims_[a] = (dims_[a] + edge - 1) / edge;
-  reset_unknown_counts(true);
 
   // Offsets whose cell centre lies within the inflation radius of the
   // centre of the occupied cell (including the cell itself).
@@ -110,25 +107,6 @@ Vec3 VoxelGrid::center_of(std::int64_t index) const {
   const std::int64_t y = rem / nx, x = rem - y * nx;
   return config_.bounds.min() +
          config_.resolution * Vec3(double(x) + 0.5, double(y) + 0.5, double(z) + 0.5);
-}
-
-void VoxelGrid::reset_unknown_counts(bool all_unknown) {
-  unknown_left_.assign(static_cast<std::size_t>(block_dims_.prod()), 0);
-  if (!all_unknown) return;
-  const int edge = 1 << kBlockShift;
-  auto span = [&](int b, int a) { return std::min(edge, dims_[a] - b * edge); };  // cells of block b on axis a
-  for (int bz = 0; bz < block_dims_[2]; ++bz)
-    for (int by = 0; by < block_dims_[1]; ++by)
-      for (int bx = 0; bx < block_dims_[0]; ++bx)
-        unknown_left_[block_of(bx * edge, by * edge, bz * edge)] =
-            static_cast<std::uint8_t>(span(bx, 0) * span(by, 1) * span(bz, 2));
-}
-
-std::size_t VoxelGrid::block_of_index(std::int64_t idx) const noexcept {
-  const std::int64_t nx = dims_[0], nxy = nx * dims_[1];
-  const std::int64_t z = idx / nxy, rem = idx - z * nxy;
-  const std::int64_t y = rem / nx, x = rem - y * nx;
-  return block_of(static_cast<int>(x), static_cast<int>(y), static_cast<int>(z));
 }
 
 CellState VoxelGrid::state(const Vec3& p) const {
@@ -194,8 +172,6 @@ void VoxelGrid::set_cell(std::int64_t idx, CellState s) {
   const std::uint8_t code = encode(s);
   if (c == code) return;
   if (c == kOccupiedCode) deflate_around(idx);
-  if (c == kUnknownCode) --unknown_left_[block_of_index(idx)];
-  if (code == kUnknownCode) ++unknown_left_[block_of_index(idx)];
   c = code;
   if (code == kOccupiedCode) inflate_around(idx);
 }
@@ -205,7 +181,6 @@ void VoxelGrid::fill(CellState s) {
     raw_.reset(raw_.size());  // fresh zero pages
   else
     std::memset(raw_.data(), encode(s), raw_.size());
-  reset_unknown_counts(s == CellState::kUnknown);
   if (s == CellState::kOccupied)
     rebuild_inflation();
   else if (!inflated_.empty())
@@ -229,19 +204,16 @@ void VoxelGrid::insert_ray(const Vec3& origin, const Vec3& end, bool end_is_hit)
   detail::Clip clip;
   if (!detail::clip_segment(g0, g1, extent_cells_, clip)) return;
   const bool end_inside = clip.t1 >= 1.0;
-  // Free space: unknown cells become free, free and occupied ones stay (a
-  // block without unknown cells is not read at all).
+  // Free space: unknown cells become free, free and occupied ones stay.
+  // (Skipping the cells of 4x4x4 blocks without unknown cells, through a
+  // per-block count, was measured slower: the block lookup per cell costs
+  // more than the cache misses it saves; docs/performance.md.)
   std::uint8_t* raw = raw_.data();
-  std::uint8_t* left = unknown_left_.data();
-  detail::walk_indices(g0, g1, clip, dims_, [&](std::int64_t idx, int x, int y, int z, bool last) {
+  detail::walk_indices(g0, g1, clip, dims_, [&](std::int64_t idx, int, int, int, bool last) {
     if (last && end_inside) {
       if (end_is_hit) set_cell(idx, CellState::kOccupied);
-      return;
-    }
-    std::uint8_t& l = left[block_of(x, y, z)];
-    if (l != 0 && raw[idx] == kUnknownCode) {
+    } else if (raw[idx] == kUnknownCode) {
       raw[idx] = kFreeCode;
-      --l;
     }
   });
 }

@@ -140,6 +140,9 @@ struct Simulation::Impl {
     // Per-drone maps, cameras, agents.
     const map::VoxelGridConfig gc = drone_map_config(sc, so.map);
     const DepthCameraConfig cam_cfg = DepthCameraConfig::from(sc.sensor, so.map.resolution);
+    maps.reserve(n);
+    cams.reserve(n);
+    agents.reserve(n);  // no agent is moved while the others are built
     for (int i = 0; i < n; ++i) {
       maps.push_back(std::make_unique<map::VoxelGrid>(gc));
       cams.emplace_back(cam_cfg);

@@ -93,8 +93,8 @@ TEST(Dda, GridCopiesMovesAndRefills) {
 // insert_ray against its definition, written out on the general DDA walk:
 // every cell before the end that is unknown becomes free, the end cell
 // (inside the bounds) becomes occupied on a hit. Many rays from a few
-// origins, so that most of them cross space already known (the blocks that
-// insert_ray skips), on a grid whose size is no multiple of the block.
+// origins, so that most of them cross space already known, on a grid whose
+// top layer of cells reaches beyond the bounds.
 TEST(Dda, InsertRayGivesTheMapOfItsDefinition) {
   VoxelGridConfig c;
   c.bounds = Box3(Vec3(-1.03, -2.0, 0.0), Vec3(3.35, 1.77, 1.31));
@@ -139,9 +139,9 @@ TEST(Dda, InsertRayGivesTheMapOfItsDefinition) {
     for (std::int64_t i = 0; i < ref.cell_count(); ++i)
       ASSERT_EQ(fast.state_of(i), ref.state_of(i)) << "inflated cell " << i << " after frame " << frame;
   }
-  EXPECT_GT(ref.count(CellState::kFree), ref.cell_count() / 2) << "most space seen: blocks were skipped";
+  EXPECT_GT(ref.count(CellState::kFree), ref.cell_count() / 2) << "most space seen";
   EXPECT_GT(ref.count(CellState::kOccupied), 100);
-  // A refill to unknown starts the counts over: the same rays mark the same cells again.
+  // A refill to unknown: rays mark cells again.
   fast.fill(CellState::kUnknown);
   fast.insert_ray(lo + Vec3(0.05, 0.05, 0.05), lo + Vec3(2.0, 1.5, 1.0), true);
   EXPECT_GT(fast.count(CellState::kFree), 20);

@@ -137,18 +137,6 @@ class VoxelGrid final : public OccupancyMap {
   static constexpr std::uint8_t kUnknownCode = 0, kFreeCode = 2, kOccupiedCode = 3;
   detail::ZeroedCells<std::uint8_t> raw_;
   detail::ZeroedCells<std::uint16_t> inflated_;  ///< number of occupied cells within inflation
-  /// Unknown cells left in each block of 4 x 4 x 4 cells: insert_ray reads
-  /// no cell of a block without any (its free marking would change nothing
-  /// there), so a ray through known space touches only this small table.
-  static constexpr int kBlockShift = 2;
-  std::vector<std::uint8_t> unknown_left_;
-  Eigen::Vector3i block_dims_ = Eigen::Vector3i::Zero();
-  std::size_t block_of(int x, int y, int z) const noexcept {
-    return static_cast<std::size_t>((x >> kBlockShift) +
-                                    std::int64_t(block_dims_[0]) * ((y >> kBlockShift) + std::int64_t(block_dims_[1]) * (z >> kBlockShift)));
-  }
-  std::size_t block_of_index(std::int64_t idx) const noexcept;
-  void reset_unknown_counts(bool all_unknown);
   std::vector<Eigen::Vector3i> inflation_offsets_;
 };
 
