@@ -1,4 +1,4 @@
-# vcore-sim's command-line contract (exit codes, determinism across --jobs).
+# vcore-sim's command-line contract (exit codes, determinism across --jobs and --threads).
 find_package(Python3 COMPONENTS Interpreter)
 if(TARGET vcore-sim AND Python3_FOUND)
   add_test(NAME vcore_sim_cli

@@ -1,6 +1,6 @@
 """Command-line contract of vcore-sim (docs/scenarios.md, "Command line"):
 exit status 2 with file, line and field for bad input; the same seed gives
-the same results.json apart from timings with any --jobs."""
+the same results.json apart from timings with any --jobs and --threads."""
 import json
 import os
 import subprocess
@@ -39,6 +39,7 @@ expect_bad(["run", short, "--method", "nope", "--quiet"], ["--method", "nope"])
 expect_bad(["run", short, "--speed", "-1", "--quiet"], ["--speed"])
 expect_bad(["run", os.path.join(here, "does-not-exist.yaml"), "--quiet"], ["does-not-exist.yaml"])
 expect_bad(["run", short, "--no-such-flag"], [])
+expect_bad(["run", short, "--threads", "0", "--quiet"], ["--threads"])
 
 # list-methods names every method.
 checks += 1
@@ -60,18 +61,20 @@ def strip(x):
 
 results = []
 with tempfile.TemporaryDirectory() as tmp:
-    for jobs in ("1", "3"):
-        out = os.path.join(tmp, "j" + jobs)
-        p = run("run", short, "--jobs", jobs, "--out", out, "--quiet", "--no-plots")
+    for jobs, threads in (("1", "1"), ("3", "1"), ("2", "3")):
+        out = os.path.join(tmp, "j" + jobs + "t" + threads)
+        p = run("run", short, "--jobs", jobs, "--threads", threads, "--out", out, "--quiet", "--no-plots")
         if p.returncode != 0:
-            failures.append(f"run --jobs {jobs}: exit {p.returncode}: {p.stderr}")
+            failures.append(f"run --jobs {jobs} --threads {threads}: exit {p.returncode}: {p.stderr}")
             continue
         with open(os.path.join(out, "results.json")) as f:
             results.append(strip(json.load(f)))
-checks += 2
-if len(results) == 2:
+checks += 3
+if len(results) == 3:
     if results[0] != results[1]:
         failures.append("results.json differs between --jobs 1 and --jobs 3 (timings stripped)")
+    if results[0] != results[2]:
+        failures.append("results.json differs between --threads 1 and --jobs 2 --threads 3 (timings stripped)")
     if len(results[0]["runs"]) != 3 or [r["seed"] for r in results[0]["runs"]] != [5, 6, 7]:
         failures.append(f"trial seeds are not seed + k: {[r['seed'] for r in results[0]['runs']]}")
 
