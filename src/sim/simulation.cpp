@@ -51,6 +51,14 @@ Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) 
     sum.neighbours_stale += s.neighbours_stale;
     sum.neighbours_lost += s.neighbours_lost;
     sum.stamps_ahead += s.stamps_ahead;
+    sum.detours += s.detours;
+    sum.escapes += s.escapes;
+    sum.emergency_stops += s.emergency_stops;
+    sum.core_term_dropped += s.core_term_dropped;
+    sum.core_term_dropped_limits += s.core_term_dropped_limits;
+    sum.core_path_guides += s.core_path_guides;
+    sum.conflict_stops += s.conflict_stops;
+    sum.unresolved_searches += s.unresolved_searches;
   }
   c.emplace_back("accepted", ms.total_accepted());
   c.emplace_back("refused", ms.total_refused());
@@ -65,6 +73,15 @@ Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) 
   c.emplace_back("neighbours_stale", sum.neighbours_stale);
   c.emplace_back("neighbours_lost", sum.neighbours_lost);
   c.emplace_back("stamps_ahead", sum.stamps_ahead);
+  // Our additions to the paper's method: how often each fired (AgentStats).
+  c.emplace_back("detours", sum.detours);
+  c.emplace_back("escapes", sum.escapes);
+  c.emplace_back("emergency_stops", sum.emergency_stops);
+  c.emplace_back("core_term_dropped", sum.core_term_dropped);
+  c.emplace_back("core_term_dropped_limits", sum.core_term_dropped_limits);
+  c.emplace_back("core_path_guides", sum.core_path_guides);
+  c.emplace_back("conflict_stops", sum.conflict_stops);
+  c.emplace_back("unresolved_searches", sum.unresolved_searches);
   return c;
 }
 

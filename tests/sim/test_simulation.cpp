@@ -63,6 +63,33 @@ TEST(Simulation, SteppedToTheEndIsRunTrial) {
   EXPECT_GT(steps, 100);
 }
 
+// results.json counters: how often each of our additions to the paper's
+// method fired, summed over the drones (AgentStats).
+TEST(Simulation, CountsTheAdditionsThatFired) {
+  const Scenario sc = small_forest();
+  Simulation sim(sc, 0);
+  while (sim.step()) {
+  }
+  std::uint64_t sum_dropped = 0, sum_stops = 0;
+  for (int i = 0; i < sim.size(); ++i) {
+    sum_dropped += sim.agent(i).stats().core_term_dropped;
+    sum_stops += sim.agent(i).stats().emergency_stops;
+  }
+  const TrialRecord r = sim.finish();
+  auto counter = [&](const std::string& name) -> long long {
+    for (const auto& [k, v] : r.counters)
+      if (k == name) return static_cast<long long>(v);
+    return -1;
+  };
+  for (const char* k : {"detours", "escapes", "emergency_stops", "core_term_dropped", "core_term_dropped_limits",
+                        "core_path_guides", "conflict_stops", "unresolved_searches"})
+    EXPECT_GE(counter(k), 0) << k << " missing";
+  EXPECT_EQ(counter("core_term_dropped"), static_cast<long long>(sum_dropped));
+  EXPECT_EQ(counter("emergency_stops"), static_cast<long long>(sum_stops));
+  // A core-path guide is only laid for a plan without J_v.
+  EXPECT_LE(counter("core_path_guides"), counter("core_term_dropped"));
+}
+
 TEST(Simulation, BetweenStepsEveryDroneCanBeRead) {
   const Scenario sc = small_forest();
   Simulation sim(sc, 0);
