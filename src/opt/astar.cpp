@@ -4,6 +4,7 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <new>
 #include <ostream>
 
 #include "vcore/core/error.hpp"
@@ -38,17 +39,22 @@ void AStarConfig::validate() const {
 AStar::AStar(const AStarConfig& config) : config_(config) { config_.validate(); }
 
 void AStar::resize_buffers(std::size_t cells) {
-  g_.resize(cells);
-  parent_.resize(cells);
-  stamp_.assign(cells, 0u);  // every cell invalid
-  state_.resize(cells);
-  closed_.resize(cells);
+  // Default-initialised (not written) except the stamps, calloc'd to zero:
+  // every cell invalid. No capacity until every buffer is there.
+  cells_ = 0;
+  stamp_.reset(static_cast<unsigned*>(std::calloc(cells, sizeof(unsigned))));
+  if (!stamp_ && cells > 0) throw std::bad_alloc();
+  g_.reset(new float[cells]);
+  parent_.reset(new int[cells]);
+  state_.reset(new unsigned char[cells]);
+  closed_.reset(new unsigned char[cells]);
+  cells_ = cells;
 }
 
 void AStar::reserve(std::int64_t cells) noexcept {
   const std::size_t total = static_cast<std::size_t>(std::clamp<std::int64_t>(cells, 0, 4'000'000));
-  if (stamp_.size() >= total) {
-    reserved_ = std::max<std::int64_t>(reserved_, static_cast<std::int64_t>(stamp_.size()));
+  if (cells_ >= total) {
+    reserved_ = std::max<std::int64_t>(reserved_, static_cast<std::int64_t>(cells_));
     return;
   }
   try {
@@ -108,11 +114,11 @@ AStarStatus AStar::search(const map::OccupancyMap& map, const Vec3& start, const
   }
   origin_ = box.min();
   const std::size_t total = static_cast<std::size_t>(dims.x()) * dims.y() * dims.z();
-  if (dims != dims_ || stamp_.size() < total) {
-    if (stamp_.size() < total) {
+  if (dims != dims_ || cells_ < total) {
+    if (cells_ < total) {
       // Grow by half again: a flight's boxes vary, few re-allocations.
       const std::size_t grown = std::min<std::size_t>(static_cast<std::size_t>(kMaxCells),
-                                                      std::max(total, stamp_.size() + stamp_.size() / 2));
+                                                      std::max(total, cells_ + cells_ / 2));
       resize_buffers(grown);
       generation_ = 0;
     }
@@ -122,7 +128,7 @@ AStarStatus AStar::search(const map::OccupancyMap& map, const Vec3& start, const
   }
   ++generation_;
   if (generation_ == 0) {  // wrapped
-    std::fill(stamp_.begin(), stamp_.end(), 0u);
+    std::fill(stamp_.get(), stamp_.get() + cells_, 0u);
     generation_ = 1;
   }
 

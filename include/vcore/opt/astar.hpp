@@ -5,6 +5,8 @@
 /// (EGO-Planner / EGO-Swarm). Searches a bounded box around start and goal
 /// at a fixed resolution; reuses its buffers.
 #include <cstdint>
+#include <cstdlib>
+#include <memory>
 #include <iosfwd>
 #include <limits>
 #include <vector>
@@ -62,11 +64,19 @@ class AStar {
   AStarConfig config_;
   Vec3 origin_ = Vec3::Zero();
   Eigen::Vector3i dims_ = Eigen::Vector3i::Zero();
-  std::vector<float> g_;
-  std::vector<int> parent_;
-  std::vector<unsigned> stamp_;       ///< generation when g_/parent_ are valid
-  std::vector<unsigned char> state_;  ///< 0 not queried, 1 free, 2 blocked, 3 unknown taken as free (cached map query)
-  std::vector<unsigned char> closed_;
+  // Per-cell buffers of capacity cells_. Only stamp_ needs zeros (it says
+  // which cells hold valid data); it is calloc'd, the others are left
+  // uninitialised: pages a search never reaches are never touched, so a
+  // large reserve costs neither page faults nor resident memory.
+  struct FreeDeleter {
+    void operator()(void* p) const noexcept { std::free(p); }
+  };
+  std::size_t cells_ = 0;
+  std::unique_ptr<float[]> g_;
+  std::unique_ptr<int[]> parent_;
+  std::unique_ptr<unsigned[], FreeDeleter> stamp_;  ///< generation when g_/parent_ are valid
+  std::unique_ptr<unsigned char[]> state_;  ///< 0 not queried, 1 free, 2 blocked, 3 unknown taken as free (cached map query)
+  std::unique_ptr<unsigned char[]> closed_;
   unsigned generation_ = 0;
   std::vector<std::pair<float, int>> heap_;
   int expansions_ = 0;
