@@ -197,16 +197,19 @@ struct Agent::Impl {
   // Progress toward the goal and the detour that restores it.
   double best_goal_dist = std::numeric_limits<double>::infinity();
   double best_goal_time = 0.0;
-  opt::AStar detour_astar{detour_astar_config()};
+  opt::AStar detour_astar{detour_astar_config(6.0)};
+  // The same search over the whole map, when the box around the drone and
+  // its goal holds no way (a forest's pocket can open only far to the side).
+  opt::AStar detour_astar_wide{detour_astar_config(1e4)};
   Vec3List detour;              // thinned path to the final goal
   std::vector<bool> detour_chord_free;  // chord k -> k+1 was free when searched
   double detour_until = -std::numeric_limits<double>::infinity();
   double last_detour_check = -std::numeric_limits<double>::infinity();
 
-  static opt::AStarConfig detour_astar_config() {
+  static opt::AStarConfig detour_astar_config(double margin) {
     opt::AStarConfig a;
     a.resolution = 0.2;        // coarse: the detour only needs the topology
-    a.margin = 6.0;
+    a.margin = margin;
     a.max_expansions = 150000;
     a.unknown_is_free = true;
     a.heuristic_weight = 1.2;
@@ -216,6 +219,7 @@ struct Agent::Impl {
     // go on up), and a detour through it is closed as soon as it is seen.
     a.unknown_cost = 2.0;
     a.vertical_cost = 1.0;
+    a.clearance = 0.15;
     return a;
   }
 
@@ -555,14 +559,19 @@ struct Agent::Impl {
     const Box3 b = map->bounds();
     const double step = 0.5 * map->resolution();
     // Known free along the line; a start inside the inflation may cross it
-    // first (on raw-free cells) until the line leaves it.
+    // first (on raw-free cells) until the line leaves it, within one
+    // inflation and a cell: a line that tunnels along the inflation (through
+    // a gap the inflated map has closed) is no way out.
+    const double leave_within = map->inflation() + map->resolution();
     auto free_line = [&](const Vec3& a, const Vec3& c) {
       const double l = (c - a).norm();
       bool leaving = map->is_occupied(a);
       for (double u = 0.0; u <= l; u += step) {
         const Vec3 x = a + (u / std::max(l, 1e-9)) * (c - a);
         const map::CellState st = map->state(x);
-        if (leaving && st == map::CellState::kOccupied && map->raw_state(x) != map::CellState::kOccupied) continue;
+        if (leaving && u <= leave_within && st == map::CellState::kOccupied &&
+            map->raw_state(x) != map::CellState::kOccupied)
+          continue;
         leaving = false;
         if (st != map::CellState::kFree) return false;
       }
@@ -576,6 +585,9 @@ struct Agent::Impl {
         else d = Vec3(0.0, 0.0, k == kDirs ? 1.0 : -1.0);
         const Vec3 p = s.position + r * d;
         if (!b.contains(p) || p.z() < b.min().z() + 0.4 || p.z() > b.max().z() - 0.4) continue;
+        // The point itself outside the inflation: a line that never leaves
+        // it (straight up or down beside a trunk) is no way out.
+        if (map->state(p) != map::CellState::kFree) continue;
         if (!free_line(s.position, p)) continue;
         cands.push_back({(goal() - p).norm(), p});
       }
@@ -1092,8 +1104,13 @@ struct Agent::Impl {
     const CpuBudget budget(cfg.detour_budget_ms);
     detour_astar.set_budget(&budget);
     Vec3List path;
-    const opt::AStarStatus st = detour_astar.search(*map, s.position, goal(), path);
+    opt::AStarStatus st = detour_astar.search(*map, s.position, goal(), path);
     detour_astar.set_budget(nullptr);
+    if (st == opt::AStarStatus::kNoPath) {
+      detour_astar_wide.set_budget(&budget);
+      st = detour_astar_wide.search(*map, s.position, goal(), path);
+      detour_astar_wide.set_budget(nullptr);
+    }
     r.timings.detour_ms += now_ms() - t0;
     if (st != opt::AStarStatus::kFound || path.size() < 2) {
       if (log_enabled(LogLevel::kInfo)) log_event(now, std::string("no detour to the goal: ") + opt::to_string(st));

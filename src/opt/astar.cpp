@@ -34,6 +34,8 @@ void AStarConfig::validate() const {
           "must be finite and >= 1");
   require(std::isfinite(vertical_cost) && vertical_cost >= 1.0, "AStarConfig.vertical_cost", vertical_cost,
           "must be finite and >= 1");
+  require(std::isfinite(clearance) && clearance >= 0.0, "AStarConfig.clearance", clearance,
+          "must be finite and >= 0");
 }
 
 AStar::AStar(const AStarConfig& config) : config_(config) { config_.validate(); }
@@ -71,6 +73,7 @@ void AStar::reserve(std::int64_t cells) noexcept {
 
 namespace {
 constexpr std::int64_t kMaxCells = 4'000'000;  // ~ 60 MB of buffers at most
+constexpr float kLeaveCost = 20.0f;             // step cost factor inside the start's inflation
 }
 
 bool AStar::blocked(const map::OccupancyMap& map, int x, int y, int z) {
@@ -85,10 +88,30 @@ bool AStar::blocked(const map::OccupancyMap& map, int x, int y, int z) {
   if (state_[idx] == 0) {
     const Vec3 c = origin_ + (Eigen::Vector3d(x, y, z) + Vec3::Constant(0.5)) * config_.resolution;
     const map::CellState s = map.state(c);
-    const bool b = s == map::CellState::kOccupied || (s == map::CellState::kUnknown && !config_.unknown_is_free);
-    state_[idx] = b ? 2 : (s == map::CellState::kUnknown ? 3 : 1);
+    bool b = s == map::CellState::kOccupied || (s == map::CellState::kUnknown && !config_.unknown_is_free);
+    // Blocked by the inflation or the clearance only (no sensed obstacle in
+    // the cell itself): a start there may leave through such cells.
+    bool soft = s == map::CellState::kOccupied && map.raw_state(c) != map::CellState::kOccupied;
+    if (!b && config_.clearance > 0.0) {
+      // Keep the clearance: occupied space this far away blocks the cell too
+      // (unknown space there does not: the centre decides that).
+      const double r = config_.clearance, d = r * std::sqrt(0.5);
+      const Vec3 offsets[10] = {{r, 0, 0},  {-r, 0, 0}, {0, r, 0},  {0, -r, 0}, {d, d, 0},
+                                {d, -d, 0}, {-d, d, 0}, {-d, -d, 0}, {0, 0, r}, {0, 0, -r}};
+      for (const Vec3& o : offsets)
+        if (map.state(c + o) == map::CellState::kOccupied) {
+          b = soft = true;
+          break;
+        }
+    }
+    state_[idx] = !b ? (s == map::CellState::kUnknown ? 3 : 1) : (soft ? 4 : 2);
   }
-  return state_[idx] == 2;
+  if (state_[idx] == 4 && leave_cells_ > 0) {
+    // Near a start inside the inflation: the way out.
+    const int dx = x - leave_from_.x(), dy = y - leave_from_.y(), dz = z - leave_from_.z();
+    if (dx * dx + dy * dy + dz * dz <= leave_cells_ * leave_cells_) return false;
+  }
+  return state_[idx] == 2 || state_[idx] == 4;
 }
 
 AStarStatus AStar::search(const map::OccupancyMap& map, const Vec3& start, const Vec3& goal, Vec3List& path) {
@@ -144,7 +167,10 @@ AStarStatus AStar::search(const map::OccupancyMap& map, const Vec3& start, const
     }
     double best = std::numeric_limits<double>::infinity();
     bool found = false;
-    for (int r = 1; r <= 2 && !found; ++r)
+    // Two cells round, and far enough to leave the clearance and the map's
+    // inflation (a drone wedged between two trunks has no free cell nearer).
+    const int reach = 2 + static_cast<int>(std::ceil((config_.clearance > 0.0 ? config_.clearance + map.inflation() : 0.0) / res));
+    for (int r = 1; r <= reach && !found; ++r)
       for (int dz = -r; dz <= r; ++dz)
         for (int dy = -r; dy <= r; ++dy)
           for (int dx = -r; dx <= r; ++dx) {
@@ -161,8 +187,21 @@ AStarStatus AStar::search(const map::OccupancyMap& map, const Vec3& start, const
     return found;
   };
   Eigen::Vector3i sc, gc;
-  if (!free_near(cell_of(start), sc)) return AStarStatus::kStartBlocked;
+  leave_cells_ = 0;
   if (!free_near(cell_of(goal), gc)) return AStarStatus::kGoalBlocked;
+  sc = cell_of(start);
+  blocked(map, sc.x(), sc.y(), sc.z());
+  if (state_[static_cast<std::size_t>(index(sc))] == 4) {
+    // A start inside the inflation (or the clearance), not in a sensed
+    // obstacle: the search leaves through inflated cells near it, each
+    // step there at kLeaveCost, so the path takes the shortest way out
+    // (not a jump to the nearest free cell, which may lie across a gap the
+    // inflated map has closed).
+    leave_from_ = sc;
+    leave_cells_ = 2 + static_cast<int>(std::ceil((config_.clearance + map.inflation()) / res));
+  } else if (!free_near(sc, sc)) {
+    return AStarStatus::kStartBlocked;
+  }
   const int s_idx = index(sc), g_idx = index(gc);
 
   // Scaled by the unknown cost: the way ahead is mostly unseen, and an
@@ -216,6 +255,7 @@ AStarStatus AStar::search(const map::OccupancyMap& map, const Vec3& start, const
           if (closed_[un]) continue;
           float step = step_len[dx * dx + dy * dy][dz != 0];
           if (state_[un] == 3) step *= unknown_factor;
+          else if (state_[un] == 4) step *= kLeaveCost;
           const float ng = gcur + step;
           if (ng < g_[un]) {
             g_[un] = ng;

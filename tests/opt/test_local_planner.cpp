@@ -499,6 +499,77 @@ TEST(AStar, VerticalCostPrefersGoingRound) {
   EXPECT_THROW(AStar{bad}, ConfigError);
 }
 
+// Two trunks 0.7 m apart (surface to surface) on the straight line, more
+// trunks round them: the inflated map (0.3 m) keeps a 0.1 m slot between
+// the pair. With clearance 0 the search takes the slot; with 0.15 m it goes
+// round the pair, every point keeping the clearance.
+TEST(AStar, ClearanceLeavesOutGapsTheInflationOnlyJustKeepsOpen) {
+  const double r = 0.3;
+  CylinderMap map({{2.0, 0.65, r}, {2.0, -0.65, r}}, Box3(Vec3(-1, -4, 0), Vec3(5, 4, 2)), 0.3);
+  AStarConfig c;
+  c.resolution = 0.05;
+  c.margin = 3.0;
+  c.max_expansions = 400000;
+  auto through_slot = [](const Vec3List& path) {
+    for (const Vec3& p : path)
+      if (std::abs(p.x() - 2.0) < 0.05 && std::abs(p.y()) < 0.3) return true;
+    return false;
+  };
+  Vec3List path;
+  AStar plain(c);
+  ASSERT_EQ(plain.search(map, Vec3(0, 0, 1), Vec3(4, 0, 1), path), AStarStatus::kFound);
+  EXPECT_TRUE(through_slot(path)) << "clearance 0: through the slot";
+  c.clearance = 0.15;
+  AStar wide(c);
+  ASSERT_EQ(wide.search(map, Vec3(0, 0, 1), Vec3(4, 0, 1), path), AStarStatus::kFound);
+  EXPECT_FALSE(through_slot(path)) << "clearance 0.15: round the pair";
+  for (std::size_t k = 1; k + 1 < path.size(); ++k) {
+    const Vec3& p = path[k];
+    for (double y0 : {0.65, -0.65})
+      EXPECT_GT(std::hypot(p.x() - 2.0, p.y() - y0), r + 0.3 + 0.15 - 0.05) << p.transpose();
+  }
+  AStarConfig bad;
+  bad.clearance = -0.1;
+  EXPECT_THROW(AStar{bad}, ConfigError);
+  bad.clearance = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(AStar{bad}, ConfigError);
+}
+
+// A start inside the inflation at the mouth of a slot the inflated map has
+// closed (two trunks 0.55 m apart): the nearest free cells lie on both
+// sides, but the way out is back, a few cm, not 0.3 m through the slot.
+// The path leaves backward and goes round the pair.
+TEST(AStar, StartInsideTheInflationLeavesByTheShortestWayOut) {
+  const double r = 0.3;
+  CylinderMap map({{2.0, 0.575, r}, {2.0, -0.575, r}}, Box3(Vec3(-1, -4, 0), Vec3(5, 4, 2)), 0.3);
+  const Vec3 start(1.86, 0.0, 1.0);  // just inside the inflation of both, in front of the slot
+  ASSERT_TRUE(map.is_occupied(start));
+  ASSERT_FALSE(map.raw_state(start) == map::CellState::kOccupied);
+  AStarConfig c;
+  c.resolution = 0.05;
+  c.margin = 3.0;
+  c.max_expansions = 400000;
+  // Also with a clearance (the start then lies 0.15 m deeper in the blocked
+  // region: before, such a start was refused as blocked).
+  for (double clearance : {0.0, 0.15}) {
+    SCOPED_TRACE(clearance);
+    c.clearance = clearance;
+    AStar astar(c);
+    Vec3List path;
+    ASSERT_EQ(astar.search(map, start, Vec3(4, 0, 1), path), AStarStatus::kFound);
+    // No point of the path in the slot between the trunks.
+    for (const Vec3& p : path) EXPECT_FALSE(std::abs(p.x() - 2.0) < 0.1 && std::abs(p.y()) < 0.3) << p.transpose();
+    // The first free point of the path is near the start, behind it.
+    std::size_t k = 0;
+    while (k < path.size() && map.is_occupied(path[k])) ++k;
+    ASSERT_LT(k, path.size());
+    EXPECT_LT((path[k] - start).norm(), 0.25) << path[k].transpose();
+    EXPECT_LT(path[k].x(), start.x() + 0.05);
+    // From then on the path stays free.
+    for (std::size_t j = k; j < path.size(); ++j) EXPECT_FALSE(map.is_occupied(path[j])) << path[j].transpose();
+  }
+}
+
 namespace {
 spline::UniformBSpline line(const Vec3& from, const Vec3& vel, double t0, int n = 10) {
   ControlPoints q(3, n);

@@ -32,6 +32,13 @@ struct AStarConfig {
   /// Cost factor of the vertical part of a step, >= 1: above 1 the search
   /// prefers going round to going over or under.
   double vertical_cost = 1.0;
+  /// Extra distance a searched cell keeps from occupied space beyond the
+  /// map's own inflation [m], >= 0: a cell counts as blocked when the map
+  /// is occupied at its centre or at any of 8 horizontal and 2 vertical
+  /// points this far from it. 0: the centre alone (EGO-Swarm). Above 0
+  /// the search leaves out gaps the inflated map only just keeps open,
+  /// which a smooth trajectory with its own soft clearance cannot fly.
+  double clearance = 0.0;
   void validate() const;
 };
 
@@ -46,8 +53,12 @@ class AStar {
 
   /// 26-connected search from start to goal; `path` gets cell centres from
   /// start to goal, with the exact start and goal as first and last points.
-  /// A blocked start or goal cell is moved to the nearest free cell within
-  /// 2 cells when possible. Never throws.
+  /// A start inside the inflation (or the clearance) but not in a sensed
+  /// obstacle leaves through the inflated cells around it (within 2 cells
+  /// plus clearance + inflation, each such step 20x the cost): the path
+  /// takes the shortest way out. A start in a sensed obstacle, or a blocked
+  /// goal, is moved to the nearest free cell within 2 cells (with a
+  /// clearance: 2 cells plus clearance + inflation). Never throws.
   AStarStatus search(const map::OccupancyMap& map, const Vec3& start, const Vec3& goal, Vec3List& path);
   /// Give up (kLimitReached) once `budget` (not owned; nullptr = none)
   /// expires; polled every 32 expansions.
@@ -75,13 +86,15 @@ class AStar {
   std::unique_ptr<float[]> g_;
   std::unique_ptr<int[]> parent_;
   std::unique_ptr<unsigned[], FreeDeleter> stamp_;  ///< generation when g_/parent_ are valid
-  std::unique_ptr<unsigned char[]> state_;  ///< 0 not queried, 1 free, 2 blocked, 3 unknown taken as free (cached map query)
+  std::unique_ptr<unsigned char[]> state_;  ///< 0 not queried, 1 free, 2 blocked, 3 unknown taken as free, 4 blocked by inflation / clearance only (cached map query)
   std::unique_ptr<unsigned char[]> closed_;
   unsigned generation_ = 0;
   std::vector<std::pair<float, int>> heap_;
   int expansions_ = 0;
   const CpuBudget* budget_ = nullptr;
   std::int64_t reserved_ = 0;  ///< capacity fixed by reserve() (0: grow as needed)
+  Eigen::Vector3i leave_from_ = Eigen::Vector3i::Zero();  ///< start cell inside the inflation
+  int leave_cells_ = 0;  ///< radius [cells] within which inflated cells are passable (0: none)
 };
 
 }  // namespace vcore::opt
