@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <ostream>
 #include <sstream>
@@ -89,6 +90,9 @@ void AgentConfig::validate() const {
   require(std::isfinite(plan_budget_growth_max) && plan_budget_growth_max >= 1.0, "AgentConfig.plan_budget_growth_max",
           plan_budget_growth_max, "must be >= 1");
   require(pos(detour_budget_ms), "AgentConfig.detour_budget_ms", detour_budget_ms, "must be > 0");
+  require(std::isfinite(detour_avoid_radius) && detour_avoid_radius >= 0.0, "AgentConfig.detour_avoid_radius",
+          detour_avoid_radius, "must be finite and >= 0");
+  require(pos(detour_avoid_lifetime), "AgentConfig.detour_avoid_lifetime", detour_avoid_lifetime, "must be > 0");
   require(core_planner >= 0 && core_planner < num_drones, "AgentConfig.core_planner", core_planner,
           "must be a drone id");
   require(pos(rebroadcast_period), "AgentConfig.rebroadcast_period", rebroadcast_period, "must be > 0");
@@ -201,12 +205,18 @@ struct Agent::Impl {
   // The same search over the whole map, when the box around the drone and
   // its goal holds no way (a forest's pocket can open only far to the side).
   opt::AStar detour_astar_wide{detour_astar_config(1e4)};
+  // And without the clearance: the drone may have come in through a gap
+  // the clearance closes (seen better once passed).
+  opt::AStar detour_astar_narrow{detour_astar_config(1e4, 0.0)};
   Vec3List detour;              // thinned path to the final goal
   std::vector<bool> detour_chord_free;  // chord k -> k+1 was free when searched
   double detour_until = -std::numeric_limits<double>::infinity();
   double last_detour_check = -std::numeric_limits<double>::infinity();
+  // Where detours led the drone without progress (AgentConfig::detour_avoid_radius).
+  std::vector<opt::AStar::Avoid> detour_avoid;
+  std::vector<double> detour_avoid_until;
 
-  static opt::AStarConfig detour_astar_config(double margin) {
+  static opt::AStarConfig detour_astar_config(double margin, double clearance = 0.15) {
     opt::AStarConfig a;
     a.resolution = 0.2;        // coarse: the detour only needs the topology
     a.margin = margin;
@@ -219,7 +229,11 @@ struct Agent::Impl {
     // go on up), and a detour through it is closed as soon as it is seen.
     a.unknown_cost = 2.0;
     a.vertical_cost = 1.0;
-    a.clearance = 0.15;
+    // 0.15 m beyond the inflation: the optimizer (soft clearance 0.5 m)
+    // cannot fly a smooth curve through gaps the inflated map only just
+    // keeps open, and a detour through one leads the drone to the same
+    // failure again and again (docs/experiments.md, E3 dense).
+    a.clearance = clearance;
     return a;
   }
 
@@ -1100,16 +1114,47 @@ struct Agent::Impl {
     if (!blocked_ahead && (now - best_goal_time < cfg.progress_timeout || guide)) return;
     best_goal_time = now;  // at most one search per timeout
     best_goal_dist = d;
+    if (!blocked_ahead && !detour.empty() && now < detour_until) avoid_stuck_passage(now, s.position);
+    for (std::size_t k = detour_avoid.size(); k-- > 0;)
+      if (detour_avoid_until[k] <= now) {
+        detour_avoid.erase(detour_avoid.begin() + static_cast<std::ptrdiff_t>(k));
+        detour_avoid_until.erase(detour_avoid_until.begin() + static_cast<std::ptrdiff_t>(k));
+      }
     const double t0 = now_ms();
     const CpuBudget budget(cfg.detour_budget_ms);
-    detour_astar.set_budget(&budget);
     Vec3List path;
-    opt::AStarStatus st = detour_astar.search(*map, s.position, goal(), path);
-    detour_astar.set_budget(nullptr);
-    if (st == opt::AStarStatus::kNoPath) {
-      detour_astar_wide.set_budget(&budget);
-      st = detour_astar_wide.search(*map, s.position, goal(), path);
-      detour_astar_wide.set_budget(nullptr);
+    // Inside the altitude band the plans keep, and its soft margin: a
+    // detour along the floor or the ceiling leads where the camera has not
+    // looked (a trunk's foot) and where no plan may go.
+    double z_lo, z_hi;
+    opt::altitude_band(*map, planner.config(), z_lo, z_hi);
+    z_lo += planner.config().altitude_margin;
+    z_hi -= planner.config().altitude_margin;
+    if (z_lo > z_hi) z_lo = z_hi = 0.5 * (z_lo + z_hi);
+    const double cell = 0.2;
+    z_lo = std::min({z_lo, s.position.z() - cell, goal().z() - cell});
+    z_hi = std::max({z_hi, s.position.z() + cell, goal().z() + cell});
+    auto search = [&] {
+      opt::AStarStatus st = opt::AStarStatus::kNoPath;
+      for (opt::AStar* a : {&detour_astar, &detour_astar_wide, &detour_astar_narrow}) {
+        a->set_budget(&budget);
+        a->set_altitude_band(z_lo, z_hi);
+        a->set_avoid(&detour_avoid);
+        st = a->search(*map, s.position, goal(), path);
+        a->set_avoid(nullptr);
+        a->set_budget(nullptr);
+        if (st != opt::AStarStatus::kNoPath) break;
+      }
+      return st;
+    };
+    opt::AStarStatus st = search();
+    if (st == opt::AStarStatus::kNoPath && !detour_avoid.empty()) {
+      // The places avoided closed every way: forget them, search again.
+      if (log_enabled(LogLevel::kInfo))
+        log_event(now, "no detour past " + std::to_string(detour_avoid.size()) + " avoided place(s): forgotten");
+      detour_avoid.clear();
+      detour_avoid_until.clear();
+      st = search();
     }
     r.timings.detour_ms += now_ms() - t0;
     if (st != opt::AStarStatus::kFound || path.size() < 2) {
@@ -1131,6 +1176,32 @@ struct Agent::Impl {
     replan_reason = "detour after no progress";
     if (log_enabled(LogLevel::kInfo))
       log_event(now, "detour of " + std::to_string(detour.size()) + " points to the goal");
+  }
+
+  /// The drone followed a detour and made no progress: keep the next
+  /// detour searches out of the passage it could not pass, a column of
+  /// detour_avoid_radius round the detour about a metre ahead (never over
+  /// the drone itself or its goal).
+  void avoid_stuck_passage(double now, const Vec3& p) {
+    const double r = cfg.detour_avoid_radius;
+    if (r <= 0.0 || detour.size() < 2) return;
+    std::size_t k = nearest_detour_point(p);
+    double acc = 0.0;
+    while (k + 1 < detour.size() && (acc < 1.0 || (detour[k] - p).head<2>().norm() < r + 0.3)) {
+      acc += (detour[k + 1] - detour[k]).norm();
+      ++k;
+    }
+    const Vec3& c = detour[k];
+    if ((c - p).head<2>().norm() < r + 0.3 || (c - goal()).head<2>().norm() < r + 0.5) return;
+    constexpr std::size_t kMaxAvoid = 16;
+    if (detour_avoid.size() >= kMaxAvoid) {
+      detour_avoid.erase(detour_avoid.begin());
+      detour_avoid_until.erase(detour_avoid_until.begin());
+    }
+    detour_avoid.push_back(opt::AStar::Avoid{c, r});
+    detour_avoid_until.push_back(now + cfg.detour_avoid_lifetime);
+    ++stats.detour_avoids;
+    if (log_enabled(LogLevel::kInfo)) log_event(now, "no progress on the detour: avoiding " + fmt(c));
   }
 
   /// Retry after 0.1 s, doubling with every further failure up to the

@@ -104,6 +104,18 @@ bool AStar::blocked(const map::OccupancyMap& map, int x, int y, int z) {
           break;
         }
     }
+    if (!b && (c.z() < z_lo_ || c.z() > z_hi_)) {
+      b = true;
+      soft = false;
+    }
+    if (!b && avoid_)
+      for (const Avoid& a : *avoid_)
+        if ((c - a.center).head<2>().squaredNorm() <= a.radius * a.radius &&
+            std::abs(c.z() - a.center.z()) <= a.half_height) {
+          b = true;
+          soft = false;
+          break;
+        }
     state_[idx] = !b ? (s == map::CellState::kUnknown ? 3 : 1) : (soft ? 4 : 2);
   }
   if (state_[idx] == 4 && leave_cells_ > 0) {

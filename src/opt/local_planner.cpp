@@ -393,11 +393,6 @@ void LocalPlanner::set_config(const PlannerConfig& config) {
   impl_ = std::make_unique<Impl>(config_);
 }
 
-namespace {
-
-/// The hard altitude band of a plan: the map's z bounds tightened by the
-/// configured altitude limits, then moved in by the map's inflation (floor
-/// and ceiling are surfaces like any obstacle) when the range leaves room.
 void altitude_band(const map::OccupancyMap& map, const PlannerConfig& c, double& z_lo, double& z_hi) {
   const Box3 b = map.bounds();
   z_lo = b.min().z();
@@ -410,6 +405,8 @@ void altitude_band(const map::OccupancyMap& map, const PlannerConfig& c, double&
     z_hi -= infl;
   }
 }
+
+namespace {
 
 /// Cubic B-spline through waypoints W_0..W_K at the knots t_0 + k dt with
 /// velocities v0 at the first and v1 at the last: K + 3 control points from

@@ -52,6 +52,7 @@ Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) 
     sum.neighbours_lost += s.neighbours_lost;
     sum.stamps_ahead += s.stamps_ahead;
     sum.detours += s.detours;
+    sum.detour_avoids += s.detour_avoids;
     sum.escapes += s.escapes;
     sum.emergency_stops += s.emergency_stops;
     sum.core_term_dropped += s.core_term_dropped;
@@ -75,6 +76,7 @@ Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) 
   c.emplace_back("stamps_ahead", sum.stamps_ahead);
   // Our additions to the paper's method: how often each fired (AgentStats).
   c.emplace_back("detours", sum.detours);
+  c.emplace_back("detour_avoids", sum.detour_avoids);
   c.emplace_back("escapes", sum.escapes);
   c.emplace_back("emergency_stops", sum.emergency_stops);
   c.emplace_back("core_term_dropped", sum.core_term_dropped);

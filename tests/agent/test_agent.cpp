@@ -71,6 +71,12 @@ TEST(AgentConfig, RefusesBadFieldsByName) {
   bad = c;
   bad.stale_growth = -1;
   expect_field(bad, "AgentConfig.stale_growth");
+  bad = c;
+  bad.detour_avoid_radius = -0.1;
+  expect_field(bad, "AgentConfig.detour_avoid_radius");
+  bad = c;
+  bad.detour_avoid_lifetime = 0;
+  expect_field(bad, "AgentConfig.detour_avoid_lifetime");
   EXPECT_THROW(Agent(c, 2, m), ConfigError);  // id out of range
 }
 

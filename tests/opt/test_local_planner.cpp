@@ -535,6 +535,67 @@ TEST(AStar, ClearanceLeavesOutGapsTheInflationOnlyJustKeepsOpen) {
   EXPECT_THROW(AStar{bad}, ConfigError);
 }
 
+// A wide gap on the straight line, another far to the side: a column
+// avoided over the first sends the search through the second, at every
+// height; an altitude band keeps every cell of the path inside it.
+TEST(AStar, AvoidedColumnsAndTheAltitudeBandAreKeptOutOf) {
+  std::vector<test::Cylinder> wall;
+  for (double y = -3.0; y <= 3.0; y += 0.3)
+    if (std::abs(y) > 0.5 && std::abs(y - 2.4) > 0.3) wall.push_back({2.0, y, 0.12});
+  CylinderMap map(wall, Box3(Vec3(-1, -4, 0), Vec3(5, 4, 3)), 0.1);
+  AStarConfig c;
+  c.resolution = 0.1;
+  c.margin = 3.0;
+  c.max_expansions = 400000;
+  auto crossing_y = [](const Vec3List& path) {
+    for (const Vec3& p : path)
+      if (std::abs(p.x() - 2.0) < 0.06) return p.y();
+    return std::numeric_limits<double>::quiet_NaN();
+  };
+  AStar astar(c);
+  Vec3List path;
+  ASSERT_EQ(astar.search(map, Vec3(0, 0, 1.5), Vec3(4, 0, 1.5), path), AStarStatus::kFound);
+  EXPECT_LT(std::abs(crossing_y(path)), 0.5) << "the straight gap";
+  const std::vector<AStar::Avoid> avoid{{Vec3(2.0, 0.0, 1.5), 0.6}};
+  astar.set_avoid(&avoid);
+  ASSERT_EQ(astar.search(map, Vec3(0, 0, 1.5), Vec3(4, 0, 1.5), path), AStarStatus::kFound);
+  EXPECT_NEAR(crossing_y(path), 2.4, 0.3) << "the gap to the side";
+  for (const Vec3& p : path) EXPECT_GT((p - avoid[0].center).head<2>().norm(), 0.6 - 1e-9) << p.transpose();
+  // A ball-high region only: over or under it is allowed again.
+  const std::vector<AStar::Avoid> low{{Vec3(2.0, 0.0, 0.5), 0.6, 0.5}};
+  astar.set_avoid(&low);
+  ASSERT_EQ(astar.search(map, Vec3(0, 0, 1.5), Vec3(4, 0, 1.5), path), AStarStatus::kFound);
+  EXPECT_LT(std::abs(crossing_y(path)), 0.5);
+  astar.set_avoid(nullptr);
+  // The band: a wall whose way on the straight line is a hole near the
+  // floor; between 1.2 and 1.8 m the search goes round the wall's end.
+  {
+    map::VoxelGridConfig gc;
+    gc.bounds = Box3(Vec3(-1, -4, 0), Vec3(5, 4, 3));
+    gc.resolution = 0.1;
+    map::VoxelGrid low_hole(gc);
+    low_hole.fill(map::CellState::kFree);
+    for (double y = -2.0; y <= 2.0; y += 0.05)
+      for (double z = 0.0; z < 3.0; z += 0.05)
+        if (!(std::abs(y) < 0.6 && z < 0.8)) low_hole.set_occupied(Vec3(2.0, y, z));
+    AStar plain(c);
+    ASSERT_EQ(plain.search(low_hole, Vec3(0, 0, 1.5), Vec3(4, 0, 1.5), path), AStarStatus::kFound);
+    double z_min = 3.0;
+    for (const Vec3& p : path) z_min = std::min(z_min, p.z());
+    EXPECT_LT(z_min, 0.8) << "no band: through the hole";
+    plain.set_altitude_band(1.2, 1.8);
+    ASSERT_EQ(plain.search(low_hole, Vec3(0, 0, 1.5), Vec3(4, 0, 1.5), path), AStarStatus::kFound);
+    for (const Vec3& p : path) {
+      EXPECT_GE(p.z(), 1.2 - 1e-9);
+      EXPECT_LE(p.z(), 1.8 + 1e-9);
+    }
+  }
+  // Closing every gap leaves no path.
+  const std::vector<AStar::Avoid> all{{Vec3(2.0, 0.0, 1.5), 0.6}, {Vec3(2.0, 2.4, 1.5), 0.6}};
+  astar.set_avoid(&all);
+  EXPECT_EQ(astar.search(map, Vec3(0, 0, 1.5), Vec3(4, 0, 1.5), path), AStarStatus::kNoPath);
+}
+
 // A start inside the inflation at the mouth of a slot the inflated map has
 // closed (two trunks 0.55 m apart): the nearest free cells lie on both
 // sides, but the way out is back, a few cm, not 0.3 m through the slot.

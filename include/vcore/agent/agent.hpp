@@ -82,6 +82,16 @@ struct AgentConfig {
   double plan_budget_growth_max = 8.0;
   /// CPU-time budget of one detour search (progress_timeout) [ms], > 0.
   double detour_budget_ms = 20.0;
+  /// A drone that made no progress for progress_timeout while it followed
+  /// a detour failed to pass where the detour leads: the next detour
+  /// searches keep out of a vertical column of this radius [m] (>= 0; 0 =
+  /// off; every height: over or under the same gap rarely helps, and a
+  /// ball is simply passed above or below) round the detour about a metre
+  /// ahead of the drone, for detour_avoid_lifetime
+  /// [s] (> 0), so the drone tries another way instead of the same gap
+  /// again. When no way is left the balls are forgotten.
+  double detour_avoid_radius = 0.5;
+  double detour_avoid_lifetime = 40.0;
   DroneId core_planner = 0;           ///< the drone that plans the initial core
 
   // Delivery over a lossy, delayed link (docs/integration.md, "Delivery").
@@ -169,6 +179,7 @@ struct AgentStats {
   std::uint64_t speed_allocations = 0;
   std::uint64_t large_obstacles = 0;
   std::uint64_t detours = 0;        ///< detour paths adopted after progress stalled
+  std::uint64_t detour_avoids = 0;  ///< places later detours avoid (no progress on a detour there)
   std::uint64_t escapes = 0;        ///< escape-point plans of a hovering drone
   // Our additions to the paper's method (docs/architecture.md, "The agent's
   // step"): how often each one fired.

@@ -63,6 +63,25 @@ class AStar {
   /// Give up (kLimitReached) once `budget` (not owned; nullptr = none)
   /// expires; polled every 32 expansions.
   void set_budget(const CpuBudget* budget) noexcept { budget_ = budget; }
+  /// A region the search must keep out of: a vertical cylinder of this
+  /// radius round `center`, reaching half_height above and below it [m]
+  /// (infinite: a column through every height).
+  struct Avoid {
+    Vec3 center = Vec3::Zero();
+    double radius = 0.0;
+    double half_height = std::numeric_limits<double>::infinity();
+  };
+  /// Cells whose centre lies in any of `regions` (not owned; nullptr or
+  /// empty = none) count as blocked, as if occupied: a caller that failed
+  /// to pass somewhere asks for another way. The start and the goal are
+  /// not exempt (keep them outside).
+  void set_avoid(const std::vector<Avoid>* regions) noexcept { avoid_ = regions; }
+  /// Cells whose centre lies below z_lo or above z_hi [m] count as blocked
+  /// (the default: none). Keep the start and the goal inside.
+  void set_altitude_band(double z_lo, double z_hi) noexcept {
+    z_lo_ = z_lo;
+    z_hi_ = z_hi;
+  }
   /// Size the search buffers for boxes of up to `cells` cells (capped at
   /// 4M). From then on searches never allocate: a larger box is searched
   /// with half the margin, or given up (kLimitReached). Never throws.
@@ -92,6 +111,9 @@ class AStar {
   std::vector<std::pair<float, int>> heap_;
   int expansions_ = 0;
   const CpuBudget* budget_ = nullptr;
+  const std::vector<Avoid>* avoid_ = nullptr;
+  double z_lo_ = -std::numeric_limits<double>::infinity();
+  double z_hi_ = std::numeric_limits<double>::infinity();
   std::int64_t reserved_ = 0;  ///< capacity fixed by reserve() (0: grow as needed)
   Eigen::Vector3i leave_from_ = Eigen::Vector3i::Zero();  ///< start cell inside the inflation
   int leave_cells_ = 0;  ///< radius [cells] within which inflated cells are passable (0: none)

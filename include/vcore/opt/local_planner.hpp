@@ -239,6 +239,12 @@ std::optional<double> first_collision(const spline::UniformBSpline& trajectory,
 std::vector<Vec3List> propose_detours(const map::OccupancyMap& map, const Vec3& start, const Vec3& goal,
                                       const PlannerConfig::Topology& t, double z_lo, double z_hi);
 
+/// The hard altitude band of a plan [m]: the map's z bounds tightened by
+/// the configured altitude limits, then moved in by the map's inflation
+/// (floor and ceiling are surfaces like any obstacle) when the range
+/// leaves room. Plans stay inside it.
+void altitude_band(const map::OccupancyMap& map, const PlannerConfig& c, double& z_lo, double& z_hi);
+
 /// The way out for a start inside the inflation (or the floor / ceiling
 /// margin, between z_lo and z_hi): the nearest point, within the map's
 /// inflation + 1 m, that is free with one cell of margin and reached
