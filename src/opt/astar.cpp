@@ -172,16 +172,18 @@ AStarStatus AStar::search(const map::OccupancyMap& map, const Vec3& start, const
     return c.cwiseMax(0).cwiseMin(dims_ - Eigen::Vector3i::Ones());
   };
   auto index = [&](const Eigen::Vector3i& c) { return c.x() + dims_.x() * (c.y() + dims_.y() * c.z()); };
-  auto free_near = [&](Eigen::Vector3i c, Eigen::Vector3i& out) {
+  // Two cells round; with a clearance (or for a start leaving the
+  // inflation) far enough to leave the clearance and the map's inflation
+  // (a drone wedged between two trunks has no free cell nearer).
+  const int reach_wide = 2 + static_cast<int>(std::ceil((config_.clearance + map.inflation()) / res));
+  const int reach_default = config_.clearance > 0.0 ? reach_wide : 2;
+  auto free_near = [&](Eigen::Vector3i c, Eigen::Vector3i& out, int reach) {
     if (!blocked(map, c.x(), c.y(), c.z())) {
       out = c;
       return true;
     }
     double best = std::numeric_limits<double>::infinity();
     bool found = false;
-    // Two cells round, and far enough to leave the clearance and the map's
-    // inflation (a drone wedged between two trunks has no free cell nearer).
-    const int reach = 2 + static_cast<int>(std::ceil((config_.clearance > 0.0 ? config_.clearance + map.inflation() : 0.0) / res));
     for (int r = 1; r <= reach && !found; ++r)
       for (int dz = -r; dz <= r; ++dz)
         for (int dy = -r; dy <= r; ++dy)
@@ -200,7 +202,7 @@ AStarStatus AStar::search(const map::OccupancyMap& map, const Vec3& start, const
   };
   Eigen::Vector3i sc, gc;
   leave_cells_ = 0;
-  if (!free_near(cell_of(goal), gc)) return AStarStatus::kGoalBlocked;
+  if (!free_near(cell_of(goal), gc, reach_default)) return AStarStatus::kGoalBlocked;
   sc = cell_of(start);
   blocked(map, sc.x(), sc.y(), sc.z());
   if (state_[static_cast<std::size_t>(index(sc))] == 4) {
@@ -209,9 +211,14 @@ AStarStatus AStar::search(const map::OccupancyMap& map, const Vec3& start, const
     // step there at kLeaveCost, so the path takes the shortest way out
     // (not a jump to the nearest free cell, which may lie across a gap the
     // inflated map has closed).
+    // The inflated cells passable are those within one cell more than the
+    // nearest free cell: a gap the inflation closes farther off stays
+    // closed (the path cannot tunnel through it toward the goal).
+    Eigen::Vector3i nearest;
+    if (!free_near(sc, nearest, reach_wide)) return AStarStatus::kStartBlocked;
     leave_from_ = sc;
-    leave_cells_ = 2 + static_cast<int>(std::ceil((config_.clearance + map.inflation()) / res));
-  } else if (!free_near(sc, sc)) {
+    leave_cells_ = (nearest - sc).cwiseAbs().maxCoeff() + 1;
+  } else if (!free_near(sc, sc, reach_default)) {
     return AStarStatus::kStartBlocked;
   }
   const int s_idx = index(sc), g_idx = index(gc);

@@ -54,9 +54,11 @@ class AStar {
   /// 26-connected search from start to goal; `path` gets cell centres from
   /// start to goal, with the exact start and goal as first and last points.
   /// A start inside the inflation (or the clearance) but not in a sensed
-  /// obstacle leaves through the inflated cells around it (within 2 cells
-  /// plus clearance + inflation, each such step 20x the cost): the path
-  /// takes the shortest way out. A start in a sensed obstacle, or a blocked
+  /// obstacle leaves through the inflated cells around it (each such step
+  /// 20x the cost; only within one cell more than the nearest free cell,
+  /// which must lie within 2 cells plus clearance + inflation): the path
+  /// takes the shortest way out, and cannot tunnel through a gap the
+  /// inflation closes farther off. A start in a sensed obstacle, or a blocked
   /// goal, is moved to the nearest free cell within 2 cells (with a
   /// clearance: 2 cells plus clearance + inflation). Never throws.
   AStarStatus search(const map::OccupancyMap& map, const Vec3& start, const Vec3& goal, Vec3List& path);
