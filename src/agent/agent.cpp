@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
 #include <limits>
 #include <ostream>
 #include <sstream>
@@ -1131,7 +1130,7 @@ struct Agent::Impl {
     z_lo += planner.config().altitude_margin;
     z_hi -= planner.config().altitude_margin;
     if (z_lo > z_hi) z_lo = z_hi = 0.5 * (z_lo + z_hi);
-    const double cell = 0.2;
+    const double cell = detour_astar.config().resolution;  // start and goal inside
     z_lo = std::min({z_lo, s.position.z() - cell, goal().z() - cell});
     z_hi = std::max({z_hi, s.position.z() + cell, goal().z() + cell});
     auto search = [&] {
