@@ -92,6 +92,10 @@ void AgentConfig::validate() const {
   require(std::isfinite(detour_avoid_radius) && detour_avoid_radius >= 0.0, "AgentConfig.detour_avoid_radius",
           detour_avoid_radius, "must be finite and >= 0");
   require(pos(detour_avoid_lifetime), "AgentConfig.detour_avoid_lifetime", detour_avoid_lifetime, "must be > 0");
+  require(pos(sighting_max_age), "AgentConfig.sighting_max_age", sighting_max_age, "must be > 0");
+  require(pos(sighting_horizon), "AgentConfig.sighting_horizon", sighting_horizon, "must be > 0");
+  require(std::isfinite(sighting_margin) && sighting_margin >= 0.0, "AgentConfig.sighting_margin", sighting_margin,
+          "must be finite and >= 0");
   require(core_planner >= 0 && core_planner < num_drones, "AgentConfig.core_planner", core_planner,
           "must be a drone id");
   require(pos(rebroadcast_period), "AgentConfig.rebroadcast_period", rebroadcast_period, "must be > 0");
@@ -154,6 +158,8 @@ struct Agent::Impl {
     double last_relay = -std::numeric_limits<double>::infinity();
     double margin = 0.0;          // stale allowance [m]
     bool stale = false, lost = false;
+    std::optional<Sighting> seen;  // the latest sighting (Agent::on_sighting)
+    bool on_sighting = false;      // avoided on it now
   };
   std::vector<Peer> heard;
   std::vector<DroneId> relay_to;  // drones to send our core to this step
@@ -296,11 +302,46 @@ struct Agent::Impl {
 
   const Vec3& goal() const { return cfg.goals[id]; }
 
+  /// A sighting held is used for neighbour j now: fresh, and the radio
+  /// gives nothing better (no trajectory, or a stale or lost one).
+  bool use_sighting(int j, double now) const {
+    const Peer& p = heard[j];
+    return p.seen && now - p.seen->stamp <= cfg.sighting_max_age && (!others[j] || p.stale || p.lost);
+  }
+
+  /// Straight line from the sighting at its velocity over sighting_horizon
+  /// (a uniform cubic reproduces a line with control points on it).
+  spline::UniformBSpline sighting_line(const Sighting& si) const {
+    constexpr double dt = 0.25;
+    const int k = std::max(1, static_cast<int>(std::ceil(cfg.sighting_horizon / dt)));
+    ControlPoints q(3, k + 3);
+    for (int i = 0; i < k + 3; ++i) q.col(i) = si.position + si.velocity * ((i - 1) * dt);
+    return spline::UniformBSpline(q, 3, dt, si.stamp);
+  }
+
+  void on_sighting(const Sighting& si, double now) {
+    const bool ok = si.id >= 0 && si.id < cfg.num_drones && si.id != id && si.position.allFinite() &&
+                    si.velocity.allFinite() && std::isfinite(si.stamp) && std::isfinite(now) && si.stamp <= now + 0.2 &&
+                    !(heard[si.id].seen && si.stamp <= heard[si.id].seen->stamp);
+    if (!ok) {
+      ++stats.sightings_refused;
+      return;
+    }
+    ++stats.sightings;
+    heard[si.id].seen = si;
+    if (heard[si.id].on_sighting) neighbours_dirty = true;  // the line moves
+  }
+
   void rebuild_neighbours() {
     if (!neighbours_dirty) return;
     neighbours.clear();
     for (int j = 0; j < cfg.num_drones; ++j) {
-      if (j == id || !others[j]) continue;
+      if (j == id) continue;
+      if (heard[j].on_sighting) {
+        neighbours.push_back(opt::Neighbour{j, sighting_line(*heard[j].seen), cfg.sighting_margin});
+        continue;
+      }
+      if (!others[j]) continue;
       if (!heard[j].lost) {
         neighbours.push_back(opt::Neighbour{j, *others[j], heard[j].margin});
       } else if (cfg.mode == FormationMode::kVirtualCore && core) {
@@ -352,6 +393,21 @@ struct Agent::Impl {
       p.lost = lost;
       p.margin = margin;
     }
+    // Sightings: a neighbour switches to (or back from) its sighting line.
+    for (int j = 0; j < cfg.num_drones; ++j) {
+      if (j == id) continue;
+      Peer& p = heard[j];
+      const bool use = use_sighting(j, now);
+      if (use != p.on_sighting) {
+        neighbours_dirty = true;
+        if (use) {
+          ++stats.sighted_tracks;
+          log_event(now, "neighbour " + std::to_string(j) + " avoided where it was seen");
+        }
+      }
+      p.on_sighting = use;
+    }
+    rebuild_neighbours();  // current after every step (Agent::avoided)
   }
 
   /// (version, issuer) order of formation::CoreTrack; issuer -1 = no core.
@@ -1346,6 +1402,8 @@ Agent::Agent(Agent&&) noexcept = default;
 Agent& Agent::operator=(Agent&&) noexcept = default;
 
 void Agent::on_message(const comm::Message& msg, double now) { impl_->on_message(msg, now); }
+
+void Agent::on_sighting(const Sighting& sighting, double now) { impl_->on_sighting(sighting, now); }
 
 void Agent::on_odometry(const State& state, double /*now*/) {
   if (!all_finite(state)) return;

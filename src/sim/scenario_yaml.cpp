@@ -363,7 +363,7 @@ Scenario parse_root(const YAML::Node& root, const std::string& file_name) {
 
   // sensor ------------------------------------------------------------------
   if (auto sensor = Parser::child(root, "sensor")) {
-    P.check_map(*sensor, P.key_line("sensor"), "sensor", {"fov_deg", "range", "rate_hz", "ray_spacing_cells", "yaw_look_ahead_s"});
+    P.check_map(*sensor, P.key_line("sensor"), "sensor", {"fov_deg", "range", "rate_hz", "ray_spacing_cells", "yaw_look_ahead_s", "detect_drones"});
     if (auto fov = Parser::child(*sensor, "fov_deg")) {
       const Vec2 f = as2(P.to_vec(*fov, P.key_line("sensor.fov_deg"), "sensor.fov_deg", 2));
       s.sensor.fov_h_deg = f[0];
@@ -373,6 +373,7 @@ Scenario parse_root(const YAML::Node& root, const std::string& file_name) {
     P.opt_double(*sensor, "sensor", "rate_hz", s.sensor.rate_hz);
     P.opt_double(*sensor, "sensor", "ray_spacing_cells", s.sensor.ray_spacing_cells);
     P.opt_double(*sensor, "sensor", "yaw_look_ahead_s", s.sensor.yaw_look_ahead_s);
+    P.opt_bool(*sensor, "sensor", "detect_drones", s.sensor.detect_drones);
   }
 
   // comms -------------------------------------------------------------------

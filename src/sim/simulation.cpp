@@ -53,6 +53,8 @@ Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) 
     sum.stamps_ahead += s.stamps_ahead;
     sum.detours += s.detours;
     sum.detour_avoids += s.detour_avoids;
+    sum.sightings += s.sightings;
+    sum.sighted_tracks += s.sighted_tracks;
     sum.escapes += s.escapes;
     sum.emergency_stops += s.emergency_stops;
     sum.core_term_dropped += s.core_term_dropped;
@@ -74,6 +76,8 @@ Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) 
   c.emplace_back("neighbours_stale", sum.neighbours_stale);
   c.emplace_back("neighbours_lost", sum.neighbours_lost);
   c.emplace_back("stamps_ahead", sum.stamps_ahead);
+  c.emplace_back("sightings", sum.sightings);
+  c.emplace_back("sighted_tracks", sum.sighted_tracks);
   // Our additions to the paper's method: how often each fired (AgentStats).
   c.emplace_back("detours", sum.detours);
   c.emplace_back("detour_avoids", sum.detour_avoids);
@@ -113,6 +117,7 @@ struct Simulation::Impl {
   double min_clear = std::numeric_limits<double>::infinity();
   double min_pair = std::numeric_limits<double>::infinity();
   std::vector<std::vector<comm::Message>> inbox;  // per drone, this step's deliveries
+  std::vector<std::vector<agent::Sighting>> sightings;  // per drone, this step's camera detections
   std::vector<agent::StepResult> result;          // per drone, this step's plan
   std::vector<std::string> error;                 // per drone: what its agent threw this step
   detail::WorkerPool pool;
@@ -151,6 +156,7 @@ struct Simulation::Impl {
         dt(s.sim.dt),
         lag(s.sim.tracking_lag),
         inbox(n),
+        sightings(n),
         result(n),
         error(n),
         pool(so.threads),
@@ -250,6 +256,25 @@ struct Simulation::Impl {
     return (state_on(*exec[i], t + clock[i] + ahead).position - state[i].position) / ahead;
   }
 
+  /// The drones camera i sees this frame (sensor.detect_drones): inside
+  /// its field of view and range, the line of sight to the body's centre
+  /// not blocked by an obstacle. Writes only sightings[i].
+  void detect_drones(int i, double t) {
+    const Vec3& p = state[i].position;
+    const double half_h = 0.5 * sc.sensor.fov_h_deg * M_PI / 180.0, half_v = 0.5 * sc.sensor.fov_v_deg * M_PI / 180.0;
+    for (int j = 0; j < n; ++j) {
+      if (j == i || gone[j]) continue;
+      const Vec3 d = state[j].position - p;
+      const double dist = d.norm();
+      if (dist < 1e-6 || dist > sc.sensor.range) continue;
+      const double bearing = std::remainder(std::atan2(d.y(), d.x()) - yaw[i], 2.0 * M_PI);
+      const double elevation = std::atan2(d.z(), d.head<2>().norm());
+      if (std::abs(bearing) > half_h || std::abs(elevation) > half_v) continue;
+      if (world.ray_cast(p, d / dist, dist) < dist) continue;
+      sightings[i].push_back(agent::Sighting{j, state[j].position, state[j].velocity, t + clock[i]});
+    }
+  }
+
   void sense(double t) {
     // Each drone's own camera into its own map, at the camera rate (drone i
     // touches only its camera, map, yaw and schedule: any thread may run it).
@@ -259,6 +284,7 @@ struct Simulation::Impl {
         yaw[i] = camera_yaw(look_direction(i, t), yaw[i]);
         cams[i].sense(world, state[i].position, yaw[i], *maps[i]);
         next_sense[i] += cams[i].period();
+        if (sc.sensor.detect_drones) detect_drones(i, t);
       }
     });
   }
@@ -283,6 +309,8 @@ struct Simulation::Impl {
     if (gone[i]) return;
     try {
       for (const auto& m : inbox[i]) agents[i].on_message(m, t + clock[i]);
+      for (const agent::Sighting& si : sightings[i]) agents[i].on_sighting(si, t + clock[i]);
+      sightings[i].clear();
       agents[i].on_odometry(state[i], t + clock[i]);
       result[i] = agents[i].step(t + clock[i]);
     } catch (const std::exception& e) {  // the agent promises not to throw: record, stop

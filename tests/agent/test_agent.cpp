@@ -77,6 +77,12 @@ TEST(AgentConfig, RefusesBadFieldsByName) {
   bad = c;
   bad.detour_avoid_lifetime = 0;
   expect_field(bad, "AgentConfig.detour_avoid_lifetime");
+  bad = c;
+  bad.sighting_max_age = 0;
+  expect_field(bad, "AgentConfig.sighting_max_age");
+  bad = c;
+  bad.sighting_margin = -1;
+  expect_field(bad, "AgentConfig.sighting_margin");
   EXPECT_THROW(Agent(c, 2, m), ConfigError);  // id out of range
 }
 

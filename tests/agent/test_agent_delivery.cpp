@@ -292,3 +292,51 @@ TEST(AgentDelivery, LostNeighbourIsAvoidedOnItsCoreSlot) {
     EXPECT_LT((av[0].position - s.st[1].position).norm(), 1.0);
   }
 }
+
+// A silent neighbour that this drone sees (Agent::on_sighting) is avoided
+// on a straight line from where it was seen, at its velocity, instead of on
+// its guessed core slot, while the sighting is fresh; then the guess again.
+// Bad sightings are refused and counted, never applied.
+TEST(AgentDelivery, SightedSilentNeighbourIsAvoidedWhereItWasSeen) {
+  Swarm s(line_config(2, FormationMode::kVirtualCore));
+  s.drop = [](const comm::Message&, int from, int, double t) { return from == 1 && t > 0.5; };
+  s.run_until(0.5 + s.cfg.neighbour_lost_age + 1.0);
+  ASSERT_EQ(s.agents[0].stats().neighbours_lost, 1u);
+  Agent& a = s.agents[0];
+  // Seen 3 m to the side of where it is, drifting +y at 0.5 m/s.
+  const Vec3 seen = s.st[1].position + Vec3(0, 3, 0);
+  const Vec3 vel(0, 0.5, 0);
+  a.on_sighting(agent::Sighting{1, seen, vel, s.t}, s.t);
+  EXPECT_EQ(a.stats().sightings, 1u);
+  const double t_seen = s.t;
+  s.step();  // the neighbour list follows at the next step
+  EXPECT_EQ(a.stats().sighted_tracks, 1u);
+  auto av = a.avoided(s.t);
+  ASSERT_EQ(av.size(), 1u);
+  EXPECT_EQ(av[0].id, 1);
+  EXPECT_DOUBLE_EQ(av[0].margin, s.cfg.sighting_margin);
+  EXPECT_LT((av[0].position - (seen + vel * (s.t - t_seen))).norm(), 1e-9);
+  // Refused: its own id, out of range, non-finite, from the future, not newer.
+  const std::uint64_t refused0 = a.stats().sightings_refused;
+  a.on_sighting(agent::Sighting{0, seen, vel, s.t}, s.t);
+  a.on_sighting(agent::Sighting{2, seen, vel, s.t}, s.t);
+  a.on_sighting(agent::Sighting{1, Vec3::Constant(std::nan("")), vel, s.t}, s.t);
+  a.on_sighting(agent::Sighting{1, seen, vel, s.t + 1.0}, s.t);
+  a.on_sighting(agent::Sighting{1, seen + Vec3(5, 0, 0), vel, t_seen}, s.t);
+  EXPECT_EQ(a.stats().sightings_refused, refused0 + 5);
+  EXPECT_EQ(a.stats().sightings, 1u);
+  // Old: back to the guess on the core slot.
+  s.run_until(t_seen + s.cfg.sighting_max_age + 0.1);
+  av = a.avoided(s.t);
+  ASSERT_EQ(av.size(), 1u);
+  EXPECT_DOUBLE_EQ(av[0].margin, s.cfg.lost_margin);
+  // A drone that is heard (fresh trajectory) is avoided on it, sighting or not.
+  Swarm heard(line_config(2, FormationMode::kVirtualCore));
+  heard.run_until(2.0);
+  heard.agents[0].on_sighting(agent::Sighting{1, seen, vel, heard.t}, heard.t);
+  heard.step();
+  EXPECT_EQ(heard.agents[0].stats().sighted_tracks, 0u);
+  av = heard.agents[0].avoided(heard.t);
+  ASSERT_EQ(av.size(), 1u);
+  EXPECT_LT((av[0].position - heard.st[1].position).norm(), 0.5);
+}

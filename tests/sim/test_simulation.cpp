@@ -214,3 +214,48 @@ TEST(Simulation, RefusesZeroThreads) {
   o.threads = 0;
   EXPECT_THROW(run_trials(small_forest(), o), Error);
 }
+
+// sensor.detect_drones: the camera hands each agent sightings of the drones
+// in its field of view (here drone 0 flies 3 m behind drone 1 and sees it;
+// drone 1 never looks back); off, none. A bad value is refused by name.
+TEST(Simulation, CamerasSeeOtherDronesOnlyWhenAsked) {
+  auto scenario = [](const std::string& detect) {
+    return parse_scenario(R"(name: sightings
+seed: 2
+time_limit: 30
+world:
+  bounds: {min: [-3, -6, 0], max: [20, 6, 3]}
+swarm:
+  start: [[0, 0, 1], [3, 0, 1]]
+  goal_offset: [12, 0, 0]
+  max_speed: 1.5
+sensor:
+  detect_drones: )" + detect + R"(
+planner:
+  time_budget_ms: 1000
+)",
+                          "sightings.yaml");
+  };
+  auto counter = [](const TrialRecord& r, const std::string& name) {
+    for (const auto& [k, v] : r.counters)
+      if (k == name) return static_cast<long long>(v);
+    return -1LL;
+  };
+  Simulation on(scenario("true"), 0);
+  while (on.step()) {
+  }
+  const TrialRecord r_on = on.finish();
+  EXPECT_GT(counter(r_on, "sightings"), 10);
+  EXPECT_EQ(on.agent(1).stats().sightings, 0u) << "drone 1 looks ahead, away from drone 0";
+  EXPECT_GT(on.agent(0).stats().sightings, 10u);
+  Simulation off(scenario("false"), 0);
+  while (off.step()) {
+  }
+  EXPECT_EQ(counter(off.finish(), "sightings"), 0);
+  try {
+    (void)scenario("3");
+    FAIL() << "accepted detect_drones: 3";
+  } catch (const ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("sensor.detect_drones"), std::string::npos) << e.what();
+  }
+}

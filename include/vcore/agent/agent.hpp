@@ -121,6 +121,15 @@ struct AgentConfig {
   /// the baselines leave it out of avoidance too.
   double neighbour_lost_age = 4.0;
   double lost_margin = 0.5;
+  /// Sightings (Agent::on_sighting): a neighbour whose trajectory is stale
+  /// or lost (or never heard) and that this drone saw within
+  /// sighting_max_age [s] (> 0) is avoided on a straight line from where it
+  /// was seen, at the velocity seen, over sighting_horizon [s] (> 0), with
+  /// sighting_margin [m] (>= 0) of extra clearance: what a drone's own
+  /// sensors say beats an old radio message or a guess on the core.
+  double sighting_max_age = 0.5;
+  double sighting_horizon = 2.0;
+  double sighting_margin = 0.3;
   /// Throws ConfigError naming the field.
   void validate() const;
 };
@@ -197,6 +206,19 @@ struct AgentStats {
   std::uint64_t neighbours_stale = 0;    ///< times a neighbour became stale
   std::uint64_t neighbours_lost = 0;     ///< times a neighbour was declared lost
   std::uint64_t stamps_ahead = 0;        ///< trajectories stamped > 0.2 s in this drone's future (clock skew)
+  std::uint64_t sightings = 0;           ///< sightings accepted (Agent::on_sighting)
+  std::uint64_t sightings_refused = 0;   ///< sightings refused (bad id or field, from the future, older than held)
+  std::uint64_t sighted_tracks = 0;      ///< times a neighbour came to be avoided on its sighting
+};
+
+/// Another drone seen by this drone's own sensors (a detector on its depth
+/// image, a tracker, ...) rather than heard on the radio: where it was and
+/// its velocity at `stamp`, on this drone's clock [m, m/s, s].
+struct Sighting {
+  DroneId id = -1;
+  Vec3 position = Vec3::Zero();
+  Vec3 velocity = Vec3::Zero();
+  double stamp = 0.0;
 };
 
 class Agent {
@@ -213,6 +235,11 @@ class Agent {
   void on_message(const comm::Message& msg, double now);
   /// The drone's measured state at `now`. Never throws.
   void on_odometry(const State& state, double now);
+  /// Hand over a sighting of another drone (AgentConfig::sighting_max_age).
+  /// Refused (counted, never applied): an id out of range or this drone's,
+  /// non-finite fields, a stamp more than 0.2 s after `now`, or one not
+  /// newer than the sighting held. Never throws.
+  void on_sighting(const Sighting& sighting, double now);
   /// Plan / replan when due. Never throws.
   StepResult step(double now);
 

@@ -85,6 +85,12 @@ struct SensorSpec {
   /// ahead on the trajectory it flies (EGO-Swarm's trajectory server points
   /// the yaw 1 s ahead); 0 = along the current velocity [s], in [0, 5].
   double yaw_look_ahead_s = 1.0;
+  /// (extension) the camera also detects the other drones in its field of
+  /// view, within range and not hidden behind an obstacle, and hands each
+  /// agent a sighting (true position and velocity, agent::Agent::on_sighting)
+  /// every frame: a drone whose radio is stale or silent is still avoided.
+  /// Off by default (the paper's drones know of each other by radio only).
+  bool detect_drones = false;
 };
 
 /// `comms`: the in-process bus.
