@@ -13,11 +13,11 @@ trials="${2:-30}"
 jobs="${VCORE_JOBS:-2}"
 mkdir -p "$out/scenarios"
 
-# variant NAME BASE LATENCY_MS DROP SKEW_MS [FAULT_YAML]: writes OUT/scenarios/NAME.yaml
+# variant NAME BASE LATENCY_MS DROP SKEW_MS [FAULT_YAML [DETECT_DRONES]]: writes OUT/scenarios/NAME.yaml
 variant() {
-  python3 - "$here/scenarios/$2" "$out/scenarios/$1.yaml" "$1" "$3" "$4" "$5" "${6:-}" <<'EOF'
+  python3 - "$here/scenarios/$2" "$out/scenarios/$1.yaml" "$1" "$3" "$4" "$5" "${6:-}" "${7:-}" <<'EOF'
 import re, sys
-src, dst, name, lat, drop, skew, fault = sys.argv[1:8]
+src, dst, name, lat, drop, skew, fault, detect = sys.argv[1:9]
 text = open(src).read()
 comms = f"comms:\n  latency_ms: {lat}\n  drop_rate: {drop}\n  clock_skew_ms: {skew}\n"
 text, n = re.subn(r"(?m)^comms:\n(?:  .*\n)*", comms, text)
@@ -26,6 +26,10 @@ if n != 1:
 text = re.sub(r"(?m)^name: .*$", f"name: {name}", text)
 if fault:
     text += "\nfaults:\n  - " + fault + "\n"
+if detect:
+    text, n = re.subn(r"(?m)^sensor:\n", f"sensor:\n  detect_drones: {detect}\n", text)
+    if n != 1:
+        text += f"\nsensor:\n  detect_drones: {detect}\n"
 open(dst, "w").write(text)
 EOF
 }
@@ -56,4 +60,12 @@ for kind in silent down; do
 done
 # The core planner (drone 0) down before it sends anything.
 variant e3-down0-0 e3-forest.yaml 0 0.0 0 "{drone: 0, at: 0, kind: down}" && run e3-down0-0
+# The silent drone again, with cameras that see the other drones
+# (sensor.detect_drones: every drone avoids a silent one where it sees it).
+for at in 3 10 18; do
+  variant "e3-silent-$at-seen" e3-forest.yaml 0 0.0 0 "{drone: 1, at: $at, kind: silent}" true && run "e3-silent-$at-seen"
+done
+for at in 2 5 9; do
+  variant "e4-8-silent-$at-seen" e4-wall-8.yaml 0 0.0 0 "{drone: 1, at: $at, kind: silent}" true && run "e4-8-silent-$at-seen"
+done
 python3 "$here/scripts/links_table.py" "$out" | tee "$out/table.md"
