@@ -149,6 +149,12 @@ int main(int argc, char** argv) {
     std::cerr << tag << ": " << e.what() << "\n";
     return kExitBadInput;
   }
+  if (sc.sensor.detect_drones && id == 0) {
+    // A node sees only the world: the other drones' true states live in
+    // their own processes. Said once per flight, not silently dropped.
+    std::cerr << tag << ": warning: sensor.detect_drones is not modelled over DDS (a node's camera sees the "
+                 "world only); the drones know of each other by radio\n";
+  }
   if (!*o_epoch) epoch = unix_now();
 
   std::signal(SIGTERM, on_signal);
