@@ -207,13 +207,11 @@ AStarStatus AStar::search(const map::OccupancyMap& map, const Vec3& start, const
   blocked(map, sc.x(), sc.y(), sc.z());
   if (state_[static_cast<std::size_t>(index(sc))] == 4) {
     // A start inside the inflation (or the clearance), not in a sensed
-    // obstacle: the search leaves through inflated cells near it, each
-    // step there at kLeaveCost, so the path takes the shortest way out
-    // (not a jump to the nearest free cell, which may lie across a gap the
-    // inflated map has closed).
-    // The inflated cells passable are those within one cell more than the
-    // nearest free cell: a gap the inflation closes farther off stays
-    // closed (the path cannot tunnel through it toward the goal).
+    // obstacle: the search leaves through the inflated cells within one
+    // cell more than its nearest free cell, each step there at kLeaveCost,
+    // so the path takes the shortest way out (not a jump to the nearest
+    // free cell across a gap the inflated map has closed), and a gap
+    // closed farther off stays closed (no tunnel toward the goal).
     Eigen::Vector3i nearest;
     if (!free_near(sc, nearest, reach_wide)) return AStarStatus::kStartBlocked;
     leave_from_ = sc;
