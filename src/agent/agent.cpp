@@ -84,6 +84,8 @@ void AgentConfig::validate() const {
   require(nonneg(deviation_tau), "AgentConfig.deviation_tau", deviation_tau, "must be >= 0");
   require(pos(check_horizon), "AgentConfig.check_horizon", check_horizon, "must be > 0");
   require(pos(large_obstacle_delta), "AgentConfig.large_obstacle_delta", large_obstacle_delta, "must be > 0");
+  require(pos(creep_replan_period) && creep_replan_period <= replan_period, "AgentConfig.creep_replan_period",
+          creep_replan_period, "must be > 0 and <= replan_period");
   require(pos(progress_timeout), "AgentConfig.progress_timeout", progress_timeout, "must be > 0");
   require(pos(plan_time_budget_ms), "AgentConfig.plan_time_budget_ms", plan_time_budget_ms, "must be > 0");
   require(std::isfinite(plan_budget_growth_max) && plan_budget_growth_max >= 1.0, "AgentConfig.plan_budget_growth_max",
@@ -296,6 +298,7 @@ struct Agent::Impl {
     p.max_acc = c.max_acc;
     p.planning_horizon = c.planning_horizon;
     p.time_budget_ms = c.plan_time_budget_ms;
+    p.creep = c.creep;
     p.validate();
     return p;
   }
@@ -1170,6 +1173,13 @@ struct Agent::Impl {
     best_goal_time = now;  // at most one search per timeout
     best_goal_dist = d;
     if (!blocked_ahead && !detour.empty() && now < detour_until) avoid_stuck_passage(now, s.position);
+    if (search_detour(now, s, r)) ++stats.detours;
+  }
+
+  /// Searches the detour to the goal on this drone's map (coarse A*, the
+  /// box first, then the whole map, then without the clearance) and adopts
+  /// it, and asks for a replan; false when there is none.
+  bool search_detour(double now, const State& s, StepResult& r) {
     for (std::size_t k = detour_avoid.size(); k-- > 0;)
       if (detour_avoid_until[k] <= now) {
         detour_avoid.erase(detour_avoid.begin() + static_cast<std::ptrdiff_t>(k));
@@ -1214,7 +1224,7 @@ struct Agent::Impl {
     r.timings.detour_ms += now_ms() - t0;
     if (st != opt::AStarStatus::kFound || path.size() < 2) {
       if (log_enabled(LogLevel::kInfo)) log_event(now, std::string("no detour to the goal: ") + opt::to_string(st));
-      return;
+      return false;
     }
     detour.clear();
     detour.push_back(path.front());
@@ -1226,11 +1236,14 @@ struct Agent::Impl {
     detour_chord_free.assign(detour.size(), false);
     for (std::size_t k = 0; k + 1 < detour.size(); ++k) detour_chord_free[k] = chord_free(detour[k], detour[k + 1]);
     detour_until = now + 2.0 * cfg.progress_timeout;
-    ++stats.detours;
     replan_requested = true;
     replan_reason = "detour after no progress";
-    if (log_enabled(LogLevel::kInfo))
-      log_event(now, "detour of " + std::to_string(detour.size()) + " points to the goal");
+    if (log_enabled(LogLevel::kInfo)) {
+      double len = 0.0;
+      for (std::size_t k = 1; k < detour.size(); ++k) len += (detour[k] - detour[k - 1]).norm();
+      log_event(now, "detour of " + std::to_string(detour.size()) + " points, " + std::to_string(len) + " m to the goal");
+    }
+    return true;
   }
 
   /// The drone followed a detour and made no progress: keep the next
@@ -1349,6 +1362,10 @@ struct Agent::Impl {
     if (braking) last_replan = now - cfg.replan_period + 0.2;  // next step down in 0.2 s
     if (pr.status != opt::PlanStatus::kFailed && !pr.trajectory.empty()) {
       consecutive_failures = 0;
+      if (pr.crept) {
+        ++stats.creeps;
+        last_replan = now - cfg.replan_period + cfg.creep_replan_period;
+      }
       traj = std::move(pr.trajectory);
       if (std::isnan(first_plan_time)) first_plan_time = now;
       r.trajectory = *traj;

@@ -88,6 +88,11 @@ void PlannerConfig::validate() const {
           topology.max_detour_distance, "must be finite and > 0");
   require(finite_nonneg(topology.detour_clearance), "PlannerConfig.topology.detour_clearance",
           topology.detour_clearance, "must be finite and >= 0");
+  require(finite_pos(creep.speed), "PlannerConfig.creep.speed", creep.speed, "must be finite and > 0");
+  require(finite_pos(creep.length), "PlannerConfig.creep.length", creep.length, "must be finite and > 0");
+  require(creep.budget_share >= 0.0 && creep.budget_share < 1.0, "PlannerConfig.creep.budget_share",
+          creep.budget_share, "must be in [0, 1)");
+  require(creep.min_attempt >= 0, "PlannerConfig.creep.min_attempt", creep.min_attempt, "must be >= 0");
   astar.validate();
   solver.validate();
 }
@@ -372,6 +377,7 @@ struct LocalPlanner::Impl {
   AStar astar;
   std::vector<WeightedTerm> terms;
   Vec3List polyline, waypoints, path;
+  Vec3List creep_path;              // the A* path of the last resort (PlannerConfig::Creep)
   std::vector<double> cum;          // arc length along the polyline
   std::vector<double> prof_s, prof_t;  // velocity profile table
   std::vector<char> marked;
@@ -493,6 +499,20 @@ double limit_ratio(const ControlPoints& q, int p, double dt, int first_free, dou
 
 namespace {
 
+/// Where a plan may not go: outside the map, outside the altitude band
+/// (altitude_band), or occupied on the inflated map.
+struct PlanSpace {
+  PlanSpace(const map::OccupancyMap& m, const PlannerConfig& c) : map(m), bounds(m.bounds()) {
+    altitude_band(m, c, z_lo, z_hi);
+  }
+  bool blocked(const Vec3& x) const {
+    return !bounds.contains(x) || x.z() < z_lo || x.z() > z_hi || map.is_occupied(x);
+  }
+  const map::OccupancyMap& map;
+  Box3 bounds;
+  double z_lo = 0.0, z_hi = 0.0;
+};
+
 /// Ranks finished results: safe before approximate before failed; then
 /// the lower weighted cost.
 bool better(const PlanResult& a, const PlanResult& b) {
@@ -535,12 +555,16 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
   const auto wall0 = Clock::now();
   if (!impl_->reserved && req.map) reserve(*req.map);
   // The budget starts after the one-off sizing.
-  const CpuBudget budget(req.time_budget_ms > 0.0 ? req.time_budget_ms : config_.time_budget_ms);
-  auto out_of_time = [&] { return budget.expired(); };
+  const double budget_ms = req.time_budget_ms > 0.0 ? req.time_budget_ms : config_.time_budget_ms;
+  const CpuBudget budget(budget_ms);
+  // The optimized guesses get the budget less the creep's reserve.
+  const bool creep_on = config_.creep.enabled && config_.degree == 3 && req.attempt >= config_.creep.min_attempt;
+  const CpuBudget opt_budget(creep_on ? (1.0 - config_.creep.budget_share) * budget_ms : budget_ms);
+  auto out_of_time = [&] { return opt_budget.expired(); };
   auto wall_ms = [](Clock::time_point a) {
     return std::chrono::duration<double, std::milli>(Clock::now() - a).count();
   };
-  PlanResult best = plan_once(req, budget);
+  PlanResult best = plan_once(req, opt_budget);
   best.guesses = 1;
   best.guess = 0;
   PlanResult sum;  // accumulates the work of every attempt
@@ -584,7 +608,7 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
       again.previous = nullptr;
       again.local_goal = best.local_goal;
       again.via_points = guides[(k0 + a) % guides.size()];
-      PlanResult r = plan_once(again, budget);
+      PlanResult r = plan_once(again, opt_budget);
       ++guesses;
       account(r);
       r.guess = static_cast<int>((k0 + a) % guides.size()) + 1;
@@ -593,35 +617,63 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
       if (done) break;
     }
   }
-  if (config_.retry_with_astar_guess && best.status == PlanStatus::kFailed &&
-      (best.reason == PlanFailure::kCollision || best.reason == PlanFailure::kNoPath) && !out_of_time()) {
-    // Last topology: the initial guess along an A* path to the local goal.
+  // The A* path to the local goal (the retry's guess and the creep's path)
+  // stays inside the altitude band the plans keep (and holds the start).
+  bool path_ready = false;
+  auto search_local_goal = [&](const CpuBudget& within) -> bool {
     Impl& m = *impl_;
     const auto f0 = Clock::now();
-    m.astar.set_budget(&budget);
-    const AStarStatus st = m.astar.search(*req.map, req.start.position, best.local_goal, m.path);
+    double z_lo, z_hi;
+    altitude_band(*req.map, config_, z_lo, z_hi);
+    const double cell = config_.astar.resolution;
+    m.astar.set_altitude_band(std::min(z_lo, req.start.position.z() - cell), std::max(z_hi, req.start.position.z() + cell));
+    m.astar.set_budget(&within);
+    const AStarStatus st = m.astar.search(*req.map, req.start.position, best.local_goal, m.creep_path);
+    m.astar.set_altitude_band(-std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity());
     sum.check_ms += wall_ms(f0);
-    if (st == AStarStatus::kFound && m.path.size() >= 2) {
+    path_ready = st == AStarStatus::kFound && m.creep_path.size() >= 2;
+    return path_ready;
+  };
+  const bool geometric_failure = [&] {
+    return best.status == PlanStatus::kFailed &&
+           (best.reason == PlanFailure::kCollision || best.reason == PlanFailure::kNoPath);
+  }();
+  if (config_.retry_with_astar_guess && geometric_failure && !out_of_time()) {
+    // Last topology: the initial guess along an A* path to the local goal.
+    Impl& m = *impl_;
+    if (search_local_goal(opt_budget)) {
       PlanRequest again = req;
       again.previous = nullptr;
       again.local_goal = best.local_goal;
       again.via_points.clear();
       // Thin the cell path to points about d_cp apart (keeps the guess smooth).
       double acc = 0.0;
-      for (std::size_t i = 1; i + 1 < m.path.size(); ++i) {
-        acc += (m.path[i] - m.path[i - 1]).norm();
+      for (std::size_t i = 1; i + 1 < m.creep_path.size(); ++i) {
+        acc += (m.creep_path[i] - m.creep_path[i - 1]).norm();
         if (acc >= config_.control_point_spacing) {
-          again.via_points.push_back(m.path[i]);
+          again.via_points.push_back(m.creep_path[i]);
           acc = 0.0;
         }
       }
-      PlanResult r = plan_once(again, budget);
+      PlanResult r = plan_once(again, opt_budget);
       ++guesses;
       account(r);
       r.guess = -1;
       r.retried = true;
       if (better(r, best)) best = std::move(r);
       else best.retried = true;
+    }
+  }
+  if (creep_on && best.status == PlanStatus::kFailed && try_another(best) &&
+      best.reason != PlanFailure::kInvalidRequest && best.local_goal.allFinite() && !budget.expired() &&
+      (path_ready || search_local_goal(budget))) {
+    // Last resort: creep along the A* path (PlannerConfig::Creep).
+    const auto c0 = Clock::now();
+    PlanResult r = creep(req, best.local_goal);
+    sum.check_ms += wall_ms(c0);
+    if (r.status == PlanStatus::kSafe) {
+      r.rebounds = best.rebounds;
+      best = std::move(r);
     }
   }
   best.guesses = guesses;
@@ -634,7 +686,7 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
   best.guess_ms = sum.guess_ms;
   best.solve_ms = sum.solve_ms;
   best.check_ms = sum.check_ms;
-  best.budget_exhausted = sum.budget_exhausted || out_of_time();
+  best.budget_exhausted = sum.budget_exhausted || out_of_time() || budget.expired();
   if (best.status == PlanStatus::kFailed && best.budget_exhausted && best.reason != PlanFailure::kInvalidRequest &&
       best.reason != PlanFailure::kStartInObstacle && best.reason != PlanFailure::kGoalOutsideMap) {
     best.detail = "time budget of " + std::to_string(budget.budget_ms()) + " ms spent after " +
@@ -647,6 +699,107 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
   impl_->astar.set_budget(nullptr);
   best.compute_ms = std::chrono::duration<double, std::milli>(Clock::now() - wall0).count();
   return best;
+}
+
+PlanResult LocalPlanner::creep(const PlanRequest& req, const Vec3& goal) {
+  PlanResult res;
+  res.status = PlanStatus::kFailed;
+  res.reason = PlanFailure::kNoPath;
+  res.local_goal = goal;
+  res.guess = -2;
+  Impl& m = *impl_;
+  const PlannerConfig& c = config_;
+  const map::OccupancyMap& map = *req.map;
+  const PlanSpace space(map, c);
+  auto blocked = [&](const Vec3& x) { return space.blocked(x); };
+  const Vec3List& path = m.creep_path;
+  if (path.size() < 2) return res;
+  // Control points: the start state's three, then the path every h of arc
+  // length up to creep.length, then the end twice more (rest there).
+  const double h = std::min(c.astar.resolution, map.resolution());
+  Vec3List& w = m.waypoints;
+  w.clear();
+  double along = 0.0, next = h;
+  for (std::size_t k = 1; k < path.size() && along < c.creep.length; ++k) {
+    const Vec3 a = path[k - 1], d = path[k] - path[k - 1];
+    const double l = d.norm();
+    while (l > 1e-12 && next <= along + l && next <= c.creep.length) {
+      w.push_back(a + ((next - along) / l) * d);
+      next += h;
+    }
+    along += l;
+  }
+  if (along <= c.creep.length) w.push_back(path.back());
+  if (w.empty()) return res;
+  const int n = static_cast<int>(w.size()) + 5;
+  m.q.resize(3, n);
+  for (int i = 0; i < static_cast<int>(w.size()); ++i) m.q.col(i + 3) = w[static_cast<std::size_t>(i)];
+  m.q.col(n - 2) = w.back();
+  m.q.col(n - 1) = w.back();
+  const double vmax = req.max_vel > 0.0 ? req.max_vel : c.max_vel;
+  double dt = h / std::min(c.creep.speed, vmax);
+  double ratio = 0.0;
+  for (int it = 0; it < 4; ++it) {
+    pin_start_state(m.q, 3, dt, req.start);
+    ratio = limit_ratio(m.q, 3, dt, 3, vmax, c.max_acc);
+    if (ratio <= 1.0) break;
+    dt *= ratio * 1.01;
+  }
+  res.trajectory = spline::UniformBSpline(m.q, 3, dt, req.start_time);
+  res.knot_span = dt;
+  res.local_goal = w.back();
+  res.crept = true;
+  res.started_blocked = blocked(req.start.position);
+  if (ratio > 1.0 + c.reallocation_tolerance) {
+    res.reason = PlanFailure::kLimitsExceeded;
+    res.detail = "creep: control points exceed v_max / a_max by factor " + std::to_string(ratio);
+    return res;
+  }
+  // The final check, as every plan's: free from where it first leaves the
+  // start's inflation (within one inflation and two cells of arc length,
+  // never deeper toward the sensed obstacle than the start), to its end.
+  const double check = c.check_step > 0.0 ? c.check_step : 0.5 * map.resolution();
+  const double deep_r = std::max(0.0, map.inflation() - map.resolution());
+  const double start_clear = res.started_blocked ? raw_clearance(map, req.start.position, deep_r) : deep_r;
+  const double leave_within = map.inflation() + 2.0 * map.resolution();
+  const int segs = n - 3;
+  const int S = std::max(2, static_cast<int>(std::ceil(2.0 * h / check)));
+  bool inside = res.started_blocked;
+  Vec3 last = req.start.position;
+  double arc = 0.0;
+  for (int k = 0; k < segs; ++k)
+    for (int a = 0; a <= S; ++a) {
+      if (a == S && k + 1 < segs) continue;  // the next segment's first sample
+      const double t = req.start_time + (k + static_cast<double>(a) / S) * dt;
+      const Vec3 x = res.trajectory.position(t);
+      arc += (x - last).norm();
+      last = x;
+      if (!blocked(x)) {
+        inside = false;
+        continue;
+      }
+      const bool leaving = inside && arc <= leave_within &&
+                           raw_clearance(map, x, deep_r) >= std::min(deep_r, start_clear) - 0.5 * map.resolution();
+      if (leaving) continue;
+      res.reason = PlanFailure::kCollision;
+      res.collision_time = t;
+      res.detail = "creep: final check: collision at t = " + std::to_string(t) + " s";
+      return res;
+    }
+  const double dur = res.trajectory.duration();
+  if (req.neighbours && !req.neighbours->empty()) {
+    const double t1 = req.start_time + c.swarm_check_fraction * dur;
+    if (const auto cf = first_conflict(res.trajectory, *req.neighbours, req.start_time, t1, 0.05, c.conflict_distance)) {
+      res.reason = PlanFailure::kDroneConflict;
+      res.detail = "creep: final check: " + std::to_string(cf->distance) + " m from drone " +
+                   std::to_string(cf->neighbour) + " at t = " + std::to_string(cf->time) + " s";
+      return res;
+    }
+  }
+  res.status = PlanStatus::kSafe;
+  res.reason = PlanFailure::kNone;
+  res.detail = "creep along the A* path";
+  return res;
 }
 
 PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budget) {
@@ -696,13 +849,11 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budg
                     "PlanRequest.extra_terms[" + std::to_string(i) + "]: null term or invalid weight");
     const map::OccupancyMap& map = *req.map;
     const Box3 bounds = map.bounds();
-    double z_lo, z_hi;
-    altitude_band(map, c, z_lo, z_hi);
     // Planning treats positions outside the map (or the altitude range) as
     // obstacles: the drone must not leave the mapped volume.
-    auto blocked = [&](const Vec3& x) {
-      return !bounds.contains(x) || x.z() < z_lo || x.z() > z_hi || map.is_occupied(x);
-    };
+    const PlanSpace space(map, c);
+    const double z_lo = space.z_lo, z_hi = space.z_hi;
+    auto blocked = [&](const Vec3& x) { return space.blocked(x); };
     if (!bounds.contains(req.start.position))
       return fail(PlanFailure::kInvalidRequest, "PlanRequest.start.position: outside the map bounds");
     if (map.raw_state(req.start.position) == map::CellState::kOccupied)

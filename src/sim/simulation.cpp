@@ -56,6 +56,7 @@ Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) 
     sum.sightings += s.sightings;
     sum.sighted_tracks += s.sighted_tracks;
     sum.escapes += s.escapes;
+    sum.creeps += s.creeps;
     sum.emergency_stops += s.emergency_stops;
     sum.core_term_dropped += s.core_term_dropped;
     sum.core_term_dropped_limits += s.core_term_dropped_limits;
@@ -82,6 +83,7 @@ Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) 
   c.emplace_back("detours", sum.detours);
   c.emplace_back("detour_avoids", sum.detour_avoids);
   c.emplace_back("escapes", sum.escapes);
+  c.emplace_back("creeps", sum.creeps);
   c.emplace_back("emergency_stops", sum.emergency_stops);
   c.emplace_back("core_term_dropped", sum.core_term_dropped);
   c.emplace_back("core_term_dropped_limits", sum.core_term_dropped_limits);

@@ -78,6 +78,9 @@ TEST(AgentConfig, RefusesBadFieldsByName) {
   bad.detour_avoid_lifetime = 0;
   expect_field(bad, "AgentConfig.detour_avoid_lifetime");
   bad = c;
+  bad.creep_replan_period = c.replan_period + 0.1;
+  expect_field(bad, "AgentConfig.creep_replan_period");
+  bad = c;
   bad.sighting_max_age = 0;
   expect_field(bad, "AgentConfig.sighting_max_age");
   bad = c;

@@ -264,6 +264,59 @@ TEST(LocalPlanner, ABlockedFirstGuessIsSavedByAnotherTopology) {
     ASSERT_FALSE(map.is_occupied(r.trajectory.position(t))) << t;
 }
 
+TEST(LocalPlanner, ANarrowGapIsCreptThroughWhenNoOptimizedCurveFits) {
+  // A closed wall of trunks with one gap off the straight line that the
+  // inflated map keeps open by 0.24 m (the trunks' surfaces 0.84 m apart,
+  // 0.3 m inflation): too narrow for the smooth optimized curve to bend
+  // into; the last resort follows the A* path through it slowly, at rest
+  // at its end, and every sample of it is free.
+  std::vector<test::Cylinder> wall;
+  for (double y = -6.0; y <= 6.01; y += 0.5)
+    if (std::abs(y - 1.5) > 0.6) wall.push_back({3.0, y, 0.3});
+  wall.push_back({3.0, 1.5 - 0.72, 0.3});
+  wall.push_back({3.0, 1.5 + 0.72, 0.3});
+  CylinderMap map(wall, kBounds, 0.3);
+  PlannerConfig pc;
+  pc.max_vel = 1.5;
+  pc.creep.enabled = true;
+  LocalPlanner planner(pc);
+  PlanRequest q = request(map, Vec3(1.8, 0.0, 1), Vec3(5, 0.0, 1));
+  // Not on a first try (a drone in flight keeps its optimized plans)...
+  EXPECT_FALSE(planner.plan(q).crept);
+  // ...after two failed plans in a row.
+  q.attempt = pc.creep.min_attempt;
+  const PlanResult r = planner.plan(q);
+  ASSERT_EQ(r.status, PlanStatus::kSafe) << r.detail;
+  ASSERT_TRUE(r.crept) << "the optimizer flew the gap itself (guess " << r.guess << "): this test needs a narrower one";
+  EXPECT_GT(r.trajectory.position(r.trajectory.end_time()).x(), 3.3) << "through the gap";
+  double v_peak = 0.0;
+  for (double t = r.trajectory.start_time(); t <= r.trajectory.end_time(); t += 0.005) {
+    ASSERT_FALSE(map.is_occupied(r.trajectory.position(t))) << t;
+    v_peak = std::max(v_peak, r.trajectory.velocity(t).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LE(v_peak, pc.creep.speed + 1e-6);
+  EXPECT_LT(r.trajectory.velocity(r.trajectory.end_time()).norm(), 1e-9) << "at rest at its end";
+  EXPECT_LE(r.trajectory.position(r.trajectory.start_time()).x(), 1.8 + 1e-9);
+  // Switched off: no creep, and this request has no safe plan.
+  pc.creep.enabled = false;
+  LocalPlanner off(pc);
+  const PlanResult r2 = off.plan(q);
+  EXPECT_FALSE(r2.crept);
+  EXPECT_NE(r2.status, PlanStatus::kSafe);
+  PlannerConfig bad;
+  bad.creep.speed = 0.0;
+  EXPECT_THROW(bad.validate(), ConfigError);
+  bad = PlannerConfig{};
+  bad.creep.length = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(bad.validate(), ConfigError);
+  bad = PlannerConfig{};
+  bad.creep.budget_share = 1.0;
+  EXPECT_THROW(bad.validate(), ConfigError);
+  bad = PlannerConfig{};
+  bad.creep.min_attempt = -1;
+  EXPECT_THROW(bad.validate(), ConfigError);
+}
+
 TEST(LocalPlanner, TheTimeBudgetBoundsEveryPlan) {
   // Dense forest requests with a tiny budget: plan() returns within the
   // budget plus one solve's overrun, never unbounded, and says so.

@@ -81,7 +81,7 @@ TEST(Simulation, CountsTheAdditionsThatFired) {
       if (k == name) return static_cast<long long>(v);
     return -1;
   };
-  for (const char* k : {"detours", "detour_avoids", "escapes", "emergency_stops", "core_term_dropped", "core_term_dropped_limits",
+  for (const char* k : {"detours", "detour_avoids", "escapes", "creeps", "emergency_stops", "core_term_dropped", "core_term_dropped_limits",
                         "core_path_guides", "conflict_stops", "unresolved_searches"})
     EXPECT_GE(counter(k), 0) << k << " missing";
   EXPECT_EQ(counter("core_term_dropped"), static_cast<long long>(sum_dropped));

@@ -20,6 +20,7 @@
 #include "vcore/comm/messages.hpp"
 #include "vcore/comm/validate.hpp"
 #include "vcore/map/occupancy_map.hpp"
+#include "vcore/opt/local_planner.hpp"
 #include "vcore/spline/uniform_bspline.hpp"
 
 namespace vcore::opt {
@@ -53,6 +54,12 @@ struct AgentConfig {
   double lambda_core = 0.5;           ///< lambda_v (or the Laplacian weight for kLaplacian)
   double planning_horizon = 7.5;      ///< local goal distance [m] (EGO-Swarm)
   double replan_period = 1.0;         ///< replan at least this often [s]
+  /// The local planner's last resort (opt::PlannerConfig::Creep; off by default).
+  opt::PlannerConfig::Creep creep;
+  /// A plan that creeps along the A* path (opt::PlannerConfig::Creep, after
+  /// failed plans) is replanned after this long [s] (> 0, <= replan_period):
+  /// back to full speed as soon as an optimized plan fits again.
+  double creep_replan_period = 0.5;
   double safety_check_period = 0.05;  ///< collision check of the current trajectory [s]
   double goal_tolerance = 0.3;        ///< "arrived" distance to the final goal [m]
   /// Drone-drone safety check (as EGO-Swarm's): a trajectory that comes
@@ -190,6 +197,7 @@ struct AgentStats {
   std::uint64_t detours = 0;        ///< detour paths adopted after progress stalled
   std::uint64_t detour_avoids = 0;  ///< places later detours avoid (no progress on a detour there)
   std::uint64_t escapes = 0;        ///< escape-point plans of a hovering drone
+  std::uint64_t creeps = 0;         ///< plans flown as a slow creep along the A* path (opt::PlannerConfig::Creep)
   // Our additions to the paper's method (docs/architecture.md, "The agent's
   // step"): how often each one fired.
   std::uint64_t core_term_dropped = 0;         ///< plans without J_v after two failed plans in a row (or on a detour)

@@ -86,6 +86,35 @@ struct PlannerConfig {
     double detour_clearance = 0.4;     ///< detour point this far past the first free point [m], >= 0
     bool vertical = true;              ///< also over and under (where the altitude range allows)
   } topology;
+  /// Last resort when every optimized guess failed: follow the front
+  /// end's A* path to the local goal slowly, with the curve's control
+  /// points on the path itself (every A* cell, about 0.1 m apart), no
+  /// optimization: a cubic B-spline stays within a few centimetres of a
+  /// polyline of such closely spaced points, so a gap the inflated map
+  /// keeps open by only a cell or two (a forest's narrow passage, a way out
+  /// of the inflation) can be flown where the smooth optimized curve
+  /// cannot. The result ends at rest and must pass the same final checks
+  /// (map, altitude band, neighbours) as every plan; PlanResult::crept
+  /// says it was used. Cubic splines only (degree 3). The caller should
+  /// replan soon after adopting one (the agent: AgentConfig::creep_replan_period).
+  /// Off by default: with a time budget of a few ms it cost success in the
+  /// dense forest (the slow creep replaces plans a retry with the grown
+  /// budget would have found); with a generous budget it gained
+  /// (docs/experiments.md, "Creeping through narrow gaps").
+  struct Creep {
+    bool enabled = false;
+    double speed = 0.5;   ///< cruise speed along the path [m/s], > 0 (capped by v_max and a_max at its corners)
+    double length = 3.0;  ///< path length followed [m], > 0 (the drone replans long before its end)
+    /// Share of the time budget kept for it, in [0, 1): the optimized
+    /// guesses stop at (1 - share) x the budget (one A* search and linear
+    /// checks fit in the rest; at the 2 ms default 0.4 ms).
+    double budget_share = 0.2;
+    /// Only for a request with PlanRequest::attempt >= this (>= 0): after
+    /// that many failed plans in a row (the drone brakes or hovers); a
+    /// drone in flight keeps its optimized plans and their speed. The
+    /// budget share is kept back only then.
+    int min_attempt = 2;
+  } creep;
   AStarConfig astar;                   ///< front-end search
   SolverConfig solver;                 ///< optimizer backend
   /// @throws ConfigError naming the field and value (speeds <= 0, degree < 1, NaN, ...).
@@ -185,6 +214,7 @@ struct PlanResult {
   /// A rebound met a colliding run A* found no way round (the solve went on
   /// with the anchors it had).
   bool rebound_without_path = false;
+  bool crept = false;     ///< the result follows the A* path slowly (PlannerConfig::Creep)
   double cpu_ms = 0.0;    ///< thread CPU time of all of plan() [ms] (what the budget counts)
   // ---- where the time went [ms] (steady clock, this thread) ----
   double guess_ms = 0.0;  ///< building initial guesses (polylines, profile, fit, detours)
@@ -214,6 +244,7 @@ class LocalPlanner {
 
  private:
   PlanResult plan_once(const PlanRequest& request, const CpuBudget& budget);
+  PlanResult creep(const PlanRequest& request, const Vec3& goal);
   struct Impl;
   PlannerConfig config_;
   std::unique_ptr<Impl> impl_;
