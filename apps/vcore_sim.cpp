@@ -252,6 +252,8 @@ int main(int argc, char** argv) {
       info.trials = sc.trials;
       info.seed = sc.seed;
       info.speed = sc.core.speed;
+      info.profile = sc.planner.profile;
+      info.additions = sc.planner.additions;
       vcore::sim::write_results(out_dir, info, summary, results);
       if (!no_plots) {
         const std::filesystem::path script = plot_script();

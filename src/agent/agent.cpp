@@ -34,6 +34,36 @@ const char* to_string(FormationMode m) noexcept {
   return "?";
 }
 
+const char* to_string(Profile p) noexcept {
+  switch (p) {
+    case Profile::kVcore: return "vcore";
+    case Profile::kPaper: return "paper";
+  }
+  return "?";
+}
+
+Additions additions_for(Profile p) {
+  Additions a;
+  if (p == Profile::kPaper)
+    for (const auto& sw : addition_switches()) a.*(sw.second) = false;
+  return a;
+}
+
+std::vector<std::pair<const char*, bool Additions::*>> addition_switches() {
+  return {{"drop_core_term", &Additions::drop_core_term},
+          {"drop_core_term_on_limits", &Additions::drop_core_term_on_limits},
+          {"core_path_guides", &Additions::core_path_guides},
+          {"conflict_stops", &Additions::conflict_stops},
+          {"slow_core_after_unresolved", &Additions::slow_core_after_unresolved},
+          {"varied_retries", &Additions::varied_retries},
+          {"escapes", &Additions::escapes},
+          {"detours", &Additions::detours},
+          {"budget_growth", &Additions::budget_growth},
+          {"topologies", &Additions::topologies},
+          {"close_gap_sigma", &Additions::close_gap_sigma},
+          {"alas_at_core", &Additions::alas_at_core}};
+}
+
 const char* to_string(AgentStatus s) noexcept {
   switch (s) {
     case AgentStatus::kIdle: return "idle";
@@ -258,6 +288,10 @@ struct Agent::Impl {
       laplacian.emplace(tmpl.offsets(), id);
     alloc_cfg.tau = c.deviation_tau;
     alloc_cfg.check_horizon = c.check_horizon;
+    if (!c.additions.close_gap_sigma) {
+      alloc_cfg.sigma_rule = formation::SigmaRule::kPaper;
+      alloc_cfg.within_tolerance = formation::WithinTolerance::kRestoreNominal;
+    }
     alloc_cfg.validate();
     core_cfg.speed = c.core_speed;
     core_cfg.max_acc = c.max_acc;
@@ -299,6 +333,10 @@ struct Agent::Impl {
     p.planning_horizon = c.planning_horizon;
     p.time_budget_ms = c.plan_time_budget_ms;
     p.creep = c.creep;
+    if (!c.additions.topologies) {
+      p.topology.max_detours = 0;
+      p.retry_with_astar_guess = false;
+    }
     p.validate();
     return p;
   }
@@ -572,7 +610,7 @@ struct Agent::Impl {
       double t = nearest_core_time(s.position - off, now, step);
       const double t_progress = t;
       while (t < t_end && (core->position(t) + off - s.position).norm() < horizon) t += step;
-      if (consecutive_failures >= 2) {
+      if (consecutive_failures >= 2 && cfg.additions.core_path_guides) {
         // Guide the initial guess along the core path (which was planned
         // around the large obstacle), one point per metre (counted in replan()).
         Vec3 last = s.position;
@@ -854,20 +892,30 @@ struct Agent::Impl {
     const double t0 = now_ms();
     const double t_c = nearest_core_time(g_c, core->end_time(), 0.05);
     const Vec3 centre = core->position(t_c);
+    // Ours: positions now; the paper (eq. 11): p_i(t_c) on the trajectories.
+    const bool ours = cfg.additions.alas_at_core;
+    auto on = [&](const spline::UniformBSpline& tr) {
+      return tr.position(std::clamp(ours ? now : t_c, tr.start_time(), tr.end_time()));
+    };
     Vec3List positions, slots;
     for (int j = 0; j < cfg.num_drones; ++j) {
       slots.push_back(centre + tmpl.offset(j));
-      if (j == id) positions.push_back(odom.position);
-      else if (others[j] && !heard[j].lost) positions.push_back(others[j]->position(now));
+      if (j == id) positions.push_back(ours || !traj ? odom.position : on(*traj));
+      else if (others[j] && !heard[j].lost) positions.push_back(on(*others[j]));
       else positions.push_back(tmpl.starts()[j] + (odom.position - tmpl.starts()[id]));
     }
     assign::AlasConfig ac;
-    ac.s_max = 1.0;              // never spread wider than the formation
+    if (ours) ac.s_max = 1.0;    // never spread wider than the formation
     ac.min_separation = 1.0;     // m between guide points
     const assign::AlasResult res = assign::alas(positions, slots, ac);
-    // Keep the guide formation centred on the core at g_c: g_i = c + s * offset_phi(i).
+    ++stats.guides;
     const int slot = res.assignment.empty() ? id : res.assignment[id];
-    guide = centre + res.scale * tmpl.offset(slot);
+    // Ours: the guide formation centred on the core at g_c, g_i = c + s *
+    // offset_phi(i); the paper: g_i = s S_phi(i) + d as ALAS returns it.
+    if (ours || res.guide_points.size() != static_cast<std::size_t>(cfg.num_drones))
+      guide = centre + res.scale * tmpl.offset(slot);
+    else
+      guide = res.guide_points[static_cast<std::size_t>(id)];
     Vec3 dir = core->velocity(t_c);
     if (dir.norm() < 1e-6) dir = (tmpl.core_goal() - centre);
     guide_direction = dir.norm() > 1e-9 ? Vec3(dir.normalized()) : Vec3::UnitX();
@@ -943,7 +991,8 @@ struct Agent::Impl {
         const Vec3 away = a.endpoint - a.collision_point;
         const Vec3 g_c = a.endpoint + tmpl.radius() * (away.norm() > 1e-9 ? Vec3(away.normalized()) : Vec3::Zero());
         ++stats.unresolved_searches;
-        if (replan_core_through(g_c, a.collision_point, now, 0.6, r)) set_guide(g_c, now, r);
+        const double slow = cfg.additions.slow_core_after_unresolved ? 0.6 : 1.0;
+        if (replan_core_through(g_c, a.collision_point, now, slow, r)) set_guide(g_c, now, r);
         search_cooldown_until = now + 1.0;
         break;
       }
@@ -1151,6 +1200,7 @@ struct Agent::Impl {
   /// progress_timeout searches a detour to the goal on its own map and
   /// follows it (for 2 progress timeouts, or until it makes progress again).
   void track_progress(double now, const State& s, StepResult& r) {
+    if (!cfg.additions.detours) return;
     const double d = (goal() - s.position).norm();
     if (!std::isfinite(best_goal_dist) || d < best_goal_dist - 0.5) {
       best_goal_dist = d;
@@ -1287,12 +1337,15 @@ struct Agent::Impl {
     // planner starts at another topology (attempt), the horizon shortens
     // (1, 0.6, 0.35 of it, then round again), and a drone that hovers after
     // three failures flies to an escape point in known free space first.
-    req.attempt = consecutive_failures;
+    const bool vary = cfg.additions.varied_retries && consecutive_failures > 0;
+    if (vary) ++stats.varied_retries;
+    req.attempt = vary ? consecutive_failures : 0;
     static constexpr double kHorizonScale[3] = {1.0, 0.6, 0.35};
-    const double horizon = cfg.planning_horizon * kHorizonScale[consecutive_failures % 3];
+    const double horizon = cfg.planning_horizon * kHorizonScale[vary ? consecutive_failures % 3 : 0];
     local_goal(s, now, req.local_goal, req.goal_velocity, req.via_points, horizon);
     bool escaping = false;
-    if (consecutive_failures >= 3 && s.velocity.norm() < 0.1 && (goal() - s.position).norm() > horizon) {
+    if (cfg.additions.escapes && consecutive_failures >= 3 && s.velocity.norm() < 0.1 &&
+        (goal() - s.position).norm() > horizon) {
       if (const auto e = escape_point(s, consecutive_failures - 3)) {
         req.local_goal = *e;
         req.goal_velocity.setZero();
@@ -1316,12 +1369,13 @@ struct Agent::Impl {
     // A drone that failed twice in a row plans without J_v until it has a
     // plan again: the core pulls it toward a slot the obstacle blocks.
     if (cfg.mode == FormationMode::kVirtualCore && core && cfg.lambda_core > 0) {
-      if (consecutive_failures < 2 && !escaping && !(now < detour_until && !detour.empty()))
+      const bool on_detour = now < detour_until && !detour.empty();
+      if (!cfg.additions.drop_core_term || (consecutive_failures < 2 && !escaping && !on_detour))
         req.extra_terms.push_back(opt::WeightedTerm{cfg.lambda_core, &core_penalty});
       else
         ++stats.core_term_dropped;
-      if (!req.via_points.empty() && consecutive_failures >= 2 && !escaping && !guide &&
-          !(now < detour_until && !detour.empty()))
+      if (cfg.additions.core_path_guides && !req.via_points.empty() && consecutive_failures >= 2 && !escaping &&
+          !guide && !on_detour)
         ++stats.core_path_guides;
     }
     if (cfg.mode == FormationMode::kLaplacian && laplacian && cfg.lambda_core > 0 && !escaping)
@@ -1329,14 +1383,17 @@ struct Agent::Impl {
     // A drone whose plans keep failing (braking or hovering) has time to
     // think: the budget doubles with every failure in a row, up to
     // plan_budget_growth_max times the nominal one.
-    const double budget = cfg.plan_time_budget_ms *
-                          std::min(cfg.plan_budget_growth_max, std::pow(2.0, std::min(consecutive_failures, 10)));
+    const double growth = cfg.additions.budget_growth
+                              ? std::min(cfg.plan_budget_growth_max, std::pow(2.0, std::min(consecutive_failures, 10)))
+                              : 1.0;
+    if (growth > 1.0) ++stats.grown_budgets;
+    const double budget = cfg.plan_time_budget_ms * growth;
     req.time_budget_ms = budget;
     const double t0 = now_ms();
     opt::PlanResult pr = planner.plan(req);
     const double budget_left = budget - pr.cpu_ms;
-    if (pr.status == opt::PlanStatus::kFailed && pr.reason == opt::PlanFailure::kLimitsExceeded &&
-        !req.extra_terms.empty() && budget_left > 0.0) {
+    if (cfg.additions.drop_core_term_on_limits && pr.status == opt::PlanStatus::kFailed &&
+        pr.reason == opt::PlanFailure::kLimitsExceeded && !req.extra_terms.empty() && budget_left > 0.0) {
       // The formation term asks for more than this drone can fly (a slow
       // drone behind its slot): fly the feasible plan toward the slot and
       // let the speed allocation close the gap. One budget for both plans.
@@ -1362,6 +1419,7 @@ struct Agent::Impl {
     if (braking) last_replan = now - cfg.replan_period + 0.2;  // next step down in 0.2 s
     if (pr.status != opt::PlanStatus::kFailed && !pr.trajectory.empty()) {
       consecutive_failures = 0;
+      if (pr.guess != 0 && !pr.crept) ++stats.other_topologies;
       if (pr.crept) {
         ++stats.creeps;
         last_replan = now - cfg.replan_period + cfg.creep_replan_period;
@@ -1391,7 +1449,7 @@ struct Agent::Impl {
     // Keep the old trajectory while it is safe for a while; otherwise stop.
     const bool old_free = traj && now < traj->end_time() &&
                           !opt::first_collision(*traj, *map, now, std::min(traj->end_time(), now + 1.0), 0.05);
-    const bool old_ok = old_free && !drone_conflict(now);
+    const bool old_ok = old_free && (!cfg.additions.conflict_stops || !drone_conflict(now));
     if (old_free && !old_ok) ++stats.conflict_stops;
     if (old_ok) {
       r.status = AgentStatus::kPlanFailed;

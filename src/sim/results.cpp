@@ -71,6 +71,10 @@ Json run_header(const RunInfo& run) {
   j["trials"] = run.trials;
   j["seed"] = run.seed;
   j["speed"] = num(run.speed);
+  j["profile"] = run.profile;
+  Json ad = Json::object();
+  for (const auto& [name, on] : run.additions) ad[name] = on;
+  j["additions"] = ad;
   return j;
 }
 

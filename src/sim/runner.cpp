@@ -73,6 +73,10 @@ agent::AgentConfig agent_config(const Scenario& sc, int i) {
   ac.deviation_tau = sc.planner.deviation_tau;
   ac.check_horizon = sc.planner.check_horizon;
   ac.plan_time_budget_ms = sc.planner.time_budget_ms;
+  ac.additions = agent::additions_for(sc.planner.profile == "paper" ? agent::Profile::kPaper : agent::Profile::kVcore);
+  for (const auto& [name, on] : sc.planner.additions)
+    for (const auto& sw : agent::addition_switches())
+      if (name == sw.first) ac.additions.*(sw.second) = on;
   ac.large_obstacle_handling = sc.planner.large_obstacle_handling;
   ac.large_obstacle_delta = sc.planner.large_obstacle_delta;
   return ac;

@@ -3,6 +3,8 @@
 // (scenario.cpp).
 #include "vcore/sim/scenario.hpp"
 
+#include "vcore/agent/agent.hpp"
+
 // yaml-cpp 0.7's node/impl.h trips GCC 12's -Wdangling-pointer (a false
 // positive in the library header, instantiated here).
 #if defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 12
@@ -36,7 +38,7 @@ struct Parser {
   /// A node that must be a mapping, with only `allowed` keys (each once).
   /// Records the line of every key as path.key. Returns key -> (key line).
   void check_map(const YAML::Node& n, int line, const std::string& path,
-                 std::initializer_list<const char*> allowed) const {
+                 const std::vector<const char*>& allowed) const {
     if (!n.IsMap()) fail(line, path, "expected a mapping (key: value pairs)");
     std::set<std::string> seen;
     for (auto it = n.begin(); it != n.end(); ++it) {
@@ -418,7 +420,7 @@ Scenario parse_root(const YAML::Node& root, const std::string& file_name) {
   if (auto pl = Parser::child(root, "planner")) {
     P.check_map(*pl, P.key_line("planner"), "planner",
                 {"lambda", "large_obstacle_delta", "deviation_tau", "check_horizon", "speed_allocation",
-                 "speed_allocation_start", "large_obstacle_handling", "time_budget_ms"});
+                 "speed_allocation_start", "large_obstacle_handling", "time_budget_ms", "profile", "additions"});
     if (auto lam = Parser::child(*pl, "lambda")) {
       const std::string lp = "planner.lambda";
       P.check_map(*lam, P.key_line(lp), lp, {"smooth", "feasibility", "collision", "swarm", "core"});
@@ -438,6 +440,25 @@ Scenario parse_root(const YAML::Node& root, const std::string& file_name) {
     P.opt_double(*pl, "planner", "speed_allocation_start", p.speed_allocation_start);
     P.opt_bool(*pl, "planner", "large_obstacle_handling", p.large_obstacle_handling);
     P.opt_double(*pl, "planner", "time_budget_ms", p.time_budget_ms);
+    if (auto pr = Parser::child(*pl, "profile")) {
+      p.profile = P.to_string(*pr, P.key_line("planner.profile"), "planner.profile");
+      if (p.profile != "vcore" && p.profile != "paper")
+        P.fail(P.key_line("planner.profile"), "planner.profile",
+               "unknown profile '" + p.profile + "' (allowed: vcore, paper)");
+    }
+    if (auto ad = Parser::child(*pl, "additions")) {
+      const std::string ap = "planner.additions";
+      std::vector<const char*> names;
+      for (const auto& sw : agent::addition_switches()) names.push_back(sw.first);
+      P.check_map(*ad, P.key_line(ap), ap, names);
+      for (auto it = ad->begin(); it != ad->end(); ++it) {
+        const YAML::Node k = it->first;
+        const std::string key = k.Scalar();
+        bool on = true;
+        P.opt_bool(*ad, ap, key.c_str(), on);
+        p.additions.emplace_back(key, on);
+      }
+    }
   }
 
   // sim (extension) -----------------------------------------------------------

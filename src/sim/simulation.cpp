@@ -57,6 +57,10 @@ Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) 
     sum.sighted_tracks += s.sighted_tracks;
     sum.escapes += s.escapes;
     sum.creeps += s.creeps;
+    sum.varied_retries += s.varied_retries;
+    sum.grown_budgets += s.grown_budgets;
+    sum.other_topologies += s.other_topologies;
+    sum.guides += s.guides;
     sum.emergency_stops += s.emergency_stops;
     sum.core_term_dropped += s.core_term_dropped;
     sum.core_term_dropped_limits += s.core_term_dropped_limits;
@@ -84,6 +88,10 @@ Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) 
   c.emplace_back("detour_avoids", sum.detour_avoids);
   c.emplace_back("escapes", sum.escapes);
   c.emplace_back("creeps", sum.creeps);
+  c.emplace_back("varied_retries", sum.varied_retries);
+  c.emplace_back("grown_budgets", sum.grown_budgets);
+  c.emplace_back("other_topologies", sum.other_topologies);
+  c.emplace_back("guides", sum.guides);
   c.emplace_back("emergency_stops", sum.emergency_stops);
   c.emplace_back("core_term_dropped", sum.core_term_dropped);
   c.emplace_back("core_term_dropped_limits", sum.core_term_dropped_limits);

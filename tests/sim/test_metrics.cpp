@@ -407,7 +407,7 @@ TEST(Aggregate, IndependentOfTrialOrder) {
   EXPECT_EQ(a.replan_ms.median, b.replan_ms.median);
   std::vector<vs::TrialMetrics> rev = three_trials();
   std::reverse(rev.begin(), rev.end());
-  const vs::RunInfo run{"s", "vcore", "v0", 4, 100, 1.5};
+  const vs::RunInfo run{"s", "vcore", "v0", 4, 100, 1.5, "vcore", {}};
   EXPECT_EQ(vs::results_json(run, a, three_trials()), vs::results_json(run, b, rev));
 }
 
@@ -415,7 +415,7 @@ TEST(Aggregate, NoSuccessGivesNullMeans) {
   const vs::Summary s = vs::aggregate({fake(0, false, 5, 1, {1}, vs::Failure::kDroneCollision)});
   EXPECT_DOUBLE_EQ(s.success_rate, 0.0);
   EXPECT_TRUE(std::isnan(s.traj_length));
-  const auto j = nlohmann::json::parse(vs::results_json({"s", "m", "v", 1, 0, 1.0}, s, {}));
+  const auto j = nlohmann::json::parse(vs::results_json({"s", "m", "v", 1, 0, 1.0, "vcore", {}}, s, {}));
   EXPECT_TRUE(j["summary"]["traj_length"].is_null());
   EXPECT_TRUE(j["summary"]["replan_ms"]["median"].is_null());
   EXPECT_EQ(j["summary"]["failures"]["drone_collision"], 1);
@@ -440,7 +440,7 @@ TEST(Results, JsonHasEveryContractField) {
   r1.solution_ms = {0.8};
   const std::vector<vs::TrialMetrics> trials = {vs::compute_metrics(r1), vs::compute_metrics(r0)};
   const vs::Summary s = vs::aggregate(trials);
-  const vs::RunInfo run{"forest-4-linear", "test", "v0.1-3-gabc", 2, 1, 1.0};
+  const vs::RunInfo run{"forest-4-linear", "test", "v0.1-3-gabc", 2, 1, 1.0, "vcore", {}};
   const auto j = nlohmann::json::parse(vs::results_json(run, s, trials));
 
   for (const char* k : {"scenario", "method", "version", "trials", "seed", "summary", "runs"})
@@ -574,7 +574,7 @@ TEST(Results, PlotScriptWritesTheFigures) {
   r0.actual_core = r0.drones[1];
   r0.events.push_back({3.0, 0, -1, Vec3(2.5, -1, 1), "obstacle_collision"});
   const std::vector<vs::TrialMetrics> trials = {vs::compute_metrics(r0)};
-  const vs::RunInfo run{"plot-test", "test", "v0", 1, 42, 1.0};
+  const vs::RunInfo run{"plot-test", "test", "v0", 1, 42, 1.0, "vcore", {}};
   const auto dir = std::filesystem::temp_directory_path() / ("vcore_test_plot_" + std::to_string(::getpid()));
   vs::write_results(dir.string(), run, vs::aggregate(trials), trials);
   const std::string cmd = std::string("/usr/bin/python3 '") + VCORE_SOURCE_DIR + "/scripts/plot_results.py' '" +

@@ -65,6 +65,7 @@ planner:                       # paper symbols; every field optional, defaults =
   check_horizon: 3.0           # T_d, s
   speed_allocation: true       # dynamic maximum speed allocation on/off (for ablations)
   large_obstacle_handling: true
+  profile: vcore               # vcore (default, ours) | paper (the method exactly as written)
 )";
 
 // A minimal valid scenario; the error cases edit a few lines of it.
@@ -309,6 +310,11 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"fault missing kind", WB SW "faults:\n  - {drone: 1, at: 2}\n", 7, "faults[0].kind", "missing"},
         BadCase{"fault unknown key", WB SW "faults:\n  - {drone: 1, at: 2, kind: down, why: rain}\n", 7,
                 "faults[0].why", "unknown key"},
+        BadCase{"unknown profile", WB SW "planner:\n  profile: ego\n", 7, "planner.profile", "unknown profile 'ego'"},
+        BadCase{"unknown addition", WB SW "planner:\n  additions: {detours: false, teleport: true}\n", 7,
+                "planner.additions.teleport", "unknown key 'teleport'"},
+        BadCase{"addition not a bool", WB SW "planner:\n  additions: {detours: sometimes}\n", 7,
+                "planner.additions.detours", "true or false"},
         BadCase{"two faults for one drone", WB SW "faults:\n  - {drone: 1, at: 2, kind: down}\n  - {drone: 1, at: 3, kind: silent}\n",
                 8, "faults[1].drone", "already has a fault"}));
 
@@ -325,6 +331,19 @@ TEST(Scenario, FaultsAndClockSkewParse) {
   EXPECT_EQ(s.faults[1].kind, FaultSpec::Kind::kDown);
   EXPECT_STREQ(to_string(FaultSpec::Kind::kDown), "down");
   EXPECT_TRUE(parse_scenario(kMinimal, "m.yaml").faults.empty());
+}
+
+TEST(Scenario, ProfileAndAdditionsParse) {
+  EXPECT_EQ(parse_scenario(kMinimal, "m.yaml").planner.profile, "vcore");
+  EXPECT_TRUE(parse_scenario(kMinimal, "m.yaml").planner.additions.empty());
+  const Scenario s =
+      parse_scenario(WB SW "planner:\n  profile: paper\n  additions: {detours: true, escapes: false}\n", "p.yaml");
+  EXPECT_EQ(s.planner.profile, "paper");
+  ASSERT_EQ(s.planner.additions.size(), 2u);
+  EXPECT_EQ(s.planner.additions[0].first, "detours");
+  EXPECT_TRUE(s.planner.additions[0].second);
+  EXPECT_EQ(s.planner.additions[1].first, "escapes");
+  EXPECT_FALSE(s.planner.additions[1].second);
 }
 
 TEST(Scenario, CameraYawLooksAheadOneSecondByDefault) {

@@ -4,8 +4,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
+#include <set>
 #include <string>
 
+#include "vcore/agent/agent.hpp"
 #include "vcore/core/error.hpp"
 #include "vcore/sim/runner.hpp"
 #include "vcore/sim/scenario.hpp"
@@ -88,6 +91,57 @@ TEST(Simulation, CountsTheAdditionsThatFired) {
   EXPECT_EQ(counter("emergency_stops"), static_cast<long long>(sum_stops));
   // A core-path guide is only laid for a plan without J_v.
   EXPECT_LE(counter("core_path_guides"), counter("core_term_dropped"));
+}
+
+// planner.profile: paper switches every addition off (their counters stay
+// 0, where the default profile's fire on the same trial); a single switch
+// turns one back on.
+TEST(Simulation, ThePaperProfileSwitchesEveryAdditionOff) {
+  const char* yaml = R"(name: profile
+seed: 5
+time_limit: 40
+world:
+  bounds: {min: [-3, -8, 0], max: [20, 8, 3]}
+  generators:
+    - {type: forest, region: {min: [3, -6], max: [11, 6]}, count: 40, radius: [0.25, 0.4], height: 3,
+       min_gap: 0.5, keep_clear: 1.5}
+swarm:
+  start: [[0, -3, 1], [0, -1, 1], [0, 1, 1], [0, 3, 1]]
+  goal_offset: [14, 0, 0]
+  max_speed: 1.5
+planner:
+  time_budget_ms: 1000
+)";
+  auto counters = [](const Scenario& sc) {
+    Simulation sim(sc, 0);
+    while (sim.step()) {
+    }
+    const TrialRecord r = sim.finish();
+    std::map<std::string, long long> c;
+    for (const auto& [k, v] : r.counters) c[k] = static_cast<long long>(v);
+    return c;
+  };
+  const char* additions[] = {"core_term_dropped", "core_term_dropped_limits", "core_path_guides", "conflict_stops",
+                             "varied_retries", "escapes", "detours", "grown_budgets", "other_topologies"};
+  auto ours = counters(parse_scenario(yaml, "p.yaml"));
+  long long fired = 0;
+  for (const char* k : additions) fired += ours.at(k);
+  EXPECT_GT(fired, 0) << "nothing fired with the default profile: this world tests nothing";
+  auto paper = counters(parse_scenario(std::string(yaml) + "  profile: paper\n", "p.yaml"));
+  for (const char* k : additions) EXPECT_EQ(paper.at(k), 0) << k;
+  auto one = counters(parse_scenario(std::string(yaml) + "  profile: paper\n  additions: {varied_retries: true}\n", "p.yaml"));
+  EXPECT_EQ(one.at("escapes"), 0);
+  EXPECT_EQ(one.at("grown_budgets"), 0);
+  EXPECT_EQ(one.at("detours"), 0);
+  const agent::Additions all = agent::additions_for(agent::Profile::kVcore);
+  const agent::Additions none = agent::additions_for(agent::Profile::kPaper);
+  std::set<std::string> names;
+  for (const auto& [name, field] : agent::addition_switches()) {
+    EXPECT_TRUE(all.*field) << name;
+    EXPECT_FALSE(none.*field) << name;
+    EXPECT_TRUE(names.insert(name).second) << name << " twice";
+  }
+  EXPECT_EQ(names.size(), sizeof(agent::Additions) / sizeof(bool));
 }
 
 TEST(Simulation, BetweenStepsEveryDroneCanBeRead) {

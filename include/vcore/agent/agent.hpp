@@ -15,6 +15,7 @@
 #include <optional>
 #include <ostream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "vcore/comm/messages.hpp"
@@ -37,6 +38,59 @@ enum class FormationMode {
 };
 const char* to_string(FormationMode m) noexcept;
 
+/// Our additions to the paper's method (docs/architecture.md, "The agent's
+/// step"), each on its own switch, all on by default; Profile::kPaper
+/// switches every one off (the method as the paper writes it). The
+/// counter each one feeds (AgentStats) is named after the field.
+struct Additions {
+  /// Plans without J_v after two failed plans in a row, on a detour or an
+  /// escape (core_term_dropped).
+  bool drop_core_term = true;
+  /// A second plan without J_v when the first exceeded v_max / a_max
+  /// (core_term_dropped_limits).
+  bool drop_core_term_on_limits = true;
+  /// After two failed plans the initial guess follows the core's path (core_path_guides).
+  bool core_path_guides = true;
+  /// A collision-free kept trajectory that comes too close to a neighbour
+  /// is given up for a stop (conflict_stops).
+  bool conflict_stops = true;
+  /// A boundary search nobody resolved re-plans the core at 0.6x its speed
+  /// (unresolved_searches counts the searches either way); off: full speed.
+  bool slow_core_after_unresolved = true;
+  /// Every retry changes the problem: another topology first, the horizon
+  /// 1 / 0.6 / 0.35 of itself (varied_retries); off: the same request again.
+  bool varied_retries = true;
+  /// A drone hovering after three failures plans to an escape point (escapes).
+  bool escapes = true;
+  /// No progress for progress_timeout: a coarse A* detour to the goal
+  /// (detours, detour_avoids).
+  bool detours = true;
+  /// Failed replans double the CPU budget, up to plan_budget_growth_max (grown_budgets).
+  bool budget_growth = true;
+  /// The local planner's further initial guesses when the first is blocked
+  /// (detours past the obstacle, over / under, the A* path:
+  /// opt::PlannerConfig::topology, retry_with_astar_guess; other_topologies).
+  bool topologies = true;
+  /// Speed allocation: sigma that closes the along-track gap in T_d and
+  /// keeps the current limit within tau (formation::SigmaRule::kCloseGap,
+  /// WithinTolerance::kKeepCurrent); off: eq. 9-10 literally (kPaper,
+  /// kRestoreNominal). mu_max / mu_min are ours in both (the paper gives none).
+  bool close_gap_sigma = true;
+  /// ALAS guide points centred on the core at g_c, scale at most 1,
+  /// positions at now; off: eq. 11-14 literally (g_i = s S_phi(i) + d with
+  /// its own translation d, s unbounded above, positions p_i(t_c) on the
+  /// drones' trajectories). guides counts the guide points either way.
+  bool alas_at_core = true;
+};
+
+/// Which method: ours (every addition on) or the paper's as written.
+enum class Profile { kVcore, kPaper };
+const char* to_string(Profile p) noexcept;
+/// The additions of a profile: kVcore all on, kPaper all off.
+Additions additions_for(Profile p);
+/// The switches by name (the field names above), in declaration order.
+std::vector<std::pair<const char*, bool Additions::*>> addition_switches();
+
 /// Everything an agent needs; every field has the paper's value as default.
 struct AgentConfig {
   FormationMode mode = FormationMode::kVirtualCore;
@@ -54,6 +108,8 @@ struct AgentConfig {
   double lambda_core = 0.5;           ///< lambda_v (or the Laplacian weight for kLaplacian)
   double planning_horizon = 7.5;      ///< local goal distance [m] (EGO-Swarm)
   double replan_period = 1.0;         ///< replan at least this often [s]
+  /// Our additions to the paper's method, each on its own switch.
+  Additions additions;
   /// The local planner's last resort (opt::PlannerConfig::Creep; off by default).
   opt::PlannerConfig::Creep creep;
   /// A plan that creeps along the A* path (opt::PlannerConfig::Creep, after
@@ -198,6 +254,10 @@ struct AgentStats {
   std::uint64_t detour_avoids = 0;  ///< places later detours avoid (no progress on a detour there)
   std::uint64_t escapes = 0;        ///< escape-point plans of a hovering drone
   std::uint64_t creeps = 0;         ///< plans flown as a slow creep along the A* path (opt::PlannerConfig::Creep)
+  std::uint64_t varied_retries = 0;    ///< retries planned with a changed problem (Additions::varied_retries)
+  std::uint64_t grown_budgets = 0;     ///< replans with a budget grown after failures (Additions::budget_growth)
+  std::uint64_t other_topologies = 0;  ///< plans whose result came from a further initial guess (Additions::topologies)
+  std::uint64_t guides = 0;            ///< ALAS guide points set (section III-D)
   // Our additions to the paper's method (docs/architecture.md, "The agent's
   // step"): how often each one fired.
   std::uint64_t core_term_dropped = 0;         ///< plans without J_v after two failed plans in a row (or on a detour)

@@ -25,6 +25,9 @@ struct RunInfo {
   int trials = 0;          ///< trials of the run
   std::uint64_t seed = 0;  ///< base seed (trial k used seed + k)
   double speed = 0.0;      ///< m/s, core speed of the run
+  std::string profile = "vcore";  ///< planner.profile of the run
+  /// planner.additions switched over the profile (name, on), in file order.
+  std::vector<std::pair<std::string, bool>> additions;
 };
 
 /// How much goes into series.json.

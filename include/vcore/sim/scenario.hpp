@@ -138,6 +138,12 @@ struct PlannerSpec {
   bool large_obstacle_handling = true;
   /// (extension) CPU-time budget of one local replan [ms], > 0 (opt::PlannerConfig::time_budget_ms).
   double time_budget_ms = 2.0;
+  /// `vcore` (ours, every addition on) or `paper` (the method as the paper
+  /// writes it: every addition off); agent::Profile.
+  std::string profile = "vcore";
+  /// (extension) `additions: {name: bool, ...}`: single switches of
+  /// agent::Additions over the profile, by field name, in file order.
+  std::vector<std::pair<std::string, bool>> additions;
 };
 
 /// (extension) `sim`: simulation step and tracking model.
