@@ -334,7 +334,7 @@ struct Agent::Impl {
     p.time_budget_ms = c.plan_time_budget_ms;
     p.creep = c.creep;
     if (!c.additions.topologies) {
-      p.topology.max_detours = 0;
+      p.topology.enabled = false;
       p.retry_with_astar_guess = false;
     }
     p.validate();

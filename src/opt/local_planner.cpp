@@ -582,7 +582,7 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
   };
   account(best);
   int guesses = 1;
-  if (try_another(best) && best.reason != PlanFailure::kTimeBudget && !out_of_time()) {
+  if (config_.topology.enabled && try_another(best) && best.reason != PlanFailure::kTimeBudget && !out_of_time()) {
     // Other topologies: detours past the first obstacle on the straight line
     // to the local goal (the one the first guess used after horizon clipping).
     double z_lo, z_hi;

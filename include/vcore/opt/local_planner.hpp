@@ -81,6 +81,9 @@ struct PlannerConfig {
   /// Topologically distinct initial guesses tried when the first one fails
   /// (past the first blocking obstacle on either side, over and under it).
   struct Topology {
+    /// false: no further guess at all (neither detours nor the way out of
+    /// the inflation nor the straight line after a guided first guess).
+    bool enabled = true;
     int max_detours = 4;               ///< detour guesses per plan, in [0, 8]
     double max_detour_distance = 4.0;  ///< farthest detour point from the blocked point [m], > 0
     double detour_clearance = 0.4;     ///< detour point this far past the first free point [m], >= 0
