@@ -377,7 +377,7 @@ struct LocalPlanner::Impl {
   AStar astar;
   std::vector<WeightedTerm> terms;
   Vec3List polyline, waypoints, path;
-  Vec3List creep_path;              // the A* path of the last resort (PlannerConfig::Creep)
+  Vec3List goal_path;               // A* path to the local goal (the A* guess, the creep)
   std::vector<double> cum;          // arc length along the polyline
   std::vector<double> prof_s, prof_t;  // velocity profile table
   std::vector<char> marked;
@@ -628,17 +628,14 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
     const double cell = config_.astar.resolution;
     m.astar.set_altitude_band(std::min(z_lo, req.start.position.z() - cell), std::max(z_hi, req.start.position.z() + cell));
     m.astar.set_budget(&within);
-    const AStarStatus st = m.astar.search(*req.map, req.start.position, best.local_goal, m.creep_path);
+    const AStarStatus st = m.astar.search(*req.map, req.start.position, best.local_goal, m.goal_path);
     m.astar.set_altitude_band(-std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity());
     sum.check_ms += wall_ms(f0);
-    path_ready = st == AStarStatus::kFound && m.creep_path.size() >= 2;
+    path_ready = st == AStarStatus::kFound && m.goal_path.size() >= 2;
     return path_ready;
   };
-  const bool geometric_failure = [&] {
-    return best.status == PlanStatus::kFailed &&
-           (best.reason == PlanFailure::kCollision || best.reason == PlanFailure::kNoPath);
-  }();
-  if (config_.retry_with_astar_guess && geometric_failure && !out_of_time()) {
+  if (config_.retry_with_astar_guess && best.status == PlanStatus::kFailed &&
+      (best.reason == PlanFailure::kCollision || best.reason == PlanFailure::kNoPath) && !out_of_time()) {
     // Last topology: the initial guess along an A* path to the local goal.
     Impl& m = *impl_;
     if (search_local_goal(opt_budget)) {
@@ -648,10 +645,10 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
       again.via_points.clear();
       // Thin the cell path to points about d_cp apart (keeps the guess smooth).
       double acc = 0.0;
-      for (std::size_t i = 1; i + 1 < m.creep_path.size(); ++i) {
-        acc += (m.creep_path[i] - m.creep_path[i - 1]).norm();
+      for (std::size_t i = 1; i + 1 < m.goal_path.size(); ++i) {
+        acc += (m.goal_path[i] - m.goal_path[i - 1]).norm();
         if (acc >= config_.control_point_spacing) {
-          again.via_points.push_back(m.creep_path[i]);
+          again.via_points.push_back(m.goal_path[i]);
           acc = 0.0;
         }
       }
@@ -712,7 +709,7 @@ PlanResult LocalPlanner::creep(const PlanRequest& req, const Vec3& goal) {
   const map::OccupancyMap& map = *req.map;
   const PlanSpace space(map, c);
   auto blocked = [&](const Vec3& x) { return space.blocked(x); };
-  const Vec3List& path = m.creep_path;
+  const Vec3List& path = m.goal_path;
   if (path.size() < 2) return res;
   // Control points: the start state's three, then the path every h of arc
   // length up to creep.length, then the end twice more (rest there).
