@@ -668,10 +668,7 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
     const auto c0 = Clock::now();
     PlanResult r = creep(req, best.local_goal);
     sum.check_ms += wall_ms(c0);
-    if (r.status == PlanStatus::kSafe) {
-      r.rebounds = best.rebounds;
-      best = std::move(r);
-    }
+    if (r.status == PlanStatus::kSafe) best = std::move(r);
   }
   best.guesses = guesses;
   best.iterations = sum.iterations;
