@@ -258,6 +258,9 @@ std::vector<vcore::sim::TrialMetrics> run_trials_dds(const vcore::sim::Scenario&
             ss.search_ms = e.at("search_ms").get<double>();
             ss.alas_ms = e.at("alas_ms").get<double>();
             ss.plan_ms = e.at("plan_ms").get<double>();
+            ss.search_wall_ms = e.value("search_wall_ms", ss.search_ms);
+            ss.alas_wall_ms = e.value("alas_wall_ms", ss.alas_ms);
+            ss.plan_wall_ms = e.value("plan_wall_ms", ss.plan_ms);
             ss.activations_to = e.value("activations_to", std::vector<vcore::DroneId>{});
             steps.push_back(ss);
           }
@@ -279,6 +282,7 @@ std::vector<vcore::sim::TrialMetrics> run_trials_dds(const vcore::sim::Scenario&
       if (d >= 0 && d < n) rec.faults.push_back(vcore::sim::TrialFault{d, tk, "down"});
     rec.solution_ms = solutions.solution_ms();
     rec.solution_chain_ms = solutions.chain_ms();
+    rec.solution_wall_ms = solutions.solution_wall_ms();
     rec.solution_latency_s = solutions.latency_s();
     out.push_back(vcore::sim::compute_metrics(rec));
   }

@@ -376,7 +376,9 @@ int main(int argc, char** argv) {
     for (const auto& ss : solution_steps)
       steps.push_back({{"t", ss.time}, {"declared", ss.large_obstacle_declared}, {"core_replanned", ss.core_replanned},
                        {"on_new_core", ss.replanned_on_new_core}, {"core_version", ss.core_version}, {"core_issuer", ss.core_issuer},
-                       {"search_ms", ss.search_ms}, {"alas_ms", ss.alas_ms}, {"plan_ms", ss.plan_ms}, {"activations_to", ss.activations_to}});
+                       {"search_ms", ss.search_ms}, {"alas_ms", ss.alas_ms}, {"plan_ms", ss.plan_ms},
+                       {"search_wall_ms", ss.search_wall_ms}, {"alas_wall_ms", ss.alas_wall_ms}, {"plan_wall_ms", ss.plan_wall_ms},
+                       {"activations_to", ss.activations_to}});
     j["solution_steps"] = steps;
     j["trajectories_from"] = trajectories_from;
     j["states_published"] = states_published;

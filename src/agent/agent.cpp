@@ -823,7 +823,7 @@ struct Agent::Impl {
   /// (section III-C); `speed_factor` < 1 slows the swarm (unresolved case).
   bool replan_core_through(const Vec3& g_c, const Vec3& collision_point, double now, double speed_factor,
                            StepResult& r) {
-    const double t0 = now_ms();
+    const Stopwatch sw;
     formation::CoreRequest req;
     const double t = swarm_core_time(now);
     req.start = core->position(t);
@@ -856,9 +856,10 @@ struct Agent::Impl {
     formation::CoreConfig cc = core_cfg;
     cc.speed = core_cfg.speed * speed_factor;
     const formation::CorePlanResult cr = formation::plan_core(req, cc);
-    const double ms = now_ms() - t0;
+    const double ms = sw.cpu_ms();
     r.timings.core_ms += ms;
     r.timings.search_ms += ms;
+    r.timings.search_wall_ms += sw.wall_ms();
     if (cr.trajectory.empty()) return false;
     if (log_enabled(LogLevel::kInfo))
       log_event(now, "core re-planned from " + fmt(req.start) + " through g_c " + fmt(g_c) + " (speed x" +
@@ -889,7 +890,7 @@ struct Agent::Impl {
 
   /// ALAS guide point g_i around g_c (eq. 11-14) on the current core.
   void set_guide(const Vec3& g_c, double now, StepResult& r) {
-    const double t0 = now_ms();
+    const Stopwatch sw;
     const double t_c = nearest_core_time(g_c, core->end_time(), 0.05);
     const Vec3 centre = core->position(t_c);
     // Ours: positions now; the paper (eq. 11): p_i(t_c) on the trajectories.
@@ -925,9 +926,11 @@ struct Agent::Impl {
                        std::to_string(res.scale) + ")");
     replan_requested = true;
     replan_reason = "guide point";
-    const double ms = now_ms() - t0;
+    const double ms = sw.cpu_ms(), wall = sw.wall_ms();
     r.timings.search_ms += ms;
     r.timings.alas_ms += ms;
+    r.timings.search_wall_ms += wall;
+    r.timings.alas_wall_ms += wall;
   }
 
   void log_event(double now, const std::string& what) const {
@@ -957,7 +960,7 @@ struct Agent::Impl {
     switch (a.kind) {
       case search::ActionKind::kNone: break;
       case search::ActionKind::kSearchLocal: {
-        const double t0 = now_ms();
+        const Stopwatch sw;
         const obstacle::BoundaryPointResult bp = detector.find_boundary_point(*map, a.endpoint, a.direction);
         search::LocalSearchResult lr;
         lr.found = bp.found && detour_free(a.collision_point, bp.boundary_point);
@@ -965,11 +968,12 @@ struct Agent::Impl {
         lr.principal_direction = bp.principal_direction;
         lr.endpoint = bp.endpoint;
         lr.has_endpoint = bp.obstacle_seen;
-        r.timings.search_ms += now_ms() - t0;
+        r.timings.search_ms += sw.cpu_ms();
+        r.timings.search_wall_ms += sw.wall_ms();
         if (log_enabled(LogLevel::kInfo))
           log_event(now, std::string("local boundary search: ") +
                              (lr.found ? "gap at " + fmt(lr.boundary_point) : std::string("no gap")) + " (" +
-                             std::to_string(now_ms() - t0) + " ms)");
+                             std::to_string(sw.cpu_ms()) + " ms)");
         if (depth < 4) process(fsm.on_local_result(now, lr, s.position, peer_positions(now)), now, s, r, depth + 1);
         break;
       }
@@ -1014,9 +1018,9 @@ struct Agent::Impl {
     if (fsm.state() != search::SearchState::kWaiting || now < search_cooldown_until) return;
     if (now - last_detect < detect_period) return;
     last_detect = now;
-    const double t_det = now_ms();
+    const Stopwatch sw;
     const obstacle::DetectionResult det = detector.detect(*map, *core, swarm_core_time(now));
-    const double det_ms = now_ms() - t_det;
+    const double det_ms = sw.cpu_ms(), det_wall_ms = sw.wall_ms();
     r.timings.detection_ms += det_ms;
     if (det.status != obstacle::DetectionStatus::kLargeObstacle) return;
     if (log_enabled(LogLevel::kInfo))
@@ -1031,6 +1035,7 @@ struct Agent::Impl {
     if (out.event == search::SearchEvent::kInitiated) {
       r.large_obstacle_declared = true;
       r.timings.search_ms += det_ms;
+      r.timings.search_wall_ms += det_wall_ms;
       ++stats.large_obstacles;
     }
     process(out, now, s, r);
@@ -1389,7 +1394,7 @@ struct Agent::Impl {
     if (growth > 1.0) ++stats.grown_budgets;
     const double budget = cfg.plan_time_budget_ms * growth;
     req.time_budget_ms = budget;
-    const double t0 = now_ms();
+    const Stopwatch sw;
     opt::PlanResult pr = planner.plan(req);
     const double budget_left = budget - pr.cpu_ms;
     if (cfg.additions.drop_core_term_on_limits && pr.status == opt::PlanStatus::kFailed &&
@@ -1402,7 +1407,8 @@ struct Agent::Impl {
       req.time_budget_ms = budget_left;
       pr = planner.plan(req);
     }
-    r.timings.plan_ms += now_ms() - t0;
+    r.timings.plan_ms += sw.cpu_ms();
+    r.timings.plan_wall_ms += sw.wall_ms();
     if (r.timings.plan_ms > budget + 1.0 && log_enabled(LogLevel::kWarn)) {
       std::ostringstream os;
       os << "t=" << now << " drone " << id << ": replan took " << r.timings.plan_ms << " ms CPU (budget "

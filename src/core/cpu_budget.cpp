@@ -12,6 +12,10 @@ double thread_cpu_ms() noexcept {
   timespec ts{};
   if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) == 0) return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 #endif
+  return steady_ms();
+}
+
+double steady_ms() noexcept {
   using namespace std::chrono;
   return duration<double, std::milli>(steady_clock::now().time_since_epoch()).count();
 }

@@ -268,6 +268,7 @@ TrialMetrics compute_metrics(const TrialRecord& r, const MetricsConfig& config) 
   m.min_inter_drone_distance = r.min_inter_drone_distance;
   m.replan_ms = r.replan_ms;
   m.solution_ms = r.solution_ms;
+  m.solution_wall_ms = r.solution_wall_ms;
   m.solution_chain_ms = r.solution_chain_ms;
   m.solution_latency_s = r.solution_latency_s;
   m.core_replans = r.core_replans;
@@ -493,6 +494,9 @@ Stats stats_of(std::vector<double> v) {
   const auto rank = static_cast<std::size_t>(std::ceil(0.99 * static_cast<double>(c)));
   s.p99 = v[std::clamp<std::size_t>(rank, 1, c) - 1];
   s.max = v.back();
+  double sum = 0.0;
+  for (double x : v) sum += x;
+  s.mean = sum / static_cast<double>(c);
   return s;
 }
 
@@ -509,7 +513,7 @@ Summary aggregate(const std::vector<TrialMetrics>& trials) {
     s.method = sorted.front()->method;
     s.speed = sorted.front()->speed;
   }
-  std::vector<double> len, time, edev, edevc, edevcore, clear, dist, replans, latency, replan_ms, solution_ms;
+  std::vector<double> len, time, edev, edevc, edevcore, clear, dist, replans, latency, replan_ms, solution_ms, solution_wall_ms;
   std::vector<double> stalls, failed_replans;
   std::vector<std::vector<double>> per_drone;
   bool same_n = true;
@@ -557,6 +561,7 @@ Summary aggregate(const std::vector<TrialMetrics>& trials) {
     latency.push_back(t->solution_latency_s);
     replan_ms.insert(replan_ms.end(), t->replan_ms.begin(), t->replan_ms.end());
     solution_ms.insert(solution_ms.end(), t->solution_ms.begin(), t->solution_ms.end());
+    solution_wall_ms.insert(solution_wall_ms.end(), t->solution_wall_ms.begin(), t->solution_wall_ms.end());
     if (n_drones < 0) n_drones = static_cast<int>(t->e_dev_per_drone.size());
     if (static_cast<int>(t->e_dev_per_drone.size()) != n_drones) same_n = false;
     per_drone.push_back(t->e_dev_per_drone);
@@ -573,6 +578,7 @@ Summary aggregate(const std::vector<TrialMetrics>& trials) {
   s.solution_latency_s = mean_of(latency);
   s.replan_ms = stats_of(std::move(replan_ms));
   s.solution_ms = stats_of(std::move(solution_ms));
+  s.solution_wall_ms = stats_of(std::move(solution_wall_ms));
   s.max_stall_s = stats_of(std::move(stalls));
   s.failed_replans = stats_of(std::move(failed_replans));
   if (same_n && n_drones > 0) {

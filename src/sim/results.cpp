@@ -48,6 +48,7 @@ Json stats_json(const Stats& s, bool with_p99) {
   j["median"] = num(s.median);
   if (with_p99) j["p99"] = num(s.p99);
   j["max"] = num(s.max);
+  j["mean"] = num(s.mean);
   j["count"] = s.count;
   return j;
 }
@@ -161,6 +162,7 @@ std::string results_json(const RunInfo& run, const Summary& s, const std::vector
   sum["traj_time"] = num(s.traj_time);
   sum["replan_ms"] = stats_json(s.replan_ms, true);
   sum["solution_ms"] = stats_json(s.solution_ms, false);
+  sum["solution_wall_ms"] = stats_json(s.solution_wall_ms, false);
   sum["max_stall_s"] = stats_json(s.max_stall_s, false);
   sum["failed_replans"] = stats_json(s.failed_replans, false);
   Json fails = Json::object();
@@ -211,6 +213,7 @@ std::string results_json(const RunInfo& run, const Summary& s, const std::vector
     r["replan_ms"] = stats_json(stats_of(t->replan_ms), true);
     r["replan_ms_samples"] = list_exact(t->replan_ms);  // every replan, for pooling across runs
     r["solution_ms"] = list_exact(t->solution_ms);
+    r["solution_wall_ms"] = list_exact(t->solution_wall_ms);
     r["solution_chain_ms"] = list_exact(t->solution_chain_ms);
     r["solution_latency_s"] = num(t->solution_latency_s);
     Json faults = Json::array();
@@ -324,8 +327,9 @@ std::string summary_markdown(const std::vector<SummaryRow>& rows) {
   }
   os << "\n## Details\n\n";
   os << "| method | speed (m/s) | e_dev core (m) | e_dev centroid (m) | min clearance (m) | min drone dist (m) | core replans | "
-        "replan ms median / p99 / max (count) | solution ms median / max (count) | failures |\n";
-  os << "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |\n";
+        "replan ms median / p99 / max (count) | solution ms CPU median / mean / max (count) | solution ms wall median / mean | "
+        "failures |\n";
+  os << "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |\n";
   for (const SummaryRow& r : rows) {
     const Summary& s = r.summary;
     std::string fails;
@@ -336,7 +340,8 @@ std::string summary_markdown(const std::vector<SummaryRow>& rows) {
        << fmt(s.min_obstacle_clearance, 2) << " | " << fmt(s.min_inter_drone_distance, 2) << " | "
        << fmt(s.core_replans, 2) << " | " << fmt(s.replan_ms.median, 3) << " / " << fmt(s.replan_ms.p99, 3) << " / "
        << fmt(s.replan_ms.max, 3) << " (" << s.replan_ms.count << ") | " << fmt(s.solution_ms.median, 3) << " / "
-       << fmt(s.solution_ms.max, 3) << " (" << s.solution_ms.count << ") | " << fails << " |\n";
+       << fmt(s.solution_ms.mean, 3) << " / " << fmt(s.solution_ms.max, 3) << " (" << s.solution_ms.count << ") | "
+       << fmt(s.solution_wall_ms.median, 3) << " / " << fmt(s.solution_wall_ms.mean, 3) << " | " << fails << " |\n";
   }
   return os.str();
 }

@@ -463,6 +463,7 @@ struct Simulation::Impl {
     rec.min_inter_drone_distance = min_pair;
     rec.solution_ms = solutions.solution_ms();
     rec.solution_chain_ms = solutions.chain_ms();
+    rec.solution_wall_ms = solutions.solution_wall_ms();
     rec.solution_latency_s = solutions.latency_s();
     return std::move(rec);
   }

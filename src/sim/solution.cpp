@@ -19,6 +19,9 @@ SolutionStep SolutionStep::of(double time, const agent::Agent& agent, const agen
   s.search_ms = r.timings.search_ms;
   s.alas_ms = r.timings.alas_ms;
   s.plan_ms = r.timings.plan_ms;
+  s.search_wall_ms = r.timings.search_wall_ms;
+  s.alas_wall_ms = r.timings.alas_wall_ms;
+  s.plan_wall_ms = r.timings.plan_wall_ms;
   for (const auto& m : r.outbox)
     if (const auto* a = std::get_if<comm::ActivationMsg>(&m)) s.activations_to.push_back(a->receiver);
   return s;
@@ -28,6 +31,26 @@ SolutionTracker::SolutionTracker(int num_drones) : n_(num_drones) {
   if (num_drones < 1) throw ConfigError("SolutionTracker.num_drones", "must be >= 1");
 }
 
+void SolutionTracker::Channel::reset(int n) {
+  chain = 0.0;
+  const auto m = static_cast<std::size_t>(n);
+  acc.assign(m, 0.0);
+  pending.assign(m, 0.0);
+  alas.assign(m, 0.0);
+  final.assign(m, 0.0);
+}
+
+// Critical path: a drone's chain work starts after the work of whoever
+// activated it (pending), and its activations carry its total on.
+void SolutionTracker::Channel::work(std::size_t i, double search_ms, double alas_ms, const std::vector<DroneId>& to,
+                                    int n) {
+  const double c = std::max(0.0, search_ms - alas_ms);
+  if (c > 0.0) acc[i] = std::max(acc[i], pending[i]) + c;
+  for (const DroneId j : to)
+    if (j >= 0 && j < n) pending[static_cast<std::size_t>(j)] = std::max(pending[static_cast<std::size_t>(j)], acc[i]);
+  if (alas_ms > 0.0) alas[i] = alas_ms;
+}
+
 void SolutionTracker::add(const SolutionStep& s) {
   if (s.drone < 0 || s.drone >= n_) return;
   const auto i = static_cast<std::size_t>(s.drone);
@@ -35,37 +58,33 @@ void SolutionTracker::add(const SolutionStep& s) {
     open_ = true;
     have_version_ = false;
     declared_at_ = s.time;
-    chain_ = 0.0;
-    acc_.assign(static_cast<std::size_t>(n_), 0.0);
-    pending_.assign(static_cast<std::size_t>(n_), 0.0);
-    alas_.assign(static_cast<std::size_t>(n_), 0.0);
-    final_.assign(static_cast<std::size_t>(n_), 0.0);
+    cpu_.reset(n_);
+    wall_.reset(n_);
     done_.assign(static_cast<std::size_t>(n_), 0);
   }
   if (!open_) return;
-  // Critical path: a drone's chain work starts after the work of whoever
-  // activated it (pending_), and its activations carry its total on.
-  const double c = std::max(0.0, s.search_ms - s.alas_ms);
-  if (c > 0.0) acc_[i] = std::max(acc_[i], pending_[i]) + c;
-  for (const DroneId j : s.activations_to)
-    if (j >= 0 && j < n_) pending_[static_cast<std::size_t>(j)] = std::max(pending_[static_cast<std::size_t>(j)], acc_[i]);
-  if (s.alas_ms > 0.0) alas_[i] = s.alas_ms;
+  cpu_.work(i, s.search_ms, s.alas_ms, s.activations_to, n_);
+  wall_.work(i, s.search_wall_ms, s.alas_wall_ms, s.activations_to, n_);
   const bool newer = !have_version_ || s.core_version > version_ ||
                      (s.core_version == version_ && s.core_issuer > issuer_);
   if (s.core_replanned && newer) {  // a losing core (same search, other end) changes nothing
     version_ = s.core_version;
     issuer_ = s.core_issuer;
     have_version_ = true;
-    chain_ = acc_[i];
+    cpu_.chain = cpu_.acc[i];
+    wall_.chain = wall_.acc[i];
     std::fill(done_.begin(), done_.end(), 0);
   }
   const bool on_latest = s.core_version > version_ || (s.core_version == version_ && s.core_issuer >= issuer_);
   if (have_version_ && s.replanned_on_new_core && on_latest && !done_[i]) {
     done_[i] = 1;
-    final_[i] = alas_[i] + s.plan_ms;
+    cpu_.final[i] = cpu_.alas[i] + s.plan_ms;
+    wall_.final[i] = wall_.alas[i] + s.plan_wall_ms;
     if (std::all_of(done_.begin(), done_.end(), [](char d) { return d != 0; })) {
-      solution_ms_.push_back(chain_ + *std::max_element(final_.begin(), final_.end()));
-      chain_ms_.push_back(chain_);
+      for (Channel* c : {&cpu_, &wall_}) {
+        c->solutions.push_back(c->chain + *std::max_element(c->final.begin(), c->final.end()));
+        c->chains.push_back(c->chain);
+      }
       latency_s_ += s.time - declared_at_;
       open_ = false;
     }

@@ -339,6 +339,16 @@ TEST(Stats, MedianAndNearestRankP99) {
   s = vs::stats_of({});
   EXPECT_EQ(s.count, 0);
   EXPECT_TRUE(std::isnan(s.median));
+  EXPECT_TRUE(std::isnan(s.mean));
+}
+
+TEST(Stats, MeanBesideTheMedianSkewedByOneLongValue) {
+  // The paper's solution times are most likely means: one slow solution
+  // moves the mean, not the median.
+  const vs::Stats s = vs::stats_of({1.0, 1.0, 1.0, 9.0, std::nan("")});
+  EXPECT_EQ(s.count, 4);  // the NaN is ignored
+  EXPECT_DOUBLE_EQ(s.median, 1.0);
+  EXPECT_DOUBLE_EQ(s.mean, 3.0);
 }
 
 namespace {
@@ -457,7 +467,8 @@ TEST(Results, JsonHasEveryContractField) {
   for (const char* k : {"median", "max"}) EXPECT_TRUE(js["max_stall_s"].contains(k)) << k;
   for (const char* k : {"median", "max"}) EXPECT_TRUE(js["failed_replans"].contains(k)) << k;
   for (const char* k : {"median", "p99", "max"}) EXPECT_TRUE(js["replan_ms"].contains(k)) << k;
-  for (const char* k : {"median", "max"}) EXPECT_TRUE(js["solution_ms"].contains(k)) << k;
+  for (const char* k : {"median", "mean", "max"}) EXPECT_TRUE(js["solution_ms"].contains(k)) << k;
+  for (const char* k : {"median", "mean", "max"}) EXPECT_TRUE(js["solution_wall_ms"].contains(k)) << k;
   EXPECT_DOUBLE_EQ(js["success_rate"].get<double>(), 0.5);
   EXPECT_NEAR(js["traj_length"].get<double>(), 10.25, 1e-9);
   EXPECT_NEAR(js["e_dev"].get<double>(), 0.25, 1e-9);

@@ -66,6 +66,39 @@ TEST(SolutionTracker, ChainAlongTheActivationPathAndTheSlowestDroneCount) {
   EXPECT_NEAR(tr.latency_s(), 0.10, 1e-12);
 }
 
+TEST(SolutionTracker, TheWallClockSumsTheSameCriticalPath) {
+  // Wall times differ from CPU times (a preempted thread); the path is
+  // chosen by the events, not by either clock, so both sum the same parts.
+  SolutionTracker tr(2);
+  auto s = step(1.0, 0);
+  s.large_obstacle_declared = true;
+  s.search_ms = 0.2;
+  s.search_wall_ms = 2.0;
+  s.activations_to = {1};
+  tr.add(s);
+  s = step(1.01, 1);
+  s.search_ms = 0.3;
+  s.search_wall_ms = 0.4;
+  s.core_replanned = true;
+  s.core_version = 2;
+  tr.add(s);
+  for (int d : {0, 1}) {
+    s = step(1.02, d);
+    s.search_ms = s.alas_ms = 0.1;
+    s.search_wall_ms = s.alas_wall_ms = d == 0 ? 0.1 : 3.0;
+    s.replanned_on_new_core = true;
+    s.core_version = 2;
+    s.plan_ms = d == 0 ? 0.9 : 0.5;  // CPU: drone 0 is the slowest ...
+    s.plan_wall_ms = d == 0 ? 1.0 : 0.5;  // ... wall: drone 1 (3.0 + 0.5)
+    tr.add(s);
+  }
+  ASSERT_EQ(tr.solution_ms().size(), 1u);
+  ASSERT_EQ(tr.solution_wall_ms().size(), 1u);
+  EXPECT_NEAR(tr.solution_ms()[0], 0.5 + 1.0, 1e-12);
+  EXPECT_NEAR(tr.solution_wall_ms()[0], 2.4 + 3.5, 1e-12);
+  EXPECT_NEAR(tr.chain_ms()[0], 0.5, 1e-12);
+}
+
 TEST(SolutionTracker, ASecondCoreReplanRestartsTheCondition) {
   SolutionTracker tr(2);
   auto s = step(0.0, 0);

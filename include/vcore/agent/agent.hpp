@@ -227,6 +227,12 @@ struct StepTimings {
   /// coarse A* to the final goal on its own map), 0 when none ran.
   double detour_ms = 0;
   double total_ms = 0;
+  /// Wall-clock time of the same parts as search_ms, alas_ms and plan_ms
+  /// (steady clock: includes the time the thread was preempted; the
+  /// simulator's solution_wall_ms).
+  double search_wall_ms = 0;
+  double alas_wall_ms = 0;
+  double plan_wall_ms = 0;
 };
 
 struct StepResult {

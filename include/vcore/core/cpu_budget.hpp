@@ -14,6 +14,21 @@ namespace vcore {
 
 /// Milliseconds of CPU time of the calling thread (arbitrary origin).
 double thread_cpu_ms() noexcept;
+/// Milliseconds on the steady (wall) clock (arbitrary origin).
+double steady_ms() noexcept;
+
+/// CPU time of the calling thread and wall time since construction, for
+/// figures reported both ways (a loaded computer inflates the wall time of
+/// a computation, not its CPU time).
+class Stopwatch {
+ public:
+  Stopwatch() noexcept : cpu0_(thread_cpu_ms()), wall0_(steady_ms()) {}
+  double cpu_ms() const noexcept { return thread_cpu_ms() - cpu0_; }
+  double wall_ms() const noexcept { return steady_ms() - wall0_; }
+
+ private:
+  double cpu0_, wall0_;
+};
 
 class CpuBudget {
  public:

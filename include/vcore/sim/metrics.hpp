@@ -107,8 +107,9 @@ struct TrialRecord {
   double min_obstacle_clearance = kNaN;    ///< m, from the truth checker (as it defines it)
   double min_inter_drone_distance = kNaN;  ///< m, from the truth checker
 
-  std::vector<double> replan_ms;    ///< ms wall clock, one per drone replan
-  std::vector<double> solution_ms;  ///< ms, one per large-obstacle solution (critical-path compute)
+  std::vector<double> replan_ms;    ///< ms CPU time of the planning thread, one per drone replan
+  std::vector<double> solution_ms;  ///< ms CPU, one per large-obstacle solution (critical-path compute)
+  std::vector<double> solution_wall_ms;  ///< ms wall clock of the same critical paths
   /// ms, the part of each solution_ms before the drones' own ALAS + replan
   /// (detection, boundary search, core re-plans).
   std::vector<double> solution_chain_ms;
@@ -189,6 +190,7 @@ struct TrialMetrics {
   double min_inter_drone_distance = kNaN;  ///< m (copied)
   std::vector<double> replan_ms;           ///< ms (copied)
   std::vector<double> solution_ms;         ///< ms (copied)
+  std::vector<double> solution_wall_ms;    ///< ms (copied)
   std::vector<double> solution_chain_ms;   ///< ms (copied)
   double solution_latency_s = 0.0;         ///< s (copied)
   int core_replans = 0;                    ///< (copied)
@@ -233,10 +235,11 @@ struct Stats {
   double median = kNaN;
   double p99 = kNaN;
   double max = kNaN;
+  double mean = kNaN;
   int count = 0;
 };
 /// Median (mean of the two middle values for even counts), p99 (nearest rank: the
-/// ceil(0.99 n)-th smallest) and max. NaN values are ignored.
+/// ceil(0.99 n)-th smallest), max and mean. Non-finite values are ignored.
 Stats stats_of(std::vector<double> values);
 
 /// Aggregates of a run (docs/scenarios.md, "Aggregates over the trials of a
@@ -261,7 +264,8 @@ struct Summary {
   double core_replans = kNaN;                ///< mean over successful
   double solution_latency_s = kNaN;          ///< s, mean over successful
   Stats replan_ms;    ///< over every replan of the successful trials
-  Stats solution_ms;  ///< over every solution of the successful trials (p99 unused)
+  Stats solution_ms;  ///< CPU, over every solution of the successful trials (p99 unused)
+  Stats solution_wall_ms;  ///< wall clock, the same solutions (p99 unused)
   Stats max_stall_s;     ///< s, over ALL trials (one value per trial; p99 unused)
   Stats failed_replans;  ///< over ALL trials (one value per trial; p99 unused)
   /// Failure counts by reason, in enum order, only reasons that occurred.

@@ -35,9 +35,12 @@ struct SolutionStep {
   bool replanned_on_new_core = false;
   std::uint32_t core_version = 0;  ///< the drone's core key after the step: version ...
   DroneId core_issuer = -1;        ///< ... and issuer (formation::CoreTrack order)
-  double search_ms = 0.0;          ///< includes alas_ms
+  double search_ms = 0.0;          ///< CPU, includes alas_ms
   double alas_ms = 0.0;
   double plan_ms = 0.0;
+  double search_wall_ms = 0.0;     ///< the same three on the wall clock
+  double alas_wall_ms = 0.0;
+  double plan_wall_ms = 0.0;
   std::vector<DroneId> activations_to;  ///< receivers of the ActivationMsgs sent in the step
   /// The fields of one agent step (`r` returned by `agent.step(time)`).
   static SolutionStep of(double time, const agent::Agent& agent, const agent::StepResult& r);
@@ -54,10 +57,13 @@ class SolutionTracker {
   explicit SolutionTracker(int num_drones);
   /// Steps in time order (ties in any order). Steps of unknown drones are ignored.
   void add(const SolutionStep& s);
-  /// One per completed solution [ms].
-  const std::vector<double>& solution_ms() const noexcept { return solution_ms_; }
-  /// The chain part of each (before the drones' own ALAS + replan) [ms].
-  const std::vector<double>& chain_ms() const noexcept { return chain_ms_; }
+  /// One per completed solution [ms of CPU time].
+  const std::vector<double>& solution_ms() const noexcept { return cpu_.solutions; }
+  /// The chain part of each (before the drones' own ALAS + replan) [ms CPU].
+  const std::vector<double>& chain_ms() const noexcept { return cpu_.chains; }
+  /// The same critical path summed over wall-clock times [ms] (a loaded
+  /// computer inflates these, not solution_ms()).
+  const std::vector<double>& solution_wall_ms() const noexcept { return wall_.solutions; }
   /// Simulated seconds from declaration to completion, summed over the solutions.
   double latency_s() const noexcept { return latency_s_; }
   bool open() const noexcept { return open_; }
@@ -65,13 +71,20 @@ class SolutionTracker {
  private:
   int n_;
   bool open_ = false, have_version_ = false;
-  double declared_at_ = 0.0, chain_ = 0.0;
+  double declared_at_ = 0.0;
   std::uint32_t version_ = 0;
   DroneId issuer_ = -1;
-  std::vector<double> acc_, pending_;  // critical-path chain work by drone
-  std::vector<double> alas_, final_;
+  /// The critical-path sums of one clock (CPU or wall).
+  struct Channel {
+    double chain = 0.0;
+    std::vector<double> acc, pending;  // critical-path chain work by drone
+    std::vector<double> alas, final;
+    std::vector<double> solutions, chains;
+    void reset(int n);
+    void work(std::size_t i, double search_ms, double alas_ms, const std::vector<DroneId>& to, int n);
+  };
+  Channel cpu_, wall_;
   std::vector<char> done_;
-  std::vector<double> solution_ms_, chain_ms_;
   double latency_s_ = 0.0;
 };
 
