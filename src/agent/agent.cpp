@@ -55,6 +55,7 @@ std::vector<std::pair<const char*, bool Additions::*>> addition_switches() {
           {"core_path_guides", &Additions::core_path_guides},
           {"conflict_stops", &Additions::conflict_stops},
           {"slow_core_after_unresolved", &Additions::slow_core_after_unresolved},
+          {"restore_core_speed", &Additions::restore_core_speed},
           {"varied_retries", &Additions::varied_retries},
           {"escapes", &Additions::escapes},
           {"detours", &Additions::detours},
@@ -207,6 +208,14 @@ struct Agent::Impl {
     spline::UniformBSpline core;
   };
   std::vector<PastCore> past_cores;  // the last 4 replaced cores
+  struct SlowedCore {
+    std::uint32_t version;  // the slowed core (issued by this drone)
+    Vec3 collision_point;   // of the unresolved search
+    Vec3 endpoint;          // the farthest endpoint known (moves on as the map grows)
+    Vec3 direction;         // away from the collision point along the obstacle (unit)
+    double next_check;
+  };
+  std::optional<SlowedCore> slowed;  // restore_core_speed
 
   State odom;
   bool have_odom = false;
@@ -819,6 +828,18 @@ struct Agent::Impl {
     return nearest_core_time(c / k, now, 0.1);
   }
 
+  /// The horizontal direction of travel past an obstacle end: toward the
+  /// core's goal, perpendicular to v_d = g_c - collision point (unit; zero
+  /// when the goal lies along v_d).
+  Vec3 travel_past(const Vec3& g_c, const Vec3& collision_point) const {
+    Vec3 v_d = g_c - collision_point;
+    v_d.z() = 0.0;
+    Vec3 n = tmpl.core_goal() - collision_point;
+    n.z() = 0.0;
+    if (v_d.norm() > 1e-6) n -= n.dot(v_d.normalized()) * v_d.normalized();
+    return n.norm() > 1e-6 ? Vec3(n.normalized()) : Vec3::Zero();
+  }
+
   /// Re-plan the core from the swarm's progress point through g_c to its goal
   /// (section III-C); `speed_factor` < 1 slows the swarm (unresolved case).
   bool replan_core_through(const Vec3& g_c, const Vec3& collision_point, double now, double speed_factor,
@@ -833,14 +854,9 @@ struct Agent::Impl {
     // direction of travel n (perpendicular to v_d). Our addition to the
     // paper, which gives g_c alone: a straight run from the core to g_c
     // passes the end of the obstacle within a body length.
-    Vec3 v_d = g_c - collision_point;
-    v_d.z() = 0.0;
-    Vec3 n = tmpl.core_goal() - collision_point;
-    n.z() = 0.0;
-    if (v_d.norm() > 1e-6) n -= n.dot(v_d.normalized()) * v_d.normalized();
+    const Vec3 n = travel_past(g_c, collision_point);
     Vec3List via;
-    if (n.norm() > 1e-6) {
-      n.normalize();
+    if (n.norm() > 0.5) {
       const double back = std::clamp((g_c - req.start).dot(n) * 0.7, 0.0, tmpl.radius());
       if (back > 0.2) via.push_back(g_c - back * n);
       via.push_back(g_c);
@@ -996,11 +1012,55 @@ struct Agent::Impl {
         const Vec3 g_c = a.endpoint + tmpl.radius() * (away.norm() > 1e-9 ? Vec3(away.normalized()) : Vec3::Zero());
         ++stats.unresolved_searches;
         const double slow = cfg.additions.slow_core_after_unresolved ? 0.6 : 1.0;
-        if (replan_core_through(g_c, a.collision_point, now, slow, r)) set_guide(g_c, now, r);
+        if (replan_core_through(g_c, a.collision_point, now, slow, r)) {
+          set_guide(g_c, now, r);
+          const Vec3 along(away.x(), away.y(), 0.0);
+          if (slow < 1.0 && along.norm() > 1e-9)
+            slowed = SlowedCore{core_track.version(), a.collision_point, a.endpoint, along.normalized(),
+                                now + detect_period};
+        }
         search_cooldown_until = now + 1.0;
         break;
       }
     }
+  }
+
+  /// restore_core_speed: after an unresolved search the paper's drones
+  /// "continuously search for guide points using the updated map"
+  /// (section III-B, last paragraph). The drone that slowed the core looks
+  /// for the obstacle's end again every detect_period while no search runs:
+  /// the local step of the boundary search at the farthest endpoint, which
+  /// follows the obstacle on the grown map (the endpoint moves on with it).
+  /// Once free neighbours show the end, the core is re-planned at full
+  /// speed through the real guide point g_c = p_b + R v_d, as a resolved
+  /// search would have done. (An earlier attempt re-planned straight to the
+  /// goal once the swarm reached g_c: it cut the corner of E5's wall and
+  /// lost a third of its trials.)
+  void restore_core_speed(double now, StepResult& r) {
+    if (!slowed || now < slowed->next_check) return;
+    if (!cfg.additions.restore_core_speed || core_track.version() != slowed->version || core_track.issuer() != id) {
+      slowed.reset();  // re-planned since (by anyone): nothing of ours to restore
+      return;
+    }
+    slowed->next_check = now + detect_period;
+    const Stopwatch sw;
+    const obstacle::BoundaryPointResult bp = detector.find_boundary_point(*map, slowed->endpoint, slowed->direction);
+    const bool found = bp.found && detour_free(slowed->collision_point, bp.boundary_point);
+    if (!found && bp.obstacle_seen && (bp.endpoint - slowed->endpoint).dot(slowed->direction) > 0.0)
+      slowed->endpoint = bp.endpoint;  // the obstacle goes on: follow it
+    r.timings.search_ms += sw.cpu_ms();
+    r.timings.search_wall_ms += sw.wall_ms();
+    if (!found) return;
+    Vec3 vd = bp.boundary_point - slowed->collision_point;
+    vd.z() = 0.0;
+    vd = vd.norm() > 1e-9 ? Vec3(vd.normalized()) : slowed->direction;
+    const Vec3 g_c = bp.boundary_point + fsm.config().core_guide_distance * vd;
+    const Vec3 collision_point = slowed->collision_point;
+    slowed.reset();
+    if (!replan_core_through(g_c, collision_point, now, 1.0, r)) return;
+    ++stats.core_speed_restores;
+    set_guide(g_c, now, r);
+    if (log_enabled(LogLevel::kInfo)) log_event(now, "core speed restored: the obstacle ends at " + fmt(bp.boundary_point));
   }
 
   void handle_large_obstacles(double now, const State& s, StepResult& r) {
@@ -1016,6 +1076,7 @@ struct Agent::Impl {
       pending_resolution.reset();
     }
     if (fsm.state() != search::SearchState::kWaiting || now < search_cooldown_until) return;
+    restore_core_speed(now, r);
     if (now - last_detect < detect_period) return;
     last_detect = now;
     const Stopwatch sw;

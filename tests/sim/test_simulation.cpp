@@ -313,3 +313,54 @@ planner:
     EXPECT_NE(std::string(e.what()).find("sensor.detect_drones"), std::string::npos) << e.what();
   }
 }
+
+// restore_core_speed (agent::Additions): a wall wider than either drone
+// can see leaves the boundary search unresolved and the core slowed to 0.6x;
+// the drone that slowed it keeps looking for the wall's end on its growing
+// map (the paper's "continuously search for guide points using the updated
+// map") and, once free neighbours show it, re-plans the core at full speed.
+// Switched off, the core stays slowed. Both flights stop at 15 s.
+TEST(Simulation, ASlowedCoreGetsItsSpeedBackOnceTheWallsEndIsSeen) {
+  const std::string yaml = R"(name: restore
+seed: 1
+time_limit: 90
+world:
+  bounds: {min: [-5, -20, 0], max: [30, 20, 3]}
+  obstacles:
+    - {type: box, center: [10, -2, 1.5], size: [0.5, 17, 3]}
+swarm:
+  start: [[0, -1, 1], [0, 1, 1]]
+  goal_offset: [22, 0, 0]
+  max_speed: 1.5
+core: {speed: 1.5, radius_margin: 1.0}
+planner:
+  time_budget_ms: 1000
+)";
+  struct Flown {
+    std::uint64_t unresolved = 0, restores = 0;
+    double core_speed = 0.0;  // the fastest the cores the drones hold go, from now on
+  };
+  auto fly = [](const Scenario& sc) {
+    Simulation sim(sc, 0);
+    while (sim.time() < 15.0 && sim.step()) {
+    }
+    Flown f;
+    for (int i = 0; i < sim.size(); ++i) {
+      f.unresolved += sim.agent(i).stats().unresolved_searches;
+      f.restores += sim.agent(i).stats().core_speed_restores;
+      const spline::UniformBSpline* c = sim.agent(i).core();
+      if (!c) continue;
+      for (double t = std::max(sim.time(), c->start_time()); t <= c->end_time(); t += 0.1)
+        f.core_speed = std::max(f.core_speed, c->velocity(t).norm());
+    }
+    return f;
+  };
+  const Flown on = fly(parse_scenario(yaml, "r.yaml"));
+  const Flown off = fly(parse_scenario(yaml + "  additions: {restore_core_speed: false}\n", "r.yaml"));
+  ASSERT_GT(off.unresolved, 0u) << "a drone saw the wall's end at once: this world tests nothing";
+  EXPECT_EQ(off.restores, 0u);
+  EXPECT_LT(off.core_speed, 0.7 * 1.5) << "slowed to 0.6 x 1.5 m/s";
+  ASSERT_GT(on.unresolved, 0u);
+  EXPECT_GT(on.restores, 0u);
+  EXPECT_GT(on.core_speed, 0.9 * 1.5) << "restored to 1.5 m/s";
+}

@@ -57,6 +57,11 @@ struct Additions {
   /// A boundary search nobody resolved re-plans the core at 0.6x its speed
   /// (unresolved_searches counts the searches either way); off: full speed.
   bool slow_core_after_unresolved = true;
+  /// The drone that slowed the core re-plans it at full speed once every
+  /// drone it knows of is past the obstacle (beyond the detour's far-side
+  /// point) and the full-speed core to the goal meets no large obstacle on
+  /// its map (core_speed_restores); nothing to restore without the slow-down.
+  bool restore_core_speed = true;
   /// Every retry changes the problem: another topology first, the horizon
   /// 1 / 0.6 / 0.35 of itself (varied_retries); off: the same request again.
   bool varied_retries = true;
@@ -271,6 +276,7 @@ struct AgentStats {
   std::uint64_t core_path_guides = 0;          ///< plans guided along the core's path after failed plans
   std::uint64_t conflict_stops = 0;            ///< stops because the kept trajectory came too close to a neighbour
   std::uint64_t unresolved_searches = 0;       ///< searches nobody resolved: core through the farthest endpoint, slowed
+  std::uint64_t core_speed_restores = 0;       ///< slowed cores re-planned at full speed past the obstacle
   // Delivery (docs/integration.md, "Delivery").
   std::uint64_t messages_stale = 0;      ///< refused as older than held (part of messages_refused)
   std::uint64_t trajectory_resends = 0;  ///< own trajectory re-sent unchanged (or hold announcements)
