@@ -1,2 +1,3 @@
 vcore_add_test(test_agent SOURCES test_agent.cpp)
 vcore_add_test(test_agent_delivery SOURCES test_agent_delivery.cpp)
+vcore_add_test(test_agent_conversions SOURCES test_conversions.cpp)

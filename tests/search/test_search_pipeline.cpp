@@ -4,6 +4,7 @@
 // g_c follow, and ALAS places the guide points around g_c.
 #include <gtest/gtest.h>
 
+#include "vcore/agent/conversions.hpp"
 #include "vcore/assign.hpp"
 #include "vcore/map/voxel_grid.hpp"
 #include "vcore/obstacle.hpp"
@@ -32,16 +33,6 @@ map::VoxelGrid drone_map(double seen_x0, double seen_x1) {
   return g;
 }
 
-search::LocalSearchResult to_local(const obstacle::BoundaryPointResult& b) {
-  search::LocalSearchResult r;
-  r.found = b.found;
-  r.boundary_point = b.boundary_point;
-  r.principal_direction = b.principal_direction;
-  r.endpoint = b.endpoint;
-  r.has_endpoint = b.obstacle_seen;
-  return r;
-}
-
 }  // namespace
 
 TEST(SearchPipeline, WallEndSeenByTheNeighbourGivesTheGuidePoints) {
@@ -63,8 +54,7 @@ TEST(SearchPipeline, WallEndSeenByTheNeighbourGivesTheGuidePoints) {
   search::BoundarySearchConfig cfg;
   cfg.core_guide_distance = 1.5;
   search::BoundarySearch s0(0, cfg), s1(1, cfg);
-  search::LargeObstacleReport rep{d.collision_point, d.obstacle.endpoint1, d.obstacle.endpoint2,
-                                  d.obstacle.principal_direction};
+  const search::LargeObstacleReport rep = agent::to_report(d);  // what the agent initiates with
   auto o = s0.initiate(0.0, rep, p0, peers);
   ASSERT_EQ(o.activations.size(), 1u);  // nobody on the -x side
   EXPECT_EQ(o.activations[0].receiver, 1);
@@ -73,7 +63,7 @@ TEST(SearchPipeline, WallEndSeenByTheNeighbourGivesTheGuidePoints) {
   ASSERT_EQ(a.action.kind, search::ActionKind::kSearchLocal);
   const auto b = det.find_boundary_point(map1, a.action.endpoint, a.action.direction);
   ASSERT_TRUE(b.found);
-  auto r = s1.on_local_result(0.06, to_local(b), p1, peers);
+  auto r = s1.on_local_result(0.06, agent::to_local_result(b), p1, peers);
   ASSERT_EQ(r.action.kind, search::ActionKind::kReplanCore);
   EXPECT_GT(r.action.boundary_point.x(), 5.0);
   EXPECT_GT(r.action.core_guide_point.x(), r.action.boundary_point.x());

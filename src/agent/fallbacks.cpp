@@ -1,0 +1,249 @@
+/// @file fallbacks.cpp
+/// Agent::Impl, safety fallbacks (ours, agent::Additions): stop trajectories,
+/// escape points, neighbour conflicts, progress tracking and coarse A* detours.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "impl.hpp"
+
+namespace vcore::agent {
+
+opt::AStarConfig Agent::Impl::detour_astar_config(double margin, double clearance) {
+  opt::AStarConfig a;
+  a.resolution = 0.2;        // coarse: the detour only needs the topology
+  a.margin = margin;
+  a.max_expansions = 150000;
+  a.unknown_is_free = true;
+  a.heuristic_weight = 1.2;
+  // Round before over or under, and through space the camera has seen
+  // before space it has not: unknown space above and below an obstacle
+  // near the drone is where the camera does not look (a forest's trunks
+  // go on up), and a detour through it is closed as soon as it is seen.
+  a.unknown_cost = 2.0;
+  a.vertical_cost = 1.0;
+  // 0.15 m beyond the inflation: the optimizer (soft clearance 0.5 m)
+  // cannot fly a smooth curve through gaps the inflated map only just
+  // keeps open, and a detour through one leads the drone to the same
+  // failure again and again (docs/experiments.md, E3 dense).
+  a.clearance = clearance;
+  return a;
+}
+
+std::optional<spline::UniformBSpline> Agent::Impl::stop_trajectory(const State& s, double now) const {
+  spline::UniformBSpline b = opt::braking_trajectory(s, now, cfg.max_acc);
+  spline::UniformBSpline p;
+  if (traj && now <= traj->end_time() && (traj->position(now) - s.position).norm() < 0.05)
+    p = opt::stop_along(*traj, now, cfg.max_acc);
+  auto hit = [&](const spline::UniformBSpline& x) {
+    const auto c = opt::first_collision(x, *map, now, x.end_time(), 0.05);
+    return c ? *c : std::numeric_limits<double>::infinity();
+  };
+  if (!p.empty() && (b.empty() || hit(p) >= hit(b))) return p;
+  if (b.empty()) return std::nullopt;
+  return b;
+}
+
+std::optional<Vec3> Agent::Impl::escape_point(const State& s, int attempt) const {
+  struct Cand {
+    double score;
+    Vec3 p;
+  };
+  std::vector<Cand> cands;
+  const Box3 b = map->bounds();
+  const double step = 0.5 * map->resolution();
+  // Known free along the line; a start inside the inflation may cross it
+  // first (on raw-free cells) until the line leaves it, within one
+  // inflation and a cell: a line that tunnels along the inflation (through
+  // a gap the inflated map has closed) is no way out.
+  const double leave_within = map->inflation() + map->resolution();
+  auto free_line = [&](const Vec3& a, const Vec3& c) {
+    const double l = (c - a).norm();
+    bool leaving = map->is_occupied(a);
+    for (double u = 0.0; u <= l; u += step) {
+      const Vec3 x = a + (u / std::max(l, 1e-9)) * (c - a);
+      const map::CellState st = map->state(x);
+      if (leaving && u <= leave_within && st == map::CellState::kOccupied &&
+          map->raw_state(x) != map::CellState::kOccupied)
+        continue;
+      leaving = false;
+      if (st != map::CellState::kFree) return false;
+    }
+    return true;
+  };
+  constexpr int kDirs = 16;
+  for (double r : {1.0, 2.0, 3.0})
+    for (int k = 0; k < kDirs + 2; ++k) {
+      Vec3 d;
+      if (k < kDirs) d = Vec3(std::cos(2.0 * M_PI * k / kDirs), std::sin(2.0 * M_PI * k / kDirs), 0.0);
+      else d = Vec3(0.0, 0.0, k == kDirs ? 1.0 : -1.0);
+      const Vec3 p = s.position + r * d;
+      if (!b.contains(p) || p.z() < b.min().z() + 0.4 || p.z() > b.max().z() - 0.4) continue;
+      // The point itself outside the inflation: a line that never leaves
+      // it (straight up or down beside a trunk) is no way out.
+      if (map->state(p) != map::CellState::kFree) continue;
+      if (!free_line(s.position, p)) continue;
+      cands.push_back({(goal() - p).norm(), p});
+    }
+  if (cands.empty()) return std::nullopt;
+  std::sort(cands.begin(), cands.end(), [](const Cand& a, const Cand& c) { return a.score < c.score; });
+  return cands[static_cast<std::size_t>(attempt) % cands.size()].p;
+}
+
+void Agent::Impl::safety_check(double now) {
+  if (!traj || now - last_check < cfg.safety_check_period) return;
+  last_check = now;
+  const double t1 = std::min(traj->end_time(), now + 0.67 * traj->duration());
+  if (opt::first_collision(*traj, *map, now, t1, 0.05)) {
+    replan_requested = true;
+    replan_reason = "collision ahead";
+  } else if (drone_conflict(now)) {
+    replan_requested = true;
+    replan_reason = "drone conflict ahead";
+  }
+}
+
+bool Agent::Impl::drone_conflict(double now) {
+  if (!traj) return false;
+  rebuild_neighbours();
+  return opt::first_conflict(*traj, neighbours, now, now + cfg.conflict_horizon, 0.05, cfg.conflict_distance)
+      .has_value();
+}
+
+bool Agent::Impl::chord_free(const Vec3& a, const Vec3& b) const {
+  const double l = (b - a).norm();
+  const double step = 0.5 * map->resolution();
+  for (double u = 0.0; u <= l + 1e-9; u += step)
+    if (map->is_occupied(a + (l > 1e-9 ? u / l : 0.0) * (b - a))) return false;
+  return true;
+}
+
+std::size_t Agent::Impl::nearest_detour_point(const Vec3& p) const {
+  std::size_t k0 = 0;
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < detour.size(); ++k)
+    if ((detour[k] - p).squaredNorm() < best) {
+      best = (detour[k] - p).squaredNorm();
+      k0 = k;
+    }
+  return k0;
+}
+
+void Agent::Impl::track_progress(double now, const State& s, StepResult& r) {
+  if (!cfg.additions.detours) return;
+  const double d = (goal() - s.position).norm();
+  if (!std::isfinite(best_goal_dist) || d < best_goal_dist - 0.5) {
+    best_goal_dist = d;
+    best_goal_time = now;
+    return;
+  }
+  // A detour laid through unknown space that the map now shows blocked
+  // ahead (within a horizon) is searched again at once, not after the timeout.
+  bool blocked_ahead = false;
+  if (!detour.empty() && now < detour_until && now - last_detour_check >= 0.5) {
+    last_detour_check = now;
+    const std::size_t k0 = nearest_detour_point(s.position);
+    double acc = 0.0;
+    for (std::size_t k = k0; k + 1 < detour.size() && acc < cfg.planning_horizon && !blocked_ahead; ++k) {
+      blocked_ahead = detour_chord_free[k] && !chord_free(detour[k], detour[k + 1]);
+      acc += (detour[k + 1] - detour[k]).norm();
+    }
+  }
+  if (!blocked_ahead && (now - best_goal_time < cfg.progress_timeout || guide)) return;
+  best_goal_time = now;  // at most one search per timeout
+  best_goal_dist = d;
+  if (!blocked_ahead && !detour.empty() && now < detour_until) avoid_stuck_passage(now, s.position);
+  if (search_detour(now, s, r)) ++stats.detours;
+}
+
+bool Agent::Impl::search_detour(double now, const State& s, StepResult& r) {
+  for (std::size_t k = detour_avoid.size(); k-- > 0;)
+    if (detour_avoid_until[k] <= now) {
+      detour_avoid.erase(detour_avoid.begin() + static_cast<std::ptrdiff_t>(k));
+      detour_avoid_until.erase(detour_avoid_until.begin() + static_cast<std::ptrdiff_t>(k));
+    }
+  const double t0 = now_ms();
+  const CpuBudget budget(cfg.detour_budget_ms);
+  Vec3List path;
+  // Inside the altitude band the plans keep, and its soft margin: a
+  // detour along the floor or the ceiling leads where the camera has not
+  // looked (a trunk's foot) and where no plan may go.
+  double z_lo, z_hi;
+  opt::altitude_band(*map, planner.config(), z_lo, z_hi);
+  z_lo += planner.config().altitude_margin;
+  z_hi -= planner.config().altitude_margin;
+  if (z_lo > z_hi) z_lo = z_hi = 0.5 * (z_lo + z_hi);
+  const double cell = detour_astar.config().resolution;  // start and goal inside
+  z_lo = std::min({z_lo, s.position.z() - cell, goal().z() - cell});
+  z_hi = std::max({z_hi, s.position.z() + cell, goal().z() + cell});
+  auto search = [&] {
+    opt::AStarStatus st = opt::AStarStatus::kNoPath;
+    for (opt::AStar* a : {&detour_astar, &detour_astar_wide, &detour_astar_narrow}) {
+      a->set_budget(&budget);
+      a->set_altitude_band(z_lo, z_hi);
+      a->set_avoid(&detour_avoid);
+      st = a->search(*map, s.position, goal(), path);
+      a->set_avoid(nullptr);
+      a->set_budget(nullptr);
+      if (st != opt::AStarStatus::kNoPath) break;
+    }
+    return st;
+  };
+  opt::AStarStatus st = search();
+  if (st == opt::AStarStatus::kNoPath && !detour_avoid.empty()) {
+    // The places avoided closed every way: forget them, search again.
+    if (log_enabled(LogLevel::kInfo))
+      log_event(now, "no detour past " + std::to_string(detour_avoid.size()) + " avoided place(s): forgotten");
+    detour_avoid.clear();
+    detour_avoid_until.clear();
+    st = search();
+  }
+  r.timings.detour_ms += now_ms() - t0;
+  if (st != opt::AStarStatus::kFound || path.size() < 2) {
+    if (log_enabled(LogLevel::kInfo)) log_event(now, std::string("no detour to the goal: ") + opt::to_string(st));
+    return false;
+  }
+  detour.clear();
+  detour.push_back(path.front());
+  for (std::size_t k = 1; k + 1 < path.size(); ++k)
+    if ((path[k] - detour.back()).norm() >= 0.6) detour.push_back(path[k]);
+  detour.push_back(path.back());
+  // Which chords were free when searched (the coarse search may graze the
+  // inflation between its cells): only those count as blocked later.
+  detour_chord_free.assign(detour.size(), false);
+  for (std::size_t k = 0; k + 1 < detour.size(); ++k) detour_chord_free[k] = chord_free(detour[k], detour[k + 1]);
+  detour_until = now + 2.0 * cfg.progress_timeout;
+  replan_requested = true;
+  replan_reason = "detour after no progress";
+  if (log_enabled(LogLevel::kInfo)) {
+    double len = 0.0;
+    for (std::size_t k = 1; k < detour.size(); ++k) len += (detour[k] - detour[k - 1]).norm();
+    log_event(now, "detour of " + std::to_string(detour.size()) + " points, " + std::to_string(len) + " m to the goal");
+  }
+  return true;
+}
+
+void Agent::Impl::avoid_stuck_passage(double now, const Vec3& p) {
+  const double r = cfg.detour_avoid_radius;
+  if (r <= 0.0 || detour.size() < 2) return;
+  std::size_t k = nearest_detour_point(p);
+  double acc = 0.0;
+  while (k + 1 < detour.size() && (acc < 1.0 || (detour[k] - p).head<2>().norm() < r + 0.3)) {
+    acc += (detour[k + 1] - detour[k]).norm();
+    ++k;
+  }
+  const Vec3& c = detour[k];
+  if ((c - p).head<2>().norm() < r + 0.3 || (c - goal()).head<2>().norm() < r + 0.5) return;
+  constexpr std::size_t kMaxAvoid = 16;
+  if (detour_avoid.size() >= kMaxAvoid) {
+    detour_avoid.erase(detour_avoid.begin());
+    detour_avoid_until.erase(detour_avoid_until.begin());
+  }
+  detour_avoid.push_back(opt::AStar::Avoid{c, r});
+  detour_avoid_until.push_back(now + cfg.detour_avoid_lifetime);
+  ++stats.detour_avoids;
+  if (log_enabled(LogLevel::kInfo)) log_event(now, "no progress on the detour: avoiding " + fmt(c));
+}
+
+}  // namespace vcore::agent

@@ -1,0 +1,267 @@
+/// @file formation_keeping.cpp
+/// Agent::Impl, formation keeping (section II): the start state and local
+/// goal on the core, dynamic maximum speed allocation (eq. 9-10), the initial
+/// core (eq. 1-2) and the local replan with the virtual-core term J_v.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "impl.hpp"
+
+namespace vcore::agent {
+
+State Agent::Impl::start_state(double now) const {
+  if (traj && now <= traj->end_time() && have_odom &&
+      (traj->position(now) - odom.position).norm() < 0.5) {
+    return State{traj->position(now), traj->velocity(now), traj->acceleration(now)};
+  }
+  return odom;
+}
+
+void Agent::Impl::local_goal(const State& s, double now, Vec3& g, Vec3& gv, Vec3List& via, double horizon) const {
+  const Vec3& final_goal = goal();
+  gv.setZero();
+  if ((final_goal - s.position).norm() <= horizon) {
+    g = final_goal;
+    return;
+  }
+  if (guide) {
+    g = *guide;
+    gv = guide_direction * std::min(v_alloc, cfg.core_speed);
+    return;
+  }
+  if (!detour.empty() && now < detour_until) {
+    // Follow the detour: from its point nearest to the drone, one horizon along it.
+    const std::size_t k0 = nearest_detour_point(s.position);
+    double acc = (detour[k0] - s.position).norm();
+    std::size_t k = k0;
+    while (k + 1 < detour.size() && acc + (detour[k + 1] - detour[k]).norm() < horizon) {
+      acc += (detour[k + 1] - detour[k]).norm();
+      ++k;
+      if (k > k0) via.push_back(detour[k]);
+    }
+    if (!via.empty()) via.pop_back();
+    g = detour[k];
+    const Vec3 d = k + 1 < detour.size() ? Vec3(detour[k + 1] - detour[k]) : Vec3(final_goal - g);
+    gv = d.norm() > 1e-9 ? Vec3(d.normalized() * std::min(v_alloc, cfg.max_speed)) : Vec3::Zero();
+    if (k + 1 >= detour.size()) gv.setZero();
+    return;
+  }
+  if (cfg.mode == FormationMode::kVirtualCore && core) {
+    const Vec3 off = tmpl.offset(id);
+    const double t_end = core->end_time();
+    const double step = 0.1;
+    // Start from this drone's own progress along its slot path (the core
+    // time in [start, now] nearest to it): a drone held back by an
+    // obstacle keeps following the (re-planned) path instead of cutting
+    // straight to where the core already is.
+    double t = nearest_core_time(s.position - off, now, step);
+    const double t_progress = t;
+    while (t < t_end && (core->position(t) + off - s.position).norm() < horizon) t += step;
+    if (consecutive_failures >= 2 && cfg.additions.core_path_guides) {
+      // Guide the initial guess along the core path (which was planned
+      // around the large obstacle), one point per metre (counted in replan()).
+      Vec3 last = s.position;
+      for (double u = t_progress; u < std::min(t, t_end); u += step) {
+        const Vec3 p = core->position(u);
+        if ((p - last).norm() >= 1.0 && !map->is_occupied(p)) {
+          via.push_back(p);
+          last = p;
+        }
+      }
+    }
+    // A slot inside an obstacle: slide along the slot path to a free point.
+    while (t < t_end && map->is_occupied(core->position(t) + off)) t += step;
+    if (t >= t_end) {
+      g = final_goal;
+      return;
+    }
+    g = core->position(t) + off;
+    gv = core->velocity(t);
+    if (gv.norm() > v_alloc) gv *= v_alloc / gv.norm();
+    return;
+  }
+  const Vec3 dir = (final_goal - s.position).normalized();
+  g = s.position + horizon * dir;
+  gv = dir * std::min(v_alloc, cfg.max_speed);
+}
+
+void Agent::Impl::plan_initial_core(double now, StepResult& r, std::uint32_t version) {
+  const double t0 = now_ms();
+  formation::CoreRequest req;
+  req.start = tmpl.core_start();
+  req.goal = tmpl.core_goal();
+  req.start_time = now;
+  const formation::CorePlanResult cr = formation::plan_core(req, core_cfg);
+  r.timings.core_ms += now_ms() - t0;
+  if (cr.trajectory.empty()) {
+    r.detail = "core planning failed";
+    return;
+  }
+  if (apply_core(cr.trajectory, version, id, now) != formation::CoreUpdateStatus::kApplied) return;
+  r.outbox.emplace_back(comm::CoreTrajectoryMsg{id, core_track.version(), to_data(*core)});
+}
+
+void Agent::Impl::maybe_allocate_speed(double now) {
+  if (cfg.mode != FormationMode::kVirtualCore || !cfg.speed_allocation || !traj || !core) return;
+  if (std::isnan(first_plan_time) || now < first_plan_time + cfg.speed_allocation_start) return;
+  if (now - last_alloc < cfg.speed_allocation_period) return;
+  last_alloc = now;
+  formation::SpeedAllocationInput in;
+  in.now = now;
+  in.trajectory = &*traj;
+  in.core = core;
+  in.offset = tmpl.offset(id);
+  in.v_max_nominal = cfg.max_speed;
+  in.v_max_current = v_alloc;
+  const formation::SpeedAllocationResult a = formation::allocate_speed(in, alloc_cfg);
+  if (a.status == formation::SpeedAllocationCase::kInvalidInput) return;
+  if (std::abs(a.v_des - v_alloc) > 0.02 * cfg.max_speed) {
+    v_alloc = a.v_des;
+    ++stats.speed_allocations;
+    replan_requested = true;
+    replan_reason = "speed allocation";
+  }
+}
+
+void Agent::Impl::replan(double now, const State& s, StepResult& r) {
+  rebuild_neighbours();
+  opt::PlanRequest req;
+  req.start_time = now;
+  req.start = s;
+  // Never the same failure twice: every retry changes the problem. The
+  // planner starts at another topology (attempt), the horizon shortens
+  // (1, 0.6, 0.35 of it, then round again), and a drone that hovers after
+  // three failures flies to an escape point in known free space first.
+  const bool vary = cfg.additions.varied_retries && consecutive_failures > 0;
+  if (vary) ++stats.varied_retries;
+  req.attempt = vary ? consecutive_failures : 0;
+  static constexpr double kHorizonScale[3] = {1.0, 0.6, 0.35};
+  const double horizon = cfg.planning_horizon * kHorizonScale[vary ? consecutive_failures % 3 : 0];
+  local_goal(s, now, req.local_goal, req.goal_velocity, req.via_points, horizon);
+  bool escaping = false;
+  if (cfg.additions.escapes && consecutive_failures >= 3 && s.velocity.norm() < 0.1 &&
+      (goal() - s.position).norm() > horizon) {
+    if (const auto e = escape_point(s, consecutive_failures - 3)) {
+      req.local_goal = *e;
+      req.goal_velocity.setZero();
+      req.via_points.clear();
+      escaping = true;
+      ++stats.escapes;
+      replan_reason = "escape from a stall";
+    }
+  }
+  req.map = map;
+  req.neighbours = &neighbours;
+  // A lowered limit is reached by braking within a_max: a plan cannot start
+  // above its own v_max (per axis), so step down by what one knot span of
+  // braking allows and let the next replan continue.
+  const double v_axis = s.velocity.cwiseAbs().maxCoeff();
+  req.max_vel = std::max(v_alloc, v_axis - 0.4 * cfg.max_acc * 0.3);
+  if (req.max_vel > v_alloc + 1e-9) {
+    replan_requested = true;
+    replan_reason = "braking to the allocated speed";
+  }
+  // A drone that failed twice in a row plans without J_v until it has a
+  // plan again: the core pulls it toward a slot the obstacle blocks.
+  if (cfg.mode == FormationMode::kVirtualCore && core && cfg.lambda_core > 0) {
+    const bool on_detour = now < detour_until && !detour.empty();
+    if (!cfg.additions.drop_core_term || (consecutive_failures < 2 && !escaping && !on_detour))
+      req.extra_terms.push_back(opt::WeightedTerm{cfg.lambda_core, &core_penalty});
+    else
+      ++stats.core_term_dropped;
+    if (cfg.additions.core_path_guides && !req.via_points.empty() && consecutive_failures >= 2 && !escaping &&
+        !guide && !on_detour)
+      ++stats.core_path_guides;
+  }
+  if (cfg.mode == FormationMode::kLaplacian && laplacian && cfg.lambda_core > 0 && !escaping)
+    req.extra_terms.push_back(opt::WeightedTerm{cfg.lambda_core, &*laplacian});
+  // A drone whose plans keep failing (braking or hovering) has time to
+  // think: the budget doubles with every failure in a row, up to
+  // plan_budget_growth_max times the nominal one.
+  const double growth = cfg.additions.budget_growth
+                            ? std::min(cfg.plan_budget_growth_max, std::pow(2.0, std::min(consecutive_failures, 10)))
+                            : 1.0;
+  if (growth > 1.0) ++stats.grown_budgets;
+  const double budget = cfg.plan_time_budget_ms * growth;
+  req.time_budget_ms = budget;
+  const Stopwatch sw;
+  opt::PlanResult pr = planner.plan(req);
+  const double budget_left = budget - pr.cpu_ms;
+  if (cfg.additions.drop_core_term_on_limits && pr.status == opt::PlanStatus::kFailed &&
+      pr.reason == opt::PlanFailure::kLimitsExceeded && !req.extra_terms.empty() && budget_left > 0.0) {
+    // The formation term asks for more than this drone can fly (a slow
+    // drone behind its slot): fly the feasible plan toward the slot and
+    // let the speed allocation close the gap. One budget for both plans.
+    req.extra_terms.clear();
+    ++stats.core_term_dropped_limits;
+    req.time_budget_ms = budget_left;
+    pr = planner.plan(req);
+  }
+  r.timings.plan_ms += sw.cpu_ms();
+  r.timings.plan_wall_ms += sw.wall_ms();
+  if (r.timings.plan_ms > budget + 1.0 && log_enabled(LogLevel::kWarn)) {
+    std::ostringstream os;
+    os << "t=" << now << " drone " << id << ": replan took " << r.timings.plan_ms << " ms CPU (budget "
+       << budget << "): planner cpu " << pr.cpu_ms << " guess " << pr.guess_ms << " solve "
+       << pr.solve_ms << " check " << pr.check_ms << " (front end " << pr.front_end_ms << ") ms, " << pr.guesses << " guesses, " << pr.solves
+       << " solves, " << pr.rebounds << " rebounds";
+    log(LogLevel::kWarn, os.str());
+  }
+  r.replanned = true;
+  ++stats.replans;
+  last_replan = now;
+  const bool braking = req.max_vel > v_alloc + 1e-9;
+  replan_requested = false;
+  if (braking) last_replan = now - cfg.replan_period + 0.2;  // next step down in 0.2 s
+  if (pr.status != opt::PlanStatus::kFailed && !pr.trajectory.empty()) {
+    consecutive_failures = 0;
+    if (pr.guess != 0 && !pr.crept) ++stats.other_topologies;
+    if (pr.crept) {
+      ++stats.creeps;
+      last_replan = now - cfg.replan_period + cfg.creep_replan_period;
+    }
+    traj = std::move(pr.trajectory);
+    if (std::isnan(first_plan_time)) first_plan_time = now;
+    r.trajectory = *traj;
+    r.status = pr.status == opt::PlanStatus::kSafe ? AgentStatus::kPlanned : AgentStatus::kApproximate;
+    r.outbox.emplace_back(comm::TrajectoryMsg{id, ++seq, to_data(*traj)});
+    r.detail = replan_reason;
+    if (core && (core_track.version() != planned_core_version || core_track.issuer() != planned_core_issuer)) {
+      r.replanned_on_new_core = true;
+      planned_core_version = core_track.version();
+      planned_core_issuer = core_track.issuer();
+    }
+    return;
+  }
+  ++stats.plan_failures;
+  ++consecutive_failures;
+  r.detail = std::string("plan failed (") + opt::to_string(pr.reason) + "): " + pr.detail;
+  if (log_enabled(LogLevel::kDebug)) {
+    std::ostringstream os;
+    os << "t=" << now << " drone " << id << " at " << s.position.transpose() << " goal "
+       << req.local_goal.transpose() << ": " << r.detail;
+    log(LogLevel::kDebug, os.str());
+  }
+  // Keep the old trajectory while it is safe for a while; otherwise stop.
+  const bool old_free = traj && now < traj->end_time() &&
+                        !opt::first_collision(*traj, *map, now, std::min(traj->end_time(), now + 1.0), 0.05);
+  const bool old_ok = old_free && (!cfg.additions.conflict_stops || !drone_conflict(now));
+  if (old_free && !old_ok) ++stats.conflict_stops;
+  if (old_ok) {
+    r.status = AgentStatus::kPlanFailed;
+    last_replan = now - cfg.replan_period + retry_delay();
+    return;
+  }
+  if (auto stop = stop_trajectory(s, now)) {
+    traj = std::move(*stop);
+    r.trajectory = *traj;
+    r.outbox.emplace_back(comm::TrajectoryMsg{id, ++seq, to_data(*traj)});
+  }
+  ++stats.emergency_stops;
+  r.status = AgentStatus::kEmergencyStop;
+  last_replan = now - cfg.replan_period + retry_delay();
+}
+
+}  // namespace vcore::agent
