@@ -85,6 +85,7 @@ void AgentConfig::validate() const {
   auto pos = [](double v) { return std::isfinite(v) && v > 0.0; };
   auto nonneg = [](double v) { return std::isfinite(v) && v >= 0.0; };
   require(num_drones >= 1, "AgentConfig.num_drones", num_drones, "must be >= 1");
+  policy.validate();
   require(static_cast<int>(starts.size()) == num_drones, "AgentConfig.starts", starts.size(),
           "need one start per drone");
   require(static_cast<int>(goals.size()) == num_drones, "AgentConfig.goals", goals.size(),
@@ -152,7 +153,7 @@ Agent::Impl::Impl(const AgentConfig& c, DroneId i, const map::OccupancyMap& m)
       core_penalty(formation::CorePenaltyConfig{tmpl.radius(), false}),
       v_alloc(c.max_speed),
       detector(make_detector_config(c)),
-      fsm(i, make_search_config(tmpl.radius())) {
+      fsm(i, make_search_config(c.policy, tmpl.radius())) {
   if (c.mode == FormationMode::kLaplacian && c.num_drones >= 2)
     laplacian.emplace(tmpl.offsets(), id);
   alloc_cfg.tau = c.deviation_tau;
@@ -182,11 +183,11 @@ obstacle::DetectorConfig Agent::Impl::make_detector_config(const AgentConfig& c)
   return d;
 }
 
-search::BoundarySearchConfig Agent::Impl::make_search_config(double radius) {
+search::BoundarySearchConfig Agent::Impl::make_search_config(const AgentPolicy& p, double radius) {
   search::BoundarySearchConfig b;
   b.core_guide_distance = radius;  // l_c = R (section III-C)
-  b.search_timeout = 0.6;
-  b.local_search_timeout = 0.3;
+  b.search_timeout = p.search_lifetime;
+  b.local_search_timeout = p.local_search_timeout;
   b.validate();
   return b;
 }
@@ -251,7 +252,7 @@ StepResult Agent::Impl::step_planning(double now) {
     const int rank = (id - cfg.core_planner + cfg.num_drones) % cfg.num_drones;
     if (id == cfg.core_planner) {
       plan_initial_core(now, r, 1);
-    } else if (now - first_step >= cfg.core_wait_timeout + 0.25 * rank) {
+    } else if (now - first_step >= cfg.core_wait_timeout + cfg.policy.core_wait_stagger * rank) {
       // Nobody has sent us a core: the core planner may be lost. Plan the
       // initial core ourselves (version 0: the core planner's wins).
       plan_initial_core(now, r, 0);
@@ -279,7 +280,8 @@ StepResult Agent::Impl::step_planning(double now) {
     return r;
   }
   if (large_obstacles_on()) handle_large_obstacles(now, s, r);
-  if (guide && (now > guide_until || (s.position - *guide).dot(guide_direction) > -0.5)) guide.reset();
+  if (guide && (now > guide_until || (s.position - *guide).dot(guide_direction) > -cfg.policy.guide_pass_distance))
+    guide.reset();
   track_progress(now, s, r);
   safety_check(now);
   maybe_allocate_speed(now);

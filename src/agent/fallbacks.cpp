@@ -133,7 +133,7 @@ std::size_t Agent::Impl::nearest_detour_point(const Vec3& p) const {
 void Agent::Impl::track_progress(double now, const State& s, StepResult& r) {
   if (!cfg.additions.detours) return;
   const double d = (goal() - s.position).norm();
-  if (!std::isfinite(best_goal_dist) || d < best_goal_dist - 0.5) {
+  if (!std::isfinite(best_goal_dist) || d < best_goal_dist - cfg.policy.progress_distance) {
     best_goal_dist = d;
     best_goal_time = now;
     return;
@@ -141,7 +141,7 @@ void Agent::Impl::track_progress(double now, const State& s, StepResult& r) {
   // A detour laid through unknown space that the map now shows blocked
   // ahead (within a horizon) is searched again at once, not after the timeout.
   bool blocked_ahead = false;
-  if (!detour.empty() && now < detour_until && now - last_detour_check >= 0.5) {
+  if (!detour.empty() && now < detour_until && now - last_detour_check >= cfg.policy.detour_check_period) {
     last_detour_check = now;
     const std::size_t k0 = nearest_detour_point(s.position);
     double acc = 0.0;

@@ -13,7 +13,7 @@ namespace vcore::agent {
 
 State Agent::Impl::start_state(double now) const {
   if (traj && now <= traj->end_time() && have_odom &&
-      (traj->position(now) - odom.position).norm() < 0.5) {
+      (traj->position(now) - odom.position).norm() < cfg.policy.hand_over_distance) {
     return State{traj->position(now), traj->velocity(now), traj->acceleration(now)};
   }
   return odom;
@@ -117,7 +117,7 @@ void Agent::Impl::maybe_allocate_speed(double now) {
   in.v_max_current = v_alloc;
   const formation::SpeedAllocationResult a = formation::allocate_speed(in, alloc_cfg);
   if (a.status == formation::SpeedAllocationCase::kInvalidInput) return;
-  if (std::abs(a.v_des - v_alloc) > 0.02 * cfg.max_speed) {
+  if (std::abs(a.v_des - v_alloc) > cfg.policy.allocation_hysteresis * cfg.max_speed) {
     v_alloc = a.v_des;
     ++stats.speed_allocations;
     replan_requested = true;
@@ -141,9 +141,9 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
   const double horizon = cfg.planning_horizon * kHorizonScale[vary ? consecutive_failures % 3 : 0];
   local_goal(s, now, req.local_goal, req.goal_velocity, req.via_points, horizon);
   bool escaping = false;
-  if (cfg.additions.escapes && consecutive_failures >= 3 && s.velocity.norm() < 0.1 &&
+  if (cfg.additions.escapes && consecutive_failures >= cfg.policy.escape_after && s.velocity.norm() < 0.1 &&
       (goal() - s.position).norm() > horizon) {
-    if (const auto e = escape_point(s, consecutive_failures - 3)) {
+    if (const auto e = escape_point(s, consecutive_failures - cfg.policy.escape_after)) {
       req.local_goal = *e;
       req.goal_velocity.setZero();
       req.via_points.clear();
@@ -167,11 +167,11 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
   // plan again: the core pulls it toward a slot the obstacle blocks.
   if (cfg.mode == FormationMode::kVirtualCore && core && cfg.lambda_core > 0) {
     const bool on_detour = now < detour_until && !detour.empty();
-    if (!cfg.additions.drop_core_term || (consecutive_failures < 2 && !escaping && !on_detour))
+    if (!cfg.additions.drop_core_term || (consecutive_failures < cfg.policy.core_term_drop_after && !escaping && !on_detour))
       req.extra_terms.push_back(opt::WeightedTerm{cfg.lambda_core, &core_penalty});
     else
       ++stats.core_term_dropped;
-    if (cfg.additions.core_path_guides && !req.via_points.empty() && consecutive_failures >= 2 && !escaping &&
+    if (cfg.additions.core_path_guides && !req.via_points.empty() && consecutive_failures >= cfg.policy.core_term_drop_after && !escaping &&
         !guide && !on_detour)
       ++stats.core_path_guides;
   }
@@ -214,7 +214,7 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
   last_replan = now;
   const bool braking = req.max_vel > v_alloc + 1e-9;
   replan_requested = false;
-  if (braking) last_replan = now - cfg.replan_period + 0.2;  // next step down in 0.2 s
+  if (braking) last_replan = now - cfg.replan_period + cfg.policy.braking_step;  // next step down
   if (pr.status != opt::PlanStatus::kFailed && !pr.trajectory.empty()) {
     consecutive_failures = 0;
     if (pr.guess != 0 && !pr.crept) ++stats.other_topologies;

@@ -116,7 +116,6 @@ struct Agent::Impl {
   obstacle::LargeObstacleDetector detector;
   search::BoundarySearch fsm;
   double last_detect = -std::numeric_limits<double>::infinity();
-  double detect_period = 0.25;   // s
   double search_cooldown_until = -std::numeric_limits<double>::infinity();
   std::optional<search::SearchAction> pending_resolution;  // waits for its core version
   std::optional<Vec3> guide;     // g_i (eq. 14)
@@ -151,7 +150,7 @@ struct Agent::Impl {
 
   static obstacle::DetectorConfig make_detector_config(const AgentConfig& c);
 
-  static search::BoundarySearchConfig make_search_config(double radius);
+  static search::BoundarySearchConfig make_search_config(const AgentPolicy& p, double radius);
 
   static opt::PlannerConfig make_planner_config(const AgentConfig& c);
 
@@ -280,7 +279,7 @@ struct Agent::Impl {
   /// restore_core_speed: after an unresolved search the paper's drones
   /// "continuously search for guide points using the updated map"
   /// (section III-B, last paragraph). The drone that slowed the core looks
-  /// for the obstacle's end again every detect_period while no search runs:
+  /// for the obstacle's end again every policy.detection_period while no search runs:
   /// the local step of the boundary search at the farthest endpoint, which
   /// follows the obstacle on the grown map (the endpoint moves on with it).
   /// Once free neighbours show the end, the core is re-planned at full
@@ -329,7 +328,7 @@ struct Agent::Impl {
   /// Retry after 0.1 s, doubling with every further failure up to the
   /// replan period (a drone stuck in a dead end must not burn the CPU).
   double retry_delay() const {
-    return std::min(cfg.replan_period, 0.1 * std::pow(2.0, std::max(0, consecutive_failures - 1)));
+    return std::min(cfg.replan_period, cfg.policy.retry_backoff * std::pow(2.0, std::max(0, consecutive_failures - 1)));
   }
 
   void replan(double now, const State& s, StepResult& r);

@@ -141,8 +141,8 @@ void Agent::Impl::set_guide(const Vec3& g_c, double now, StepResult& r) {
     else positions.push_back(tmpl.starts()[j] + (odom.position - tmpl.starts()[id]));
   }
   assign::AlasConfig ac;
-  if (ours) ac.s_max = 1.0;    // never spread wider than the formation
-  ac.min_separation = 1.0;     // m between guide points
+  if (ours) ac.s_max = cfg.policy.alas_scale_max;  // never spread wider than the formation
+  ac.min_separation = cfg.policy.alas_min_separation;
   const assign::AlasResult res = assign::alas(positions, slots, ac);
   ++stats.guides;
   const int slot = res.assignment.empty() ? id : res.assignment[id];
@@ -155,7 +155,7 @@ void Agent::Impl::set_guide(const Vec3& g_c, double now, StepResult& r) {
   Vec3 dir = core->velocity(t_c);
   if (dir.norm() < 1e-6) dir = (tmpl.core_goal() - centre);
   guide_direction = dir.norm() > 1e-9 ? Vec3(dir.normalized()) : Vec3::UnitX();
-  guide_until = t_c + 3.0;
+  guide_until = t_c + cfg.policy.guide_lifetime;
   if (log_enabled(LogLevel::kInfo))
     log_event(now, "guide point " + fmt(*guide) + " (slot " + std::to_string(slot) + ", s " +
                      std::to_string(res.scale) + ")");
@@ -213,12 +213,12 @@ std::optional<search::SearchOutput> Agent::Impl::execute(const search::SearchOut
         if (feed) next = fsm.on_core_replanned(now, core_track.version());
         set_guide(a.core_guide_point, now, r);
       }
-      search_cooldown_until = now + 1.0;
+      search_cooldown_until = now + cfg.policy.search_cooldown;
       break;
     }
     case search::ActionKind::kApplyResolution:
       pending_resolution = a;
-      search_cooldown_until = now + 1.0;
+      search_cooldown_until = now + cfg.policy.search_cooldown;
       break;
     case search::ActionKind::kUseFarthestEndpoint: {
       // Nobody found the end: aim past the farthest endpoint, and slow the
@@ -226,15 +226,15 @@ std::optional<search::SearchOutput> Agent::Impl::execute(const search::SearchOut
       const Vec3 away = a.endpoint - a.collision_point;
       const Vec3 g_c = a.endpoint + tmpl.radius() * (away.norm() > 1e-9 ? Vec3(away.normalized()) : Vec3::Zero());
       ++stats.unresolved_searches;
-      const double slow = cfg.additions.slow_core_after_unresolved ? 0.6 : 1.0;
+      const double slow = cfg.additions.slow_core_after_unresolved ? cfg.policy.unresolved_speed_factor : 1.0;
       if (replan_core_through(g_c, a.collision_point, now, slow, r)) {
         set_guide(g_c, now, r);
         const Vec3 along(away.x(), away.y(), 0.0);
         if (slow < 1.0 && along.norm() > 1e-9)
           slowed = SlowedCore{core_track.version(), a.collision_point, a.endpoint, along.normalized(),
-                              now + detect_period};
+                              now + cfg.policy.detection_period};
       }
-      search_cooldown_until = now + 1.0;
+      search_cooldown_until = now + cfg.policy.search_cooldown;
       break;
     }
   }
@@ -247,7 +247,7 @@ void Agent::Impl::restore_core_speed(double now, StepResult& r) {
     slowed.reset();  // re-planned since (by anyone): nothing of ours to restore
     return;
   }
-  slowed->next_check = now + detect_period;
+  slowed->next_check = now + cfg.policy.detection_period;
   const Stopwatch sw;
   const obstacle::BoundaryPointResult bp = detector.find_boundary_point(*map, slowed->endpoint, slowed->direction);
   const bool found = bp.found && detour_free(slowed->collision_point, bp.boundary_point);
@@ -282,7 +282,7 @@ void Agent::Impl::handle_large_obstacles(double now, const State& s, StepResult&
   }
   if (fsm.state() != search::SearchState::kWaiting || now < search_cooldown_until) return;
   restore_core_speed(now, r);
-  if (now - last_detect < detect_period) return;
+  if (now - last_detect < cfg.policy.detection_period) return;
   last_detect = now;
   const Stopwatch sw;
   const obstacle::DetectionResult det = detector.detect(*map, *core, swarm_core_time(now));

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <sstream>
 
+#include "vcore/agent/policy.hpp"
+#include "vcore/core/error.hpp"
 #include "vcore/sim/world.hpp"
 
 namespace vcore::sim {
@@ -191,6 +193,22 @@ struct Checker {
     non_negative(p.speed_allocation_start, "planner.speed_allocation_start", "speed_allocation_start");
     if (!(std::isfinite(p.time_budget_ms) && p.time_budget_ms > 0))
       s.fail("planner.time_budget_ms", "time_budget_ms " + num(p.time_budget_ms) + " must be finite and > 0");
+    agent::AgentPolicy policy;
+    for (const auto& [name, v] : p.policy)
+      for (const agent::PolicyField& f : agent::policy_fields()) {
+        if (name != f.name) continue;
+        const std::string why = agent::policy_value_error(f, v);
+        if (!why.empty()) s.fail("planner.policy." + name, name + " " + num(v) + " " + why);
+        if (f.real) policy.*(f.real) = v;
+        else policy.*(f.count) = static_cast<int>(v);
+      }
+    try {
+      policy.validate();  // what is left: bounds between fields
+    } catch (const ConfigError& e) {
+      const std::string field = e.field().substr(e.field().find('.') + 1);
+      const std::string what = e.what();
+      s.fail("planner.policy." + field, field + " " + what.substr(what.find(": ") + 2));
+    }
     if (!(s.sim.dt > 0 && s.sim.dt <= 0.1)) s.fail("sim.dt", "dt " + num(s.sim.dt) + " must be in (0, 0.1] s");
     non_negative(s.sim.tracking_lag, "sim.tracking_lag", "tracking_lag");
   }

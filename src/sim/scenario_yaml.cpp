@@ -420,7 +420,7 @@ Scenario parse_root(const YAML::Node& root, const std::string& file_name) {
   if (auto pl = Parser::child(root, "planner")) {
     P.check_map(*pl, P.key_line("planner"), "planner",
                 {"lambda", "large_obstacle_delta", "deviation_tau", "check_horizon", "speed_allocation",
-                 "speed_allocation_start", "large_obstacle_handling", "time_budget_ms", "profile", "additions"});
+                 "speed_allocation_start", "large_obstacle_handling", "time_budget_ms", "profile", "additions", "policy"});
     if (auto lam = Parser::child(*pl, "lambda")) {
       const std::string lp = "planner.lambda";
       P.check_map(*lam, P.key_line(lp), lp, {"smooth", "feasibility", "collision", "swarm", "core"});
@@ -457,6 +457,18 @@ Scenario parse_root(const YAML::Node& root, const std::string& file_name) {
         bool on = true;
         P.opt_bool(*ad, ap, key.c_str(), on);
         p.additions.emplace_back(key, on);
+      }
+    }
+    if (auto po = Parser::child(*pl, "policy")) {
+      const std::string pp = "planner.policy";
+      std::vector<const char*> names;
+      for (const auto& f : agent::policy_fields()) names.push_back(f.name);
+      P.check_map(*po, P.key_line(pp), pp, names);
+      for (auto it = po->begin(); it != po->end(); ++it) {
+        const std::string key = it->first.Scalar();
+        double v = 0.0;
+        P.opt_double(*po, pp, key.c_str(), v);
+        p.policy.emplace_back(key, v);
       }
     }
   }

@@ -78,6 +78,25 @@ TEST(AgentConfig, RefusesBadFieldsByName) {
   bad.detour_avoid_lifetime = 0;
   expect_field(bad, "AgentConfig.detour_avoid_lifetime");
   bad = c;
+  bad.policy.detection_period = 0;
+  expect_field(bad, "AgentPolicy.detection_period");
+  bad = c;
+  bad.policy.escape_after = 0;
+  expect_field(bad, "AgentPolicy.escape_after");
+  bad = c;
+  bad.policy.alas_scale_max = std::nan("");
+  expect_field(bad, "AgentPolicy.alas_scale_max");
+  bad = c;
+  bad.policy.local_search_timeout = 2 * c.policy.search_lifetime;
+  expect_field(bad, "AgentPolicy.local_search_timeout");
+  // Every field of the table refuses a non-finite value under its own name.
+  for (const vcore::agent::PolicyField& f : vcore::agent::policy_fields()) {
+    bad = c;
+    if (f.real) bad.policy.*(f.real) = std::nan("");
+    else bad.policy.*(f.count) = -1;
+    expect_field(bad, std::string("AgentPolicy.") + f.name);
+  }
+  bad = c;
   bad.creep_replan_period = c.replan_period + 0.1;
   expect_field(bad, "AgentConfig.creep_replan_period");
   bad = c;

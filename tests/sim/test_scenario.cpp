@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <string>
 
+#include "vcore/agent/agent.hpp"
+#include "vcore/sim/runner.hpp"
 #include "vcore/sim/scenario.hpp"
 #include "vcore/sim/world.hpp"
 
@@ -315,6 +317,16 @@ INSTANTIATE_TEST_SUITE_P(
                 "planner.additions.teleport", "unknown key 'teleport'"},
         BadCase{"addition not a bool", WB SW "planner:\n  additions: {detours: sometimes}\n", 7,
                 "planner.additions.detours", "true or false"},
+        BadCase{"unknown policy field", WB SW "planner:\n  policy: {detection_period: 0.5, patience: 3}\n", 7,
+                "planner.policy.patience", "unknown key 'patience'"},
+        BadCase{"policy period zero", WB SW "planner:\n  policy: {detection_period: 0}\n", 7,
+                "planner.policy.detection_period", "must be > 0"},
+        BadCase{"policy count not whole", WB SW "planner:\n  policy: {escape_after: 2.5}\n", 7,
+                "planner.policy.escape_after", "whole number"},
+        BadCase{"policy speed-up after unresolved", WB SW "planner:\n  policy: {unresolved_speed_factor: 1.2}\n", 7,
+                "planner.policy.unresolved_speed_factor", "<= 1"},
+        BadCase{"policy timeout beyond lifetime", WB SW "planner:\n  policy: {search_lifetime: 0.2}\n", 7,
+                "planner.policy.local_search_timeout", "<= search_lifetime"},
         BadCase{"two faults for one drone", WB SW "faults:\n  - {drone: 1, at: 2, kind: down}\n  - {drone: 1, at: 3, kind: silent}\n",
                 8, "faults[1].drone", "already has a fault"}));
 
@@ -344,6 +356,20 @@ TEST(Scenario, ProfileAndAdditionsParse) {
   EXPECT_TRUE(s.planner.additions[0].second);
   EXPECT_EQ(s.planner.additions[1].first, "escapes");
   EXPECT_FALSE(s.planner.additions[1].second);
+}
+
+TEST(Scenario, PolicyFieldsParseInFileOrder) {
+  EXPECT_TRUE(parse_scenario(kMinimal, "m.yaml").planner.policy.empty());
+  const Scenario s = parse_scenario(WB SW "planner:\n  policy: {search_cooldown: 0, escape_after: 5}\n", "p.yaml");
+  ASSERT_EQ(s.planner.policy.size(), 2u);
+  EXPECT_EQ(s.planner.policy[0].first, "search_cooldown");
+  EXPECT_DOUBLE_EQ(s.planner.policy[0].second, 0.0);
+  EXPECT_EQ(s.planner.policy[1].first, "escape_after");
+  EXPECT_DOUBLE_EQ(s.planner.policy[1].second, 5.0);
+  const agent::AgentConfig ac = agent_config(s, 0);  // onto the agent's config
+  EXPECT_DOUBLE_EQ(ac.policy.search_cooldown, 0.0);
+  EXPECT_EQ(ac.policy.escape_after, 5);
+  EXPECT_DOUBLE_EQ(ac.policy.detection_period, agent::AgentPolicy{}.detection_period);
 }
 
 TEST(Scenario, CameraYawLooksAheadOneSecondByDefault) {

@@ -357,6 +357,12 @@ planner:
   };
   const Flown on = fly(parse_scenario(yaml, "r.yaml"));
   const Flown off = fly(parse_scenario(yaml + "  additions: {restore_core_speed: false}\n", "r.yaml"));
+  // The slow-down factor is the policy's (agent::AgentPolicy).
+  const Flown off80 = fly(parse_scenario(
+      yaml + "  additions: {restore_core_speed: false}\n  policy: {unresolved_speed_factor: 0.8}\n", "r.yaml"));
+  ASSERT_GT(off80.unresolved, 0u);
+  EXPECT_GT(off80.core_speed, off.core_speed + 0.1) << "slowed less";
+  EXPECT_LT(off80.core_speed, 0.9 * 1.5);
   ASSERT_GT(off.unresolved, 0u) << "a drone saw the wall's end at once: this world tests nothing";
   EXPECT_EQ(off.restores, 0u);
   EXPECT_LT(off.core_speed, 0.7 * 1.5) << "slowed to 0.6 x 1.5 m/s";

@@ -18,6 +18,7 @@
 #include <utility>
 #include <vector>
 
+#include "vcore/agent/policy.hpp"
 #include "vcore/comm/messages.hpp"
 #include "vcore/comm/validate.hpp"
 #include "vcore/map/occupancy_map.hpp"
@@ -115,6 +116,9 @@ struct AgentConfig {
   double replan_period = 1.0;         ///< replan at least this often [s]
   /// Our additions to the paper's method, each on its own switch.
   Additions additions;
+  /// The agent's own constants (timings, retries, guide points), each
+  /// named with its unit and reason (vcore/agent/policy.hpp).
+  AgentPolicy policy;
   /// The local planner's last resort (opt::PlannerConfig::Creep; off by default).
   opt::PlannerConfig::Creep creep;
   /// A plan that creeps along the A* path (opt::PlannerConfig::Creep, after

@@ -144,6 +144,9 @@ struct PlannerSpec {
   /// (extension) `additions: {name: bool, ...}`: single switches of
   /// agent::Additions over the profile, by field name, in file order.
   std::vector<std::pair<std::string, bool>> additions;
+  /// (extension) `policy: {name: value, ...}`: fields of agent::AgentPolicy
+  /// (the agent's own constants) by name, in file order.
+  std::vector<std::pair<std::string, double>> policy;
 };
 
 /// (extension) `sim`: simulation step and tracking model.

@@ -1,0 +1,54 @@
+/// @file policy.cpp
+#include "vcore/agent/policy.hpp"
+
+#include <cmath>
+
+#include "vcore/core/error.hpp"
+
+namespace vcore::agent {
+
+const std::vector<PolicyField>& policy_fields() {
+  using P = AgentPolicy;
+  static const std::vector<PolicyField> f = {
+      {"detection_period", &P::detection_period, nullptr, 0.0, true, "s"},
+      {"search_lifetime", &P::search_lifetime, nullptr, 0.0, true, "s"},
+      {"local_search_timeout", &P::local_search_timeout, nullptr, 0.0, true, "s"},
+      {"search_cooldown", &P::search_cooldown, nullptr, 0.0, false, "s"},
+      {"unresolved_speed_factor", &P::unresolved_speed_factor, nullptr, 0.0, true, ""},
+      {"guide_lifetime", &P::guide_lifetime, nullptr, 0.0, true, "s"},
+      {"guide_pass_distance", &P::guide_pass_distance, nullptr, 0.0, false, "m"},
+      {"alas_min_separation", &P::alas_min_separation, nullptr, 0.0, true, "m"},
+      {"alas_scale_max", &P::alas_scale_max, nullptr, 0.0, true, ""},
+      {"hand_over_distance", &P::hand_over_distance, nullptr, 0.0, true, "m"},
+      {"retry_backoff", &P::retry_backoff, nullptr, 0.0, true, "s"},
+      {"braking_step", &P::braking_step, nullptr, 0.0, true, "s"},
+      {"allocation_hysteresis", &P::allocation_hysteresis, nullptr, 0.0, false, ""},
+      {"core_term_drop_after", nullptr, &P::core_term_drop_after, 1.0, false, "plans"},
+      {"escape_after", nullptr, &P::escape_after, 1.0, false, "plans"},
+      {"progress_distance", &P::progress_distance, nullptr, 0.0, true, "m"},
+      {"detour_check_period", &P::detour_check_period, nullptr, 0.0, true, "s"},
+      {"core_wait_stagger", &P::core_wait_stagger, nullptr, 0.0, false, "s"},
+  };
+  return f;
+}
+
+std::string policy_value_error(const PolicyField& f, double v) {
+  const std::string bound = std::string(f.min_open ? "> " : ">= ") + (f.min == 0.0 ? "0" : "1");
+  if (!std::isfinite(v)) return "must be finite and " + bound;
+  if (f.min_open ? !(v > f.min) : !(v >= f.min)) return "must be " + bound;
+  if (f.count && v != std::floor(v)) return "must be a whole number " + bound;
+  if (f.real == &AgentPolicy::unresolved_speed_factor && v > 1.0) return "must be <= 1 (a slow-down)";
+  return {};
+}
+
+void AgentPolicy::validate() const {
+  for (const PolicyField& f : policy_fields()) {
+    const double v = f.real ? this->*(f.real) : static_cast<double>(this->*(f.count));
+    const std::string why = policy_value_error(f, v);
+    if (!why.empty()) throw ConfigError(std::string("AgentPolicy.") + f.name, why + " (got " + std::to_string(v) + ")");
+  }
+  if (local_search_timeout > search_lifetime)
+    throw ConfigError("AgentPolicy.local_search_timeout", "must be <= search_lifetime");
+}
+
+}  // namespace vcore::agent
