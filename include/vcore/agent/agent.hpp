@@ -18,6 +18,7 @@
 #include <utility>
 #include <vector>
 
+#include "vcore/core/paper.hpp"
 #include "vcore/agent/policy.hpp"
 #include "vcore/comm/messages.hpp"
 #include "vcore/comm/validate.hpp"
@@ -106,12 +107,12 @@ struct AgentConfig {
   double max_speed = 1.5;             ///< v_i,max of this drone [m/s]
   double max_acc = 3.0;               ///< a_max [m/s^2]
   double core_speed = 1.5;            ///< virtual core cruise speed [m/s]
-  double radius_margin = 0.5;         ///< R = xi_max + radius_margin [m] (section IV-A)
-  double lambda_smooth = 1.0;         ///< lambda_s (eq. 6)
-  double lambda_feasibility = 0.1;    ///< lambda_d
-  double lambda_collision = 0.5;      ///< lambda_c
-  double lambda_swarm = 0.5;          ///< lambda_w
-  double lambda_core = 0.5;           ///< lambda_v (or the Laplacian weight for kLaplacian)
+  double radius_margin = paper::kRadiusMargin;    ///< R = xi_max + radius_margin [m] (section IV-A)
+  double lambda_smooth = paper::kLambdaSmooth;    ///< lambda_s (eq. 6)
+  double lambda_feasibility = paper::kLambdaFeasibility;    ///< lambda_d
+  double lambda_collision = paper::kLambdaCollision;    ///< lambda_c
+  double lambda_swarm = paper::kLambdaSwarm;    ///< lambda_w
+  double lambda_core = paper::kLambdaCore;    ///< lambda_v (or the Laplacian weight for kLaplacian)
   double planning_horizon = 7.5;      ///< local goal distance [m] (EGO-Swarm)
   double replan_period = 1.0;         ///< replan at least this often [s]
   /// Our additions to the paper's method, each on its own switch.
@@ -136,10 +137,10 @@ struct AgentConfig {
   bool speed_allocation = true;       ///< dynamic maximum speed allocation (section II-C)
   double speed_allocation_start = 0;  ///< first allowed allocation time after the first plan [s]
   double speed_allocation_period = 0.5;  ///< how often the allocation check runs [s]
-  double deviation_tau = 0.5;         ///< tau (eq. 9) [m]
-  double check_horizon = 3.0;         ///< T_d [s]
+  double deviation_tau = paper::kDeviationTau;    ///< tau (eq. 9) [m]
+  double check_horizon = paper::kCheckHorizon;    ///< T_d [s]
   bool large_obstacle_handling = true;   ///< section III
-  double large_obstacle_delta = 4.0;  ///< delta [m]
+  double large_obstacle_delta = paper::kLargeObstacleDelta;  ///< delta [m]
   /// A drone that has not come 0.5 m closer to its goal for this long [s]
   /// searches a detour to the goal on its own map (coarse A*, unknown space
   /// free) and follows it; > 0. Covers dead ends that the local horizon

@@ -44,6 +44,7 @@
 #include <limits>
 #include <optional>
 
+#include "vcore/core/paper.hpp"
 #include "vcore/core/types.hpp"
 #include "vcore/opt/optimizer.hpp"
 #include "vcore/spline/uniform_bspline.hpp"
@@ -68,8 +69,8 @@ struct CoreConfig {
   /// Core jerk limit for J_d [m/s^3], > 0; infinity = off (EGO-Swarm: off).
   double max_jerk = std::numeric_limits<double>::infinity();
   int degree = 3;         ///< spline degree p, in [2, 7]
-  double lambda_s = 1.0;  ///< weight of J_s (eq. 3; section IV-A: 1)
-  double lambda_d = 0.1;  ///< weight of J_d (eq. 3; section IV-A: 0.1)
+  double lambda_s = paper::kLambdaSmooth;  ///< weight of J_s (eq. 3; section IV-A: 1)
+  double lambda_d = paper::kLambdaFeasibility;  ///< weight of J_d (eq. 3; section IV-A: 0.1)
   /// Distance between control points at cruise [m], > 0; dt = spacing / speed
   /// (EGO-Swarm's drones: 1.5 * 0.4 m = 0.6 m).
   double control_point_spacing = 0.6;

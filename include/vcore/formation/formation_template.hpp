@@ -14,6 +14,7 @@
 /// points of eq. 11-14, module assign).
 #include <optional>
 
+#include "vcore/core/paper.hpp"
 #include "vcore/core/error.hpp"
 #include "vcore/core/types.hpp"
 #include "vcore/spline/uniform_bspline.hpp"
@@ -24,7 +25,7 @@ struct FormationConfig {
   /// R = xi_max + margin [m] (section II-B; section IV-A uses 0.5 m, E5
   /// 1.0 m). Must be > 0: with R <= xi_max the outermost drone is penalised
   /// at its own start and "the planning falls into chaos".
-  double margin = 0.5;
+  double margin = paper::kRadiusMargin;
   /// Explicit clustering radius R [m]; when set it replaces
   /// xi_max + margin and must be > xi_max.
   std::optional<double> radius;

@@ -66,6 +66,7 @@
 #include <limits>
 #include <optional>
 
+#include "vcore/core/paper.hpp"
 #include "vcore/core/types.hpp"
 #include "vcore/spline/uniform_bspline.hpp"
 
@@ -99,8 +100,8 @@ const char* to_string(SigmaRule r) noexcept;
 const char* to_string(WithinTolerance w) noexcept;
 
 struct SpeedAllocationConfig {
-  double tau = 0.5;                ///< deviation threshold tau [m] (section IV-A), >= 0
-  double check_horizon = 3.0;      ///< T_d [s] (section IV-A), > 0
+  double tau = paper::kDeviationTau;         ///< deviation threshold tau [m] (section IV-A), >= 0
+  double check_horizon = paper::kCheckHorizon;   ///< T_d [s] (section IV-A), > 0
   double mu_max_factor = 1.5;      ///< mu_max = factor * v_ref (see file comment), >= 1
   double mu_min_factor = 0.3;      ///< mu_min = factor * v_ref, in (0, 1]
   /// Absolute cap on mu_max [m/s] (the platform's top speed), > 0; infinity = none.

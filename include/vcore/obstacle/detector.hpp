@@ -37,6 +37,7 @@
 #include <iosfwd>
 #include <vector>
 
+#include "vcore/core/paper.hpp"
 #include "vcore/core/types.hpp"
 #include "vcore/map/occupancy_map.hpp"
 #include "vcore/map/voxel_grid.hpp"
@@ -48,7 +49,7 @@ struct DetectorConfig {
   /// Delta s: arc-length step of the walk along the core [m], > 0.
   double step = 0.1;
   /// delta: an obstacle is large when |p_e1 - p_e2| > delta [m], > 0 (paper: 4 m).
-  double large_threshold = 4.0;
+  double large_threshold = paper::kLargeObstacleDelta;
   /// Arc length of the core checked from `now` [m]; <= 0: up to its end.
   double horizon = 0.0;
   /// Horizontal radius of the flood fill around the hit [m], > 0.

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "vcore/core/paper.hpp"
 #include "vcore/map/occupancy_map.hpp"
 #include "vcore/opt/astar.hpp"
 #include "vcore/opt/cost_terms.hpp"
@@ -18,10 +19,10 @@
 namespace vcore::opt {
 
 struct PlannerConfig {
-  double lambda_s = 1.0;         ///< smoothness weight lambda_s (eq. 6; paper 1.0)
-  double lambda_d = 0.1;         ///< feasibility weight lambda_d (eq. 6; paper 0.1)
-  double lambda_c = 0.5;         ///< obstacle weight lambda_c (eq. 6; paper 0.5)
-  double lambda_w = 0.5;         ///< reciprocal weight lambda_w (eq. 6; paper 0.5)
+  double lambda_s = paper::kLambdaSmooth;      ///< smoothness weight lambda_s (eq. 6; paper 1.0)
+  double lambda_d = paper::kLambdaFeasibility;      ///< feasibility weight lambda_d (eq. 6; paper 0.1)
+  double lambda_c = paper::kLambdaCollision;      ///< obstacle weight lambda_c (eq. 6; paper 0.5)
+  double lambda_w = paper::kLambdaSwarm;      ///< reciprocal weight lambda_w (eq. 6; paper 0.5)
   double lambda_terminal = 10.0; ///< weight of the terminal term toward the local goal, > 0
   double max_vel = 2.0;          ///< v_max per axis [m/s], > 0
   double max_acc = 3.0;          ///< a_max per axis [m/s^2], > 0

@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "vcore/core/paper.hpp"
 #include "vcore/core/error.hpp"
 #include "vcore/core/types.hpp"
 #include "vcore/sim/world_spec.hpp"
@@ -69,7 +70,7 @@ struct CoreSpec {
   /// the smallest swarm.max_speed; always resolved after loading.
   double speed = 1.5;
   bool speed_given = false;   ///< the file set core.speed explicitly
-  double radius_margin = 0.5; ///< R = xi_max + radius_margin [m], > 0
+  double radius_margin = paper::kRadiusMargin; ///< R = xi_max + radius_margin [m], > 0
 };
 
 /// `sensor`: forward depth camera facing the direction of flight.
@@ -119,19 +120,19 @@ const char* to_string(FaultSpec::Kind k) noexcept;
 
 /// `planner.lambda`: weights of the paper's cost (eq. 3).
 struct LambdaSpec {
-  double smooth = 1.0;       ///< lambda_s
-  double feasibility = 0.1;  ///< lambda_d
-  double collision = 0.5;    ///< lambda_c
-  double swarm = 0.5;        ///< lambda_w
-  double core = 0.5;         ///< lambda_v
+  double smooth = paper::kLambdaSmooth;  ///< lambda_s
+  double feasibility = paper::kLambdaFeasibility;  ///< lambda_d
+  double collision = paper::kLambdaCollision;  ///< lambda_c
+  double swarm = paper::kLambdaSwarm;  ///< lambda_w
+  double core = paper::kLambdaCore;  ///< lambda_v
 };
 
 /// `planner`: paper symbols; defaults = the paper's values.
 struct PlannerSpec {
   LambdaSpec lambda;
-  double large_obstacle_delta = 4.0;  ///< delta [m], > 0
-  double deviation_tau = 0.5;         ///< tau [m], > 0
-  double check_horizon = 3.0;         ///< T_d [s], > 0
+  double large_obstacle_delta = paper::kLargeObstacleDelta;  ///< delta [m], > 0
+  double deviation_tau = paper::kDeviationTau;   ///< tau [m], > 0
+  double check_horizon = paper::kCheckHorizon;   ///< T_d [s], > 0
   bool speed_allocation = true;       ///< dynamic maximum speed allocation on/off
   /// (extension) allocation switches on this long after the start [s], >= 0 (E1 uses 2).
   double speed_allocation_start = 0.0;
