@@ -64,6 +64,10 @@ void PlannerConfig::validate() const {
   require(max_rebounds >= 0, "PlannerConfig.max_rebounds", max_rebounds, "must be >= 0");
   require(max_weight_raises >= 0, "PlannerConfig.max_weight_raises", max_weight_raises, "must be >= 0");
   require(max_time_reallocations >= 0, "PlannerConfig.max_time_reallocations", max_time_reallocations, "must be >= 0");
+  require(std::isfinite(approximate_limit_ratio) && approximate_limit_ratio >= 1.0, "PlannerConfig.approximate_limit_ratio",
+          approximate_limit_ratio, "must be finite and >= 1");
+  require(std::isfinite(check_speed_factor) && check_speed_factor >= 1.0, "PlannerConfig.check_speed_factor",
+          check_speed_factor, "must be finite and >= 1");
   require(finite_nonneg(reallocation_tolerance), "PlannerConfig.reallocation_tolerance", reallocation_tolerance,
           "must be finite and >= 0");
   require(degree >= 1 && degree <= spline::kMaxDegree, "PlannerConfig.degree", degree, "must be in [1, 15]");
@@ -982,10 +986,11 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budg
     m.altitude.set_limits(al);
     // The first time the curve is free: before it, blocked samples belong
     // to the start's own inflation (start_blocked) and are not collisions.
-    // Samples of the final check: spaced at most check_dist at 1.8 v_max
-    // (a curve a little over its limits still skips no cell).
+    // Samples of the final check: spaced at most check_dist at
+    // check_speed_factor x v_max (a curve a little over its limits still
+    // skips no cell).
     auto check_samples = [&](double cur_dt) {
-      return std::max(2, static_cast<int>(std::ceil(cur_dt * 1.8 * vmax / check_dist)));
+      return std::max(2, static_cast<int>(std::ceil(cur_dt * c.check_speed_factor * vmax / check_dist)));
     };
     // The first sample time at which the curve is free (start_blocked only;
     // it must leave within a second, a curve that lingers is checked whole).
@@ -1263,7 +1268,7 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budg
     }
     ratio = limit_ratio(m.q, p, dt, first_free, vmax, amax);
     const double dur = res.trajectory.duration();
-    if (coll && ratio > 1.05) {
+    if (coll && ratio > c.approximate_limit_ratio) {
       res.status = PlanStatus::kFailed;
       res.reason = PlanFailure::kCollision;
       res.detail = "final check: collision at t = " + std::to_string(*coll) +
@@ -1275,7 +1280,7 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budg
       res.detail = "final check: collision at t = " + std::to_string(*coll) + " s" +
                    (early ? "" : " (beyond the safe fraction)");
     } else if (ratio > 1.0 + c.reallocation_tolerance) {
-      res.status = ratio <= 1.05 ? PlanStatus::kApproximate : PlanStatus::kFailed;
+      res.status = ratio <= c.approximate_limit_ratio ? PlanStatus::kApproximate : PlanStatus::kFailed;
       res.reason = PlanFailure::kLimitsExceeded;
       res.detail = "control points exceed v_max / a_max by factor " + std::to_string(ratio);
     } else {

@@ -183,6 +183,13 @@ TEST(PlannerConfig, InvalidFieldsAreNamed) {
   c = {};
   c.time_budget_ms = 0.0;
   EXPECT_EQ(field_of(c), "PlannerConfig.time_budget_ms");
+  c = {};
+  c.approximate_limit_ratio = 0.99;  // would call a curve within its limits a failure
+  EXPECT_EQ(field_of(c), "PlannerConfig.approximate_limit_ratio");
+  c = {};
+  c.check_speed_factor = std::nan("");
+  EXPECT_EQ(field_of(c), "PlannerConfig.check_speed_factor");
+  c = {};
   c.time_budget_ms = -1.0;
   EXPECT_EQ(field_of(c), "PlannerConfig.time_budget_ms");
   c.time_budget_ms = std::numeric_limits<double>::infinity();

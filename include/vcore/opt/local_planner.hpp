@@ -39,6 +39,13 @@ struct PlannerConfig {
   /// Re-allocate when a control-point limit is exceeded by more than this
   /// relative amount (the convex hull bounds the curve), >= 0.
   double reallocation_tolerance = 0.02;
+  /// A result over its limits by at most this factor is still usable
+  /// (kApproximate: the tracking controller absorbs 5 %), beyond it a
+  /// failure; >= 1.
+  double approximate_limit_ratio = 1.05;
+  /// The final check samples the curve as if it flew this many times
+  /// v_max, >= 1: a curve a little over its limits still skips no cell.
+  double check_speed_factor = 1.8;
   int degree = 3;                      ///< spline degree p, >= 1 (cubic as [14])
   double check_step = 0.0;             ///< final-check sample spacing [m]; 0 = half the map resolution
   /// Part of the trajectory (from its start) that must be collision-free
