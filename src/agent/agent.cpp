@@ -227,11 +227,13 @@ std::string Agent::Impl::fmt(const Vec3& v) {
 
 StepResult Agent::Impl::step(double now) {
   if (std::isnan(first_step)) first_step = now;
+  // One CPU-clock read at each end (a system call of about 1 us on a
+  // virtual machine, read 100 times a second per drone).
+  const double t_start = now_ms();
   update_peers(now);
   StepResult r = step_planning(now);
-  const double t0 = now_ms();
   announce(now, r);
-  r.timings.total_ms += now_ms() - t0;
+  r.timings.total_ms = now_ms() - t_start;
   return r;
 }
 
@@ -243,7 +245,6 @@ spline::UniformBSpline Agent::Impl::rest_at(const Vec3& p, double t0) {
 
 StepResult Agent::Impl::step_planning(double now) {
   StepResult r;
-  const double t_start = now_ms();
   if (arrived) {
     r.status = AgentStatus::kArrived;
     return r;
@@ -268,7 +269,6 @@ StepResult Agent::Impl::step_planning(double now) {
     }
     if (!core) {
       r.status = AgentStatus::kWaitingForCore;
-      r.timings.total_ms = now_ms() - t_start;
       return r;
     }
   }
@@ -299,7 +299,6 @@ StepResult Agent::Impl::step_planning(double now) {
       (s.position - goal()).norm() < cfg.planning_horizon * 0.5)
     replan_requested = false;
   if (replan_requested) replan(now, s, r);
-  r.timings.total_ms = now_ms() - t_start;
   return r;
 }
 

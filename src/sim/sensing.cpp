@@ -83,7 +83,8 @@ SenseResult DepthCamera::sense(const World& world, const Vec3& p, double yaw, ma
   const auto& cyl = world.cylinders();
   const auto& box = world.boxes();
   for (int i = 0; i < static_cast<int>(cyl.size()); ++i)
-    if (std::hypot(cyl[i].center.x() - p.x(), cyl[i].center.y() - p.y()) - cyl[i].radius <= range)
+    if (const double ex = cyl[i].center.x() - p.x(), ey = cyl[i].center.y() - p.y(), reach = range + cyl[i].radius;
+        ex * ex + ey * ey <= reach * reach)
       near_cyl_.push_back(i);
   for (int i = 0; i < static_cast<int>(box.size()); ++i)
     if (aabb(box[i]).exteriorDistance(p) <= range) near_box_.push_back(i);

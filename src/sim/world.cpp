@@ -49,10 +49,15 @@ double ray_cast(const Cylinder& c, const Vec3& o, const Vec3& d) {
   return best;
 }
 
+// std::sqrt of the squares, not std::hypot: hypot's overflow guard made it
+// the truth checker's largest cost (5 % of an E3 trial); world coordinates
+// are metres, far from overflow.
 double signed_distance(const Cylinder& c, const Vec3& p) {
-  const double dr = std::hypot(p.x() - c.center.x(), p.y() - c.center.y()) - c.radius;
+  const double ex = p.x() - c.center.x(), ey = p.y() - c.center.y();
+  const double dr = std::sqrt(ex * ex + ey * ey) - c.radius;
   const double dz = std::max(-p.z(), p.z() - c.height);
-  const double out = std::hypot(std::max(dr, 0.0), std::max(dz, 0.0));
+  const double ox = std::max(dr, 0.0), oz = std::max(dz, 0.0);
+  const double out = std::sqrt(ox * ox + oz * oz);
   return out + std::min(std::max(dr, dz), 0.0);
 }
 
