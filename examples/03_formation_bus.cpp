@@ -42,7 +42,7 @@ int main() {
   cfg.starts = starts;
   cfg.goals = goals;
   cfg.max_speed = 1.5;
-  cfg.core_speed = 1.0;
+  cfg.core.speed = 1.0;
   std::vector<agent::Agent> agents;
   for (int i = 0; i < n; ++i) agents.emplace_back(cfg, i, *maps[i]);
 

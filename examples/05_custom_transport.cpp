@@ -87,7 +87,7 @@ int main() {
   cfg.num_drones = n;
   cfg.starts = starts;
   cfg.goals = goals;
-  cfg.core_speed = 1.0;
+  cfg.core.speed = 1.0;
   std::vector<agent::Agent> agents;
   Air air;
   air.in_flight.resize(n);

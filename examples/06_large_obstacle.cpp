@@ -44,10 +44,10 @@ int main() {
   cfg.num_drones = n;
   cfg.starts = starts;
   cfg.goals = goals;
-  cfg.core_speed = 1.0;
+  cfg.core.speed = 1.0;
   // A generous replan budget (the default is 2 ms of CPU time), so that what
   // this example prints does not depend on how fast or loaded the machine is.
-  cfg.plan_time_budget_ms = 20.0;
+  cfg.planner.time_budget_ms = 20.0;
   std::vector<agent::Agent> agents;
   for (int i = 0; i < n; ++i) {
     maps.push_back(std::make_unique<map::VoxelGrid>(gc));

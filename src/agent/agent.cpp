@@ -81,11 +81,56 @@ const char* to_string(AgentStatus s) noexcept {
 
 std::ostream& operator<<(std::ostream& os, AgentStatus s) { return os << to_string(s); }
 
+opt::PlannerConfig AgentConfig::effective_planner() const {
+  opt::PlannerConfig p = planner;
+  p.max_vel = max_speed;
+  p.max_acc = max_acc;
+  if (!additions.topologies) {
+    p.topology.enabled = false;
+    p.retry_with_astar_guess = false;
+  }
+  return p;
+}
+
+formation::CoreConfig AgentConfig::effective_core() const {
+  formation::CoreConfig c = core;
+  c.max_acc = max_acc;
+  return c;
+}
+
+formation::SpeedAllocationConfig AgentConfig::effective_allocation() const {
+  formation::SpeedAllocationConfig a = allocation;
+  if (!additions.close_gap_sigma) {
+    a.sigma_rule = formation::SigmaRule::kPaper;
+    a.within_tolerance = formation::WithinTolerance::kRestoreNominal;
+  }
+  return a;
+}
+
 void AgentConfig::validate() const {
   auto pos = [](double v) { return std::isfinite(v) && v > 0.0; };
   auto nonneg = [](double v) { return std::isfinite(v) && v >= 0.0; };
   require(num_drones >= 1, "AgentConfig.num_drones", num_drones, "must be >= 1");
   policy.validate();
+  // The module configs as the agent uses them (with the drone's limits),
+  // errors named under AgentConfig: "PlannerConfig.lambda_c" becomes
+  // "AgentConfig.planner.lambda_c".
+  auto within = [](const char* member, auto&& check) {
+    try {
+      check();
+    } catch (const ConfigError& e) {
+      const std::string f = e.field(), what = e.what();
+      const auto dot = f.find('.');
+      throw ConfigError(std::string("AgentConfig.") + member + (dot == std::string::npos ? "" : f.substr(dot)),
+                        what.substr(what.find(": ") + 2));
+    }
+  };
+  if (std::isfinite(max_speed) && max_speed > 0.0 && std::isfinite(max_acc) && max_acc > 0.0) {
+    within("planner", [&] { effective_planner().validate(); });
+    within("core", [&] { effective_core().validate(); });
+  }
+  within("allocation", [&] { allocation.validate(); });
+  within("detector", [&] { detector.validate(); });
   require(static_cast<int>(starts.size()) == num_drones, "AgentConfig.starts", starts.size(),
           "need one start per drone");
   require(static_cast<int>(goals.size()) == num_drones, "AgentConfig.goals", goals.size(),
@@ -96,15 +141,9 @@ void AgentConfig::validate() const {
   }
   require(pos(max_speed), "AgentConfig.max_speed", max_speed, "must be finite and > 0");
   require(pos(max_acc), "AgentConfig.max_acc", max_acc, "must be finite and > 0");
-  require(pos(core_speed), "AgentConfig.core_speed", core_speed, "must be finite and > 0");
   require(pos(radius_margin), "AgentConfig.radius_margin", radius_margin,
           "must be > 0 (R must be above xi_max)");
-  require(nonneg(lambda_smooth), "AgentConfig.lambda_smooth", lambda_smooth, "must be >= 0");
-  require(nonneg(lambda_feasibility), "AgentConfig.lambda_feasibility", lambda_feasibility, "must be >= 0");
-  require(nonneg(lambda_collision), "AgentConfig.lambda_collision", lambda_collision, "must be >= 0");
-  require(nonneg(lambda_swarm), "AgentConfig.lambda_swarm", lambda_swarm, "must be >= 0");
   require(nonneg(lambda_core), "AgentConfig.lambda_core", lambda_core, "must be >= 0");
-  require(pos(planning_horizon), "AgentConfig.planning_horizon", planning_horizon, "must be > 0");
   require(pos(replan_period), "AgentConfig.replan_period", replan_period, "must be > 0");
   require(pos(safety_check_period), "AgentConfig.safety_check_period", safety_check_period, "must be > 0");
   require(pos(goal_tolerance), "AgentConfig.goal_tolerance", goal_tolerance, "must be > 0");
@@ -114,13 +153,9 @@ void AgentConfig::validate() const {
           "must be >= 0");
   require(pos(speed_allocation_period), "AgentConfig.speed_allocation_period", speed_allocation_period,
           "must be > 0");
-  require(nonneg(deviation_tau), "AgentConfig.deviation_tau", deviation_tau, "must be >= 0");
-  require(pos(check_horizon), "AgentConfig.check_horizon", check_horizon, "must be > 0");
-  require(pos(large_obstacle_delta), "AgentConfig.large_obstacle_delta", large_obstacle_delta, "must be > 0");
   require(pos(creep_replan_period) && creep_replan_period <= replan_period, "AgentConfig.creep_replan_period",
           creep_replan_period, "must be > 0 and <= replan_period");
   require(pos(progress_timeout), "AgentConfig.progress_timeout", progress_timeout, "must be > 0");
-  require(pos(plan_time_budget_ms), "AgentConfig.plan_time_budget_ms", plan_time_budget_ms, "must be > 0");
   require(std::isfinite(plan_budget_growth_max) && plan_budget_growth_max >= 1.0, "AgentConfig.plan_budget_growth_max",
           plan_budget_growth_max, "must be >= 1");
   require(pos(detour_budget_ms), "AgentConfig.detour_budget_ms", detour_budget_ms, "must be > 0");
@@ -156,15 +191,9 @@ Agent::Impl::Impl(const AgentConfig& c, DroneId i, const map::OccupancyMap& m)
       fsm(i, make_search_config(c.policy, tmpl.radius())) {
   if (c.mode == FormationMode::kLaplacian && c.num_drones >= 2)
     laplacian.emplace(tmpl.offsets(), id);
-  alloc_cfg.tau = c.deviation_tau;
-  alloc_cfg.check_horizon = c.check_horizon;
-  if (!c.additions.close_gap_sigma) {
-    alloc_cfg.sigma_rule = formation::SigmaRule::kPaper;
-    alloc_cfg.within_tolerance = formation::WithinTolerance::kRestoreNominal;
-  }
+  alloc_cfg = c.effective_allocation();
   alloc_cfg.validate();
-  core_cfg.speed = c.core_speed;
-  core_cfg.max_acc = c.max_acc;
+  core_cfg = c.effective_core();
   core_cfg.validate();
   limits.num_drones = c.num_drones;
   comm::check_limits(limits);
@@ -177,8 +206,7 @@ Agent::Impl::Impl(const AgentConfig& c, DroneId i, const map::OccupancyMap& m)
 }
 
 obstacle::DetectorConfig Agent::Impl::make_detector_config(const AgentConfig& c) {
-  obstacle::DetectorConfig d;
-  d.large_threshold = c.large_obstacle_delta;
+  obstacle::DetectorConfig d = c.detector;
   d.validate();
   return d;
 }
@@ -193,20 +221,7 @@ search::BoundarySearchConfig Agent::Impl::make_search_config(const AgentPolicy& 
 }
 
 opt::PlannerConfig Agent::Impl::make_planner_config(const AgentConfig& c) {
-  opt::PlannerConfig p;
-  p.lambda_s = c.lambda_smooth;
-  p.lambda_d = c.lambda_feasibility;
-  p.lambda_c = c.lambda_collision;
-  p.lambda_w = c.lambda_swarm;
-  p.max_vel = c.max_speed;
-  p.max_acc = c.max_acc;
-  p.planning_horizon = c.planning_horizon;
-  p.time_budget_ms = c.plan_time_budget_ms;
-  p.creep = c.creep;
-  if (!c.additions.topologies) {
-    p.topology.enabled = false;
-    p.retry_with_astar_guess = false;
-  }
+  opt::PlannerConfig p = c.effective_planner();
   p.validate();
   return p;
 }
@@ -296,7 +311,7 @@ StepResult Agent::Impl::step_planning(double now) {
   // Near the goal with a trajectory that ends there: no periodic replans.
   if (periodic_only &&
       (traj->position(traj->end_time()) - goal()).norm() < 0.05 &&
-      (s.position - goal()).norm() < cfg.planning_horizon * 0.5)
+      (s.position - goal()).norm() < cfg.planner.planning_horizon * 0.5)
     replan_requested = false;
   if (replan_requested) replan(now, s, r);
   return r;

@@ -145,7 +145,7 @@ void Agent::Impl::track_progress(double now, const State& s, StepResult& r) {
     last_detour_check = now;
     const std::size_t k0 = nearest_detour_point(s.position);
     double acc = 0.0;
-    for (std::size_t k = k0; k + 1 < detour.size() && acc < cfg.planning_horizon && !blocked_ahead; ++k) {
+    for (std::size_t k = k0; k + 1 < detour.size() && acc < cfg.planner.planning_horizon && !blocked_ahead; ++k) {
       blocked_ahead = detour_chord_free[k] && !chord_free(detour[k], detour[k + 1]);
       acc += (detour[k + 1] - detour[k]).norm();
     }

@@ -28,7 +28,7 @@ void Agent::Impl::local_goal(const State& s, double now, Vec3& g, Vec3& gv, Vec3
   }
   if (guide) {
     g = *guide;
-    gv = guide_direction * std::min(v_alloc, cfg.core_speed);
+    gv = guide_direction * std::min(v_alloc, cfg.core.speed);
     return;
   }
   if (!detour.empty() && now < detour_until) {
@@ -138,7 +138,7 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
   if (vary) ++stats.varied_retries;
   req.attempt = vary ? consecutive_failures : 0;
   static constexpr double kHorizonScale[3] = {1.0, 0.6, 0.35};
-  const double horizon = cfg.planning_horizon * kHorizonScale[vary ? consecutive_failures % 3 : 0];
+  const double horizon = cfg.planner.planning_horizon * kHorizonScale[vary ? consecutive_failures % 3 : 0];
   local_goal(s, now, req.local_goal, req.goal_velocity, req.via_points, horizon);
   bool escaping = false;
   if (cfg.additions.escapes && consecutive_failures >= cfg.policy.escape_after && s.velocity.norm() < 0.1 &&
@@ -184,7 +184,7 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
                             ? std::min(cfg.plan_budget_growth_max, std::pow(2.0, std::min(consecutive_failures, 10)))
                             : 1.0;
   if (growth > 1.0) ++stats.grown_budgets;
-  const double budget = cfg.plan_time_budget_ms * growth;
+  const double budget = cfg.planner.time_budget_ms * growth;
   req.time_budget_ms = budget;
   const Stopwatch sw;
   opt::PlanResult pr = planner.plan(req);

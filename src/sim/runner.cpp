@@ -61,18 +61,19 @@ agent::AgentConfig agent_config(const Scenario& sc, int i) {
   ac.goals = sc.swarm.goals;
   ac.max_speed = sc.swarm.max_speed.at(i);
   ac.max_acc = sc.swarm.max_acc;
-  ac.core_speed = sc.core.speed;
+  // docs/scenarios.md, "How the planner section maps onto AgentConfig".
+  ac.core.speed = sc.core.speed;
   ac.radius_margin = sc.core.radius_margin;
-  ac.lambda_smooth = sc.planner.lambda.smooth;
-  ac.lambda_feasibility = sc.planner.lambda.feasibility;
-  ac.lambda_collision = sc.planner.lambda.collision;
-  ac.lambda_swarm = sc.planner.lambda.swarm;
+  ac.planner.lambda_s = sc.planner.lambda.smooth;
+  ac.planner.lambda_d = sc.planner.lambda.feasibility;
+  ac.planner.lambda_c = sc.planner.lambda.collision;
+  ac.planner.lambda_w = sc.planner.lambda.swarm;
   ac.lambda_core = sc.planner.lambda.core;
   ac.speed_allocation = sc.planner.speed_allocation;
   ac.speed_allocation_start = sc.planner.speed_allocation_start;
-  ac.deviation_tau = sc.planner.deviation_tau;
-  ac.check_horizon = sc.planner.check_horizon;
-  ac.plan_time_budget_ms = sc.planner.time_budget_ms;
+  ac.allocation.tau = sc.planner.deviation_tau;
+  ac.allocation.check_horizon = sc.planner.check_horizon;
+  ac.planner.time_budget_ms = sc.planner.time_budget_ms;
   ac.additions = agent::additions_for(sc.planner.profile == "paper" ? agent::Profile::kPaper : agent::Profile::kVcore);
   for (const auto& [name, on] : sc.planner.additions)
     for (const auto& sw : agent::addition_switches())
@@ -84,7 +85,7 @@ agent::AgentConfig agent_config(const Scenario& sc, int i) {
         else ac.policy.*(f.count) = static_cast<int>(v);
       }
   ac.large_obstacle_handling = sc.planner.large_obstacle_handling;
-  ac.large_obstacle_delta = sc.planner.large_obstacle_delta;
+  ac.detector.large_threshold = sc.planner.large_obstacle_delta;
   return ac;
 }
 

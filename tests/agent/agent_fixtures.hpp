@@ -15,7 +15,7 @@ inline agent::AgentConfig line_config(int n, agent::FormationMode mode) {
     c.goals.push_back(c.starts.back() + Vec3(12, 0, 0));
   }
   c.max_speed = 1.5;
-  c.core_speed = 1.0;
+  c.core.speed = 1.0;
   return c;
 }
 

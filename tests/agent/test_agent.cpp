@@ -48,8 +48,20 @@ TEST(AgentConfig, RefusesBadFieldsByName) {
   bad.max_acc = -1;
   expect_field(bad, "AgentConfig.max_acc");
   bad = c;
-  bad.core_speed = std::nan("");
-  expect_field(bad, "AgentConfig.core_speed");
+  bad.core.speed = std::nan("");
+  expect_field(bad, "AgentConfig.core.speed");
+  bad = c;
+  bad.planner.lambda_c = -1;
+  expect_field(bad, "AgentConfig.planner.lambda_c");
+  bad = c;
+  bad.planner.time_budget_ms = 0;
+  expect_field(bad, "AgentConfig.planner.time_budget_ms");
+  bad = c;
+  bad.allocation.check_horizon = 0;
+  expect_field(bad, "AgentConfig.allocation.check_horizon");
+  bad = c;
+  bad.detector.large_threshold = std::nan("");
+  expect_field(bad, "AgentConfig.detector.large_threshold");
   bad = c;
   bad.radius_margin = 0;  // R would equal xi_max
   expect_field(bad, "AgentConfig.radius_margin");
@@ -248,7 +260,7 @@ std::pair<bool, agent::AgentStats> fly_cup(double progress_timeout, double limit
   // The mechanism, not the speed: budgets a sanitizer build also meets
   // (its A* is several times slower; the 20 ms default ran out there).
   c.detour_budget_ms = 500.0;
-  c.plan_time_budget_ms = 50.0;
+  c.planner.time_budget_ms = 50.0;
   Agent a(c, 0, m);
   State st;
   st.position = c.starts[0];

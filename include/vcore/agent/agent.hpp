@@ -18,17 +18,16 @@
 #include <utility>
 #include <vector>
 
-#include "vcore/core/paper.hpp"
 #include "vcore/agent/policy.hpp"
 #include "vcore/comm/messages.hpp"
 #include "vcore/comm/validate.hpp"
+#include "vcore/core/paper.hpp"
+#include "vcore/formation/core_planner.hpp"
+#include "vcore/formation/speed_allocation.hpp"
 #include "vcore/map/occupancy_map.hpp"
+#include "vcore/obstacle/detector.hpp"
 #include "vcore/opt/local_planner.hpp"
 #include "vcore/spline/uniform_bspline.hpp"
-
-namespace vcore::opt {
-struct PlannerConfig;
-}
 
 namespace vcore::agent {
 
@@ -98,7 +97,12 @@ Additions additions_for(Profile p);
 /// The switches by name (the field names above), in declaration order.
 std::vector<std::pair<const char*, bool Additions::*>> addition_switches();
 
-/// Everything an agent needs; every field has the paper's value as default.
+/// Everything an agent needs; every field has the paper's value as default
+/// (vcore/core/paper.hpp). The module configs are composed as they are
+/// (one tree: planner, core, allocation, detector, policy); the drone's
+/// own limits max_speed / max_acc are the planner's and the core's (the
+/// agent sets planner.max_vel, planner.max_acc and core.max_acc from
+/// them); the boundary search's and ALAS's few settings are in policy.
 struct AgentConfig {
   FormationMode mode = FormationMode::kVirtualCore;
   int num_drones = 1;                 ///< N of the swarm (messages from ids >= N are refused)
@@ -106,22 +110,33 @@ struct AgentConfig {
   Vec3List goals;                     ///< p_i(t_e) of every drone, N rows
   double max_speed = 1.5;             ///< v_i,max of this drone [m/s]
   double max_acc = 3.0;               ///< a_max [m/s^2]
-  double core_speed = 1.5;            ///< virtual core cruise speed [m/s]
   double radius_margin = paper::kRadiusMargin;    ///< R = xi_max + radius_margin [m] (section IV-A)
-  double lambda_smooth = paper::kLambdaSmooth;    ///< lambda_s (eq. 6)
-  double lambda_feasibility = paper::kLambdaFeasibility;    ///< lambda_d
-  double lambda_collision = paper::kLambdaCollision;    ///< lambda_c
-  double lambda_swarm = paper::kLambdaSwarm;    ///< lambda_w
-  double lambda_core = paper::kLambdaCore;    ///< lambda_v (or the Laplacian weight for kLaplacian)
-  double planning_horizon = 7.5;      ///< local goal distance [m] (EGO-Swarm)
+  double lambda_core = paper::kLambdaCore;  ///< lambda_v of eq. 6 (or the Laplacian weight for kLaplacian)
+  /// The local planner (eq. 6, opt::PlannerConfig): lambda_s, lambda_d,
+  /// lambda_c, lambda_w, the planning horizon (local goal distance, 7.5 m
+  /// as EGO-Swarm's), the CPU budget per replan (time_budget_ms, 2 ms),
+  /// the last-resort creep (off), ...; max_vel / max_acc: from max_speed / max_acc.
+  opt::PlannerConfig planner;
+  /// The virtual core (eq. 1-3, formation::CoreConfig): its cruise speed
+  /// (speed, 1.5 m/s) and weights; max_acc: from max_acc.
+  formation::CoreConfig core = [] {
+    formation::CoreConfig c;
+    c.speed = 1.5;  // the drones' default max_speed
+    return c;
+  }();
+  /// Dynamic maximum speed allocation (eq. 7-10,
+  /// formation::SpeedAllocationConfig): tau, T_d (check_horizon), the sigma
+  /// rule (Additions::close_gap_sigma off selects the paper's).
+  formation::SpeedAllocationConfig allocation;
+  /// Large-obstacle detection (Alg. 1, obstacle::DetectorConfig): delta =
+  /// large_threshold (4 m).
+  obstacle::DetectorConfig detector;
   double replan_period = 1.0;         ///< replan at least this often [s]
   /// Our additions to the paper's method, each on its own switch.
   Additions additions;
   /// The agent's own constants (timings, retries, guide points), each
   /// named with its unit and reason (vcore/agent/policy.hpp).
   AgentPolicy policy;
-  /// The local planner's last resort (opt::PlannerConfig::Creep; off by default).
-  opt::PlannerConfig::Creep creep;
   /// A plan that creeps along the A* path (opt::PlannerConfig::Creep, after
   /// failed plans) is replanned after this long [s] (> 0, <= replan_period):
   /// back to full speed as soon as an optimized plan fits again.
@@ -137,18 +152,13 @@ struct AgentConfig {
   bool speed_allocation = true;       ///< dynamic maximum speed allocation (section II-C)
   double speed_allocation_start = 0;  ///< first allowed allocation time after the first plan [s]
   double speed_allocation_period = 0.5;  ///< how often the allocation check runs [s]
-  double deviation_tau = paper::kDeviationTau;    ///< tau (eq. 9) [m]
-  double check_horizon = paper::kCheckHorizon;    ///< T_d [s]
   bool large_obstacle_handling = true;   ///< section III
-  double large_obstacle_delta = paper::kLargeObstacleDelta;  ///< delta [m]
   /// A drone that has not come 0.5 m closer to its goal for this long [s]
   /// searches a detour to the goal on its own map (coarse A*, unknown space
   /// free) and follows it; > 0. Covers dead ends that the local horizon
   /// cannot see past (clusters of trunks, concave obstacles).
   double progress_timeout = 6.0;
-  /// CPU-time budget of one local replan [ms], > 0 (opt::PlannerConfig::time_budget_ms).
-  double plan_time_budget_ms = 2.0;
-  /// After k failed replans in a row the budget is plan_time_budget_ms x
+  /// After k failed replans in a row the budget is planner.time_budget_ms x
   /// min(2^k, this) (>= 1; 1 = fixed budget): a braking or hovering drone
   /// can afford a longer search (16 ms at the defaults, far inside a flight
   /// controller's 500 ms offboard timeout).
@@ -203,7 +213,15 @@ struct AgentConfig {
   double sighting_max_age = 0.5;
   double sighting_horizon = 2.0;
   double sighting_margin = 0.3;
-  /// Throws ConfigError naming the field.
+  /// The module configs as the agent runs them: planner with max_vel /
+  /// max_acc from the drone's limits (and no further topologies without
+  /// Additions::topologies), core with max_acc, allocation with the paper's
+  /// sigma rule without Additions::close_gap_sigma.
+  opt::PlannerConfig effective_planner() const;
+  formation::CoreConfig effective_core() const;
+  formation::SpeedAllocationConfig effective_allocation() const;
+  /// Throws ConfigError naming the field (AgentConfig.X, or
+  /// AgentConfig.planner.X for a field of a module config).
   void validate() const;
 };
 
