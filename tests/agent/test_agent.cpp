@@ -63,6 +63,9 @@ TEST(AgentConfig, RefusesBadFieldsByName) {
   bad.detector.large_threshold = std::nan("");
   expect_field(bad, "AgentConfig.detector.large_threshold");
   bad = c;
+  bad.planner.creep.speed = 0;  // a nested module field keeps its whole path
+  expect_field(bad, "AgentConfig.planner.creep.speed");
+  bad = c;
   bad.radius_margin = 0;  // R would equal xi_max
   expect_field(bad, "AgentConfig.radius_margin");
   bad = c;
