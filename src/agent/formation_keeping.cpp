@@ -206,7 +206,10 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
     os << "t=" << now << " drone " << id << ": replan took " << r.timings.plan_ms << " ms CPU (budget "
        << budget << "): planner cpu " << pr.cpu_ms << " guess " << pr.guess_ms << " solve "
        << pr.solve_ms << " check " << pr.check_ms << " (front end " << pr.front_end_ms << ") ms, " << pr.guesses << " guesses, " << pr.solves
-       << " solves, " << pr.rebounds << " rebounds";
+       << " solves, " << pr.rebounds << " rebounds; v_max " << req.max_vel << " m/s (allocated " << v_alloc
+       << "), knot span " << pr.knot_span << " s, "
+       << (pr.trajectory.empty() ? 0 : pr.trajectory.control_points().cols()) << " control points, status "
+       << opt::to_string(pr.status) << " (" << pr.detail << ")";
     log(LogLevel::kWarn, os.str());
   }
   r.replanned = true;

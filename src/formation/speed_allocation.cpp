@@ -142,14 +142,17 @@ SpeedAllocationResult allocate_speed(const SpeedAllocationInput& in, const Speed
     return finish(c.within_tolerance == WithinTolerance::kKeepCurrent ? v_cur : in.v_max_nominal);
   }
   const double v_scaled = r.sigma * v_cur;
-  if (r.theta <= kHalfPi) {  // behind: speed up, capped by mu_max
-    r.status = SpeedAllocationCase::kSpeedUp;
-    r.clamped = v_scaled > r.mu_max;
-    return finish(std::min(v_scaled, r.mu_max));
-  }
-  r.status = SpeedAllocationCase::kSlowDown;  // ahead: slow down, floored by mu_min
-  r.clamped = v_scaled < r.mu_min;
-  return finish(std::max(v_scaled, r.mu_min));
+  // Eq. 9 bounds a speed-up by mu_max and a slow-down by mu_min only; the
+  // literal sigma of eq. 10 is not < 1 for a drone ahead of its slot (nor
+  // > 1 for one behind), and a slow-down "floored by mu_min" then grew the
+  // limit without bound (379 539 m/s in an E4 trial of the paper profile,
+  // and a 55 184-point replan that ran 5 s). Both cases stay in
+  // [mu_min, mu_max].
+  const double v_des = std::clamp(v_scaled, r.mu_min, r.mu_max);
+  r.clamped = v_des != v_scaled;
+  r.status = r.theta <= kHalfPi ? SpeedAllocationCase::kSpeedUp     // behind: speed up
+                                : SpeedAllocationCase::kSlowDown;   // ahead: slow down
+  return finish(v_des);
 }
 
 }  // namespace vcore::formation

@@ -935,6 +935,14 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budg
       s = s1;
     }
     const double T = m.prof_t.back();
+    // A limit far beyond what a_max reaches within the horizon makes the
+    // knot span tiny and the curve thousands of segments long, every one of
+    // them checked: refused at once instead of run for seconds.
+    constexpr double kMaxSegments = 2000;
+    if (!(T / dt <= kMaxSegments))
+      return fail(PlanFailure::kInvalidRequest, "PlanRequest.max_vel: " + std::to_string(vmax) +
+                                                    " m/s needs more than 2000 knot spans of " + std::to_string(dt) +
+                                                    " s for the local goal");
     const int K = std::max(p + 1, static_cast<int>(std::ceil(T / dt)));
     const double tscale = T > 0.0 ? T / (K * dt) : 0.0;  // waypoint k at profile time k dt tscale
     m.waypoints.clear();

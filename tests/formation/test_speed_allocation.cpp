@@ -144,6 +144,31 @@ TEST(SpeedAllocation, PaperRuleIsAvailableLiterally) {
   EXPECT_NEAR(r.v_des, 1.0, 1e-9);
 }
 
+// The literal sigma of eq. 10 is the core's average speed over the drone's
+// (a straight path): a drone ahead of its slot but slower than the core gets
+// sigma > 1 in the slow-down case, which eq. 9 bounds by mu_min only. Fed
+// back check after check, the limit grew without bound (379 539 m/s in an
+// E4 trial of the paper profile): both cases stay within [mu_min, mu_max].
+TEST(SpeedAllocation, ThePaperRuleAheadNeverExceedsMuMax) {
+  SpeedAllocationConfig paper;
+  paper.sigma_rule = SigmaRule::kPaper;
+  Scene ahead(5.0, -5.0, 0.5);  // 5 m ahead, flying half the core's speed
+  ahead.in.v_max_current = 4.0;  // a limit already grown by earlier checks
+  const SpeedAllocationResult r = allocate_speed(ahead.in, paper);
+  EXPECT_EQ(r.status, SpeedAllocationCase::kSlowDown);
+  EXPECT_NEAR(r.sigma, 2.0, 1e-6);  // 1.0 m/s core / 0.5 m/s drone
+  EXPECT_TRUE(r.clamped);
+  EXPECT_NEAR(r.v_des, r.mu_max, 1e-9);
+  EXPECT_NEAR(r.mu_max, 1.5, 1e-9);
+  // Repeated, the limit stays there.
+  double v = 4.0;
+  for (int k = 0; k < 20; ++k) {
+    ahead.in.v_max_current = v;
+    v = allocate_speed(ahead.in, paper).v_des;
+  }
+  EXPECT_LE(v, 1.5 + 1e-9);
+}
+
 TEST(SpeedAllocation, CoreNotMoving) {
   Scene s(5.0, 1.0, 1.0, 0.8);
   const spline::UniformBSpline parked = line_spline(Vec3(3, 0, 0), Vec3::Zero(), 0.0, 60.0, 0.2);

@@ -66,6 +66,24 @@ TEST(LocalPlanner, HorizonClipsTheGoal) {
   EXPECT_NEAR(r.trajectory.position(r.trajectory.end_time()).x(), 7.5, 0.2);
 }
 
+// A speed limit no acceleration can reach within the horizon (the
+// literal eq. 9-10 once produced 379 539 m/s): refused at once, not a
+// 55 000-point curve checked for seconds.
+TEST(LocalPlanner, AnUnreachableSpeedLimitIsRefusedAtOnce) {
+  CylinderMap map({}, kBounds, 0.3);
+  LocalPlanner planner;
+  PlanRequest q = request(map, Vec3(0, 0, 1), Vec3(30, 0, 1));
+  q.max_vel = 4e5;
+  q.time_budget_ms = 1e4;  // the budget is not what stops it
+  const PlanResult r = planner.plan(q);
+  EXPECT_EQ(r.status, PlanStatus::kFailed);
+  EXPECT_EQ(r.reason, PlanFailure::kInvalidRequest) << r.detail;
+  EXPECT_NE(r.detail.find("PlanRequest.max_vel"), std::string::npos) << r.detail;
+  EXPECT_LT(r.cpu_ms, 100.0);
+  q.max_vel = 3.0;  // a fast but reachable limit still plans
+  EXPECT_NE(planner.plan(q).status, PlanStatus::kFailed);
+}
+
 TEST(LocalPlanner, StartStateIsKeptExactly) {
   CylinderMap map({}, kBounds, 0.3);
   LocalPlanner planner;

@@ -52,7 +52,9 @@
 ///   v_ref  = max(v_i,max (nominal), v_c,avg),
 ///   mu_max = min(mu_max_factor * v_ref, speed_ceiling),  mu_max_factor = 1.5,
 ///   mu_min = mu_min_factor * v_ref,                      mu_min_factor = 0.3.
-/// Both are reported in the result.
+/// Both are reported in the result, and bound v_des in both cases of eq. 9
+/// (the paper bounds a speed-up by mu_max and a slow-down by mu_min only;
+/// its literal sigma is not always < 1 for a drone ahead).
 ///
 /// Degenerate inputs never throw (this runs every check): a missing or
 /// non-finite input returns kInvalidInput and leaves the speed unchanged; a
