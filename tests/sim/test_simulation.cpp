@@ -19,9 +19,19 @@ using namespace vcore::sim;
 
 namespace {
 
-// Four drones past a few trunks. A generous replan budget: every plan runs
-// to its end, so two runs of the same trial are identical (a budget that
-// ends plans depends on the machine's timing).
+// Four drones in a line, 14 m to go, and a generous replan budget: every
+// plan runs to its end, so two runs of the same trial are identical (a
+// budget that ends plans depends on the machine's timing). `planner:` is
+// last: a test may add lines under it.
+const std::string kFourDrones = R"(swarm:
+  start: [[0, -3, 1], [0, -1, 1], [0, 1, 1], [0, 3, 1]]
+  goal_offset: [14, 0, 0]
+  max_speed: 1.5
+planner:
+  time_budget_ms: 1000
+)";
+
+// Four drones past a few trunks.
 Scenario small_forest() {
   return parse_scenario(R"(name: sim-steps
 seed: 3
@@ -97,7 +107,7 @@ TEST(Simulation, CountsTheAdditionsThatFired) {
 // 0, where the default profile's fire on the same trial); a single switch
 // turns one back on.
 TEST(Simulation, ThePaperProfileSwitchesEveryAdditionOff) {
-  const char* yaml = R"(name: profile
+  const std::string yaml = R"(name: profile
 seed: 5
 time_limit: 40
 world:
