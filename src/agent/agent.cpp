@@ -115,22 +115,23 @@ void AgentConfig::validate() const {
   // The module configs as the agent uses them (with the drone's limits),
   // errors named under AgentConfig: "PlannerConfig.lambda_c" becomes
   // "AgentConfig.planner.lambda_c".
-  auto within = [](const char* member, auto&& check) {
+  // A field of a nested config keeps its own name (AStarConfig.resolution
+  // becomes AgentConfig.planner.AStarConfig.resolution).
+  auto within = [](const char* member, const char* type, auto&& check) {
     try {
       check();
     } catch (const ConfigError& e) {
-      const std::string f = e.field(), what = e.what();
-      const auto dot = f.find('.');
-      throw ConfigError(std::string("AgentConfig.") + member + (dot == std::string::npos ? "" : f.substr(dot)),
-                        what.substr(what.find(": ") + 2));
+      const std::string f = e.field(), what = e.what(), own = std::string(type) + ".";
+      const std::string rest = f.compare(0, own.size(), own) == 0 ? f.substr(own.size()) : f;
+      throw ConfigError(std::string("AgentConfig.") + member + "." + rest, what.substr(what.find(": ") + 2));
     }
   };
   if (std::isfinite(max_speed) && max_speed > 0.0 && std::isfinite(max_acc) && max_acc > 0.0) {
-    within("planner", [&] { effective_planner().validate(); });
-    within("core", [&] { effective_core().validate(); });
+    within("planner", "PlannerConfig", [&] { effective_planner().validate(); });
+    within("core", "CoreConfig", [&] { effective_core().validate(); });
   }
-  within("allocation", [&] { allocation.validate(); });
-  within("detector", [&] { detector.validate(); });
+  within("allocation", "SpeedAllocationConfig", [&] { allocation.validate(); });
+  within("detector", "DetectorConfig", [&] { detector.validate(); });
   require(static_cast<int>(starts.size()) == num_drones, "AgentConfig.starts", starts.size(),
           "need one start per drone");
   require(static_cast<int>(goals.size()) == num_drones, "AgentConfig.goals", goals.size(),

@@ -66,6 +66,9 @@ TEST(AgentConfig, RefusesBadFieldsByName) {
   bad.planner.creep.speed = 0;  // a nested module field keeps its whole path
   expect_field(bad, "AgentConfig.planner.creep.speed");
   bad = c;
+  bad.planner.astar.resolution = 0;  // a config of its own inside the planner's
+  expect_field(bad, "AgentConfig.planner.AStarConfig.resolution");
+  bad = c;
   bad.radius_margin = 0;  // R would equal xi_max
   expect_field(bad, "AgentConfig.radius_margin");
   bad = c;
