@@ -130,7 +130,7 @@ void AgentConfig::validate() const {
     within("planner", "PlannerConfig", [&] { effective_planner().validate(); });
     within("core", "CoreConfig", [&] { effective_core().validate(); });
   }
-  within("allocation", "SpeedAllocationConfig", [&] { allocation.validate(); });
+  within("allocation", "SpeedAllocationConfig", [&] { effective_allocation().validate(); });
   within("detector", "DetectorConfig", [&] { detector.validate(); });
   require(static_cast<int>(starts.size()) == num_drones, "AgentConfig.starts", starts.size(),
           "need one start per drone");
@@ -185,17 +185,15 @@ Agent::Impl::Impl(const AgentConfig& c, DroneId i, const map::OccupancyMap& m)
       id(i),
       map(&m),
       tmpl(c.starts, c.goals, formation::FormationConfig{c.radius_margin, std::nullopt}),
-      planner(make_planner_config(c)),
+      planner(c.effective_planner()),  // validated with the whole config (Agent::Agent)
       core_penalty(formation::CorePenaltyConfig{tmpl.radius(), false}),
+      alloc_cfg(c.effective_allocation()),
+      core_cfg(c.effective_core()),
       v_alloc(c.max_speed),
-      detector(make_detector_config(c)),
+      detector(c.detector),
       fsm(i, make_search_config(c.policy, tmpl.radius())) {
   if (c.mode == FormationMode::kLaplacian && c.num_drones >= 2)
     laplacian.emplace(tmpl.offsets(), id);
-  alloc_cfg = c.effective_allocation();
-  alloc_cfg.validate();
-  core_cfg = c.effective_core();
-  core_cfg.validate();
   limits.num_drones = c.num_drones;
   comm::check_limits(limits);
   others.resize(c.num_drones);
@@ -206,12 +204,6 @@ Agent::Impl::Impl(const AgentConfig& c, DroneId i, const map::OccupancyMap& m)
   planner.reserve(m);
 }
 
-obstacle::DetectorConfig Agent::Impl::make_detector_config(const AgentConfig& c) {
-  obstacle::DetectorConfig d = c.detector;
-  d.validate();
-  return d;
-}
-
 search::BoundarySearchConfig Agent::Impl::make_search_config(const AgentPolicy& p, double radius) {
   search::BoundarySearchConfig b;
   b.core_guide_distance = radius;  // l_c = R (section III-C)
@@ -219,12 +211,6 @@ search::BoundarySearchConfig Agent::Impl::make_search_config(const AgentPolicy& 
   b.local_search_timeout = p.local_search_timeout;
   b.validate();
   return b;
-}
-
-opt::PlannerConfig Agent::Impl::make_planner_config(const AgentConfig& c) {
-  opt::PlannerConfig p = c.effective_planner();
-  p.validate();
-  return p;
 }
 
 void Agent::Impl::log_event(double now, const std::string& what) const {

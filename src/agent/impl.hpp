@@ -148,11 +148,7 @@ struct Agent::Impl {
 
   Impl(const AgentConfig& c, DroneId i, const map::OccupancyMap& m);
 
-  static obstacle::DetectorConfig make_detector_config(const AgentConfig& c);
-
   static search::BoundarySearchConfig make_search_config(const AgentPolicy& p, double radius);
-
-  static opt::PlannerConfig make_planner_config(const AgentConfig& c);
 
   const Vec3& goal() const { return cfg.goals[id]; }
 

@@ -41,6 +41,16 @@ std::string policy_value_error(const PolicyField& f, double v) {
   return {};
 }
 
+bool set_policy_field(AgentPolicy& p, const std::string& name, double v) {
+  for (const PolicyField& f : policy_fields()) {
+    if (name != f.name) continue;
+    if (f.real) p.*(f.real) = v;
+    else p.*(f.count) = static_cast<int>(v);
+    return true;
+  }
+  return false;
+}
+
 void AgentPolicy::validate() const {
   for (const PolicyField& f : policy_fields()) {
     const double v = f.real ? this->*(f.real) : static_cast<double>(this->*(f.count));

@@ -78,12 +78,7 @@ agent::AgentConfig agent_config(const Scenario& sc, int i) {
   for (const auto& [name, on] : sc.planner.additions)
     for (const auto& sw : agent::addition_switches())
       if (name == sw.first) ac.additions.*(sw.second) = on;
-  for (const auto& [name, v] : sc.planner.policy)  // validated by the scenario
-    for (const agent::PolicyField& f : agent::policy_fields())
-      if (name == f.name) {
-        if (f.real) ac.policy.*(f.real) = v;
-        else ac.policy.*(f.count) = static_cast<int>(v);
-      }
+  for (const auto& [name, v] : sc.planner.policy) agent::set_policy_field(ac.policy, name, v);  // validated by the scenario
   ac.large_obstacle_handling = sc.planner.large_obstacle_handling;
   ac.detector.large_threshold = sc.planner.large_obstacle_delta;
   return ac;

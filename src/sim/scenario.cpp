@@ -194,14 +194,14 @@ struct Checker {
     if (!(std::isfinite(p.time_budget_ms) && p.time_budget_ms > 0))
       s.fail("planner.time_budget_ms", "time_budget_ms " + num(p.time_budget_ms) + " must be finite and > 0");
     agent::AgentPolicy policy;
-    for (const auto& [name, v] : p.policy)
+    for (const auto& [name, v] : p.policy) {
       for (const agent::PolicyField& f : agent::policy_fields()) {
         if (name != f.name) continue;
         const std::string why = agent::policy_value_error(f, v);
         if (!why.empty()) s.fail("planner.policy." + name, name + " " + num(v) + " " + why);
-        if (f.real) policy.*(f.real) = v;
-        else policy.*(f.count) = static_cast<int>(v);
       }
+      agent::set_policy_field(policy, name, v);
+    }
     try {
       policy.validate();  // what is left: bounds between fields
     } catch (const ConfigError& e) {

@@ -102,5 +102,8 @@ const std::vector<PolicyField>& policy_fields();
 /// example "must be > 0"). Upper bounds between fields are checked by
 /// AgentPolicy::validate.
 std::string policy_value_error(const PolicyField& f, double v);
+/// Set the field named `name` to `v` (a count truncated to int); false
+/// for an unknown name. Checks nothing: see policy_value_error / validate.
+bool set_policy_field(AgentPolicy& p, const std::string& name, double v);
 
 }  // namespace vcore::agent
