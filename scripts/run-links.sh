@@ -4,7 +4,8 @@
 # Usage: scripts/run-links.sh [OUT_DIR] [TRIALS]
 # The variants are the repository's scenario files with their `comms`
 # block replaced and a `faults` list added (written to OUT/scenarios/, so
-# every run can be repeated with its own file). About 30 min on 2 cores.
+# every run can be repeated with its own file). About 5 min on 2 cores
+# (2026-12-17; 30 min on the planner of 2026-12-16).
 set -uo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 sim="${VCORE_SIM:-$here/build/apps/vcore-sim}"
