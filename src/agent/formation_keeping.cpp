@@ -241,17 +241,18 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
   ++stats.plan_failures;
   ++consecutive_failures;
   r.detail = std::string("plan failed (") + opt::to_string(pr.reason) + "): " + pr.detail;
-  if (log_enabled(LogLevel::kDebug)) {
-    std::ostringstream os;
-    os << "t=" << now << " drone " << id << " at " << s.position.transpose() << " goal "
-       << req.local_goal.transpose() << ": " << r.detail;
-    log(LogLevel::kDebug, os.str());
-  }
   // Keep the old trajectory while it is safe for a while; otherwise stop.
   const bool old_free = traj && now < traj->end_time() &&
                         !opt::first_collision(*traj, *map, now, std::min(traj->end_time(), now + 1.0), 0.05);
   const bool old_ok = old_free && (!cfg.additions.conflict_stops || !drone_conflict(now));
   if (old_free && !old_ok) ++stats.conflict_stops;
+  if (log_enabled(LogLevel::kDebug)) {
+    std::ostringstream os;
+    os << "t=" << now << " drone " << id << " at " << s.position.transpose() << " goal "
+       << req.local_goal.transpose() << " (" << replan_reason << ", failure " << consecutive_failures << " in a row, "
+       << (old_ok ? "keeps its trajectory" : "stops") << "): " << r.detail;
+    log(LogLevel::kDebug, os.str());
+  }
   if (old_ok) {
     r.status = AgentStatus::kPlanFailed;
     last_replan = now - cfg.replan_period + retry_delay();
