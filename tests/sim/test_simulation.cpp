@@ -329,7 +329,13 @@ planner:
 // the drone that slowed it keeps looking for the wall's end on its growing
 // map (the paper's "continuously search for guide points using the updated
 // map") and, once free neighbours show it, re-plans the core at full speed.
-// Switched off, the core stays slowed. Both flights stop at 15 s.
+// Switched off, the core stays slowed. Both flights stop at 15 s. The
+// camera casts a ray per map cell (sensor.ray_spacing_cells 1): with the
+// default, coarser rays, cells along a wall beyond its seen part can be
+// left free by rays that graze the wall's face, and the local step takes
+// them for the wall's end (a false gap: an open fault of the boundary
+// step, docs/experiments.md, E5) whenever the flight happens to look that
+// way; this test is about the restore, not about that fault.
 TEST(Simulation, ASlowedCoreGetsItsSpeedBackOnceTheWallsEndIsSeen) {
   const std::string yaml = R"(name: restore
 seed: 1
@@ -343,6 +349,7 @@ swarm:
   goal_offset: [22, 0, 0]
   max_speed: 1.5
 core: {speed: 1.5, radius_margin: 1.0}
+sensor: {ray_spacing_cells: 1}
 planner:
   time_budget_ms: 1000
 )";
