@@ -8,6 +8,7 @@
 #include <ostream>
 
 #include "vcore/core/error.hpp"
+#include "vcore/map/voxel_grid.hpp"
 
 namespace vcore::opt {
 
@@ -38,18 +39,20 @@ void AStarConfig::validate() const {
           "must be finite and >= 0");
 }
 
+namespace {
+constexpr std::int64_t kMaxCells = 4'000'000;  // ~ 64 MB of buffers (16 bytes a cell) at most
+constexpr float kLeaveCost = 20.0f;             // step cost factor inside the start's inflation
+constexpr std::size_t kMemoMax = 256;           // searches remembered at most (a replan makes 1-100)
+}
+
 AStar::AStar(const AStarConfig& config) : config_(config) { config_.validate(); }
 
 void AStar::resize_buffers(std::size_t cells) {
   // Default-initialised (not written) except the stamps, calloc'd to zero:
   // every cell invalid. No capacity until every buffer is there.
   cells_ = 0;
-  stamp_.reset(static_cast<unsigned*>(std::calloc(cells, sizeof(unsigned))));
-  if (!stamp_ && cells > 0) throw std::bad_alloc();
-  g_.reset(new float[cells]);
-  parent_.reset(new int[cells]);
-  state_.reset(new unsigned char[cells]);
-  closed_.reset(new unsigned char[cells]);
+  nodes_.reset(static_cast<Node*>(std::calloc(cells, sizeof(Node))));
+  if (!nodes_ && cells > 0) throw std::bad_alloc();
   cells_ = cells;
 }
 
@@ -60,6 +63,8 @@ void AStar::reserve(std::int64_t cells) noexcept {
     return;
   }
   try {
+    memo_.reserve(kMemoMax);
+    memo_points_.reserve(64 * kMemoMax);
     resize_buffers(total);
     generation_ = 1;
     dims_ = Eigen::Vector3i::Zero();
@@ -70,39 +75,86 @@ void AStar::reserve(std::int64_t cells) noexcept {
 }
 
 
-
-namespace {
-constexpr std::int64_t kMaxCells = 4'000'000;  // ~ 60 MB of buffers at most
-constexpr float kLeaveCost = 20.0f;             // step cost factor inside the start's inflation
+void AStar::touch(std::size_t idx) {
+  if (nodes_[idx].stamp != generation_) {
+    nodes_[idx].stamp = generation_;
+    nodes_[idx].g = std::numeric_limits<float>::infinity();
+    nodes_[idx].parent = -1;
+    nodes_[idx].closed = 0;
+    nodes_[idx].state = 0;
+    nodes_[idx].base = 0;
+  }
 }
 
-bool AStar::blocked(const map::OccupancyMap& map, int x, int y, int z) {
+unsigned char AStar::base_state(const map::OccupancyMap& map, int x, int y, int z) {
   const std::size_t idx = static_cast<std::size_t>(x + dims_.x() * (y + dims_.y() * z));
-  if (stamp_[idx] != generation_) {
-    stamp_[idx] = generation_;
-    g_[idx] = std::numeric_limits<float>::infinity();
-    parent_[idx] = -1;
-    closed_[idx] = 0;
-    state_[idx] = 0;
+  touch(idx);
+  if (nodes_[idx].base == 0) {
+    map::CellState s, raw;
+    if (grid_) {
+      // The map's own cell: read by index (no coordinates, no virtual call).
+      const int mx = grid_lo_.x() + x, my = grid_lo_.y() + y, mz = grid_lo_.z() + z;
+      const Eigen::Vector3i gd = grid_->dims();
+      if (mx >= gd.x() || my >= gd.y() || mz >= gd.z()) {
+        s = raw = map::CellState::kUnknown;
+      } else {
+        const std::int64_t i = mx + static_cast<std::int64_t>(gd.x()) * (my + static_cast<std::int64_t>(gd.y()) * mz);
+        s = grid_->state_of(i);
+        raw = s == map::CellState::kOccupied ? grid_->raw_state_of(i) : s;
+      }
+    } else {
+      const Vec3 c = origin_ + (Eigen::Vector3d(x, y, z) + Vec3::Constant(0.5)) * config_.resolution;
+      s = map.state(c);
+      raw = s == map::CellState::kOccupied ? map.raw_state(c) : s;
+    }
+    nodes_[idx].base = s == map::CellState::kFree ? 1 : s == map::CellState::kUnknown ? 2 : raw == map::CellState::kOccupied ? 4 : 3;
   }
-  if (state_[idx] == 0) {
+  return nodes_[idx].base;
+}
+
+inline bool AStar::blocked(const map::OccupancyMap& map, int x, int y, int z) {
+  const std::size_t idx = static_cast<std::size_t>(x + dims_.x() * (y + dims_.y() * z));
+  if (nodes_[idx].stamp == generation_ && nodes_[idx].state != 0 && (nodes_[idx].state != 4 || leave_cells_ == 0))
+    return nodes_[idx].state == 2 || nodes_[idx].state == 4;  // known (the common case)
+  return blocked_slow(map, x, y, z, idx);
+}
+
+bool AStar::blocked_slow(const map::OccupancyMap& map, int x, int y, int z, std::size_t idx) {
+  touch(idx);
+  if (nodes_[idx].state == 0) {
     const Vec3 c = origin_ + (Eigen::Vector3d(x, y, z) + Vec3::Constant(0.5)) * config_.resolution;
-    const map::CellState s = map.state(c);
-    bool b = s == map::CellState::kOccupied || (s == map::CellState::kUnknown && !config_.unknown_is_free);
+    const unsigned char b0 = base_state(map, x, y, z);
+    bool b = b0 >= 3 || (b0 == 2 && !config_.unknown_is_free);
     // Blocked by the inflation or the clearance only (no sensed obstacle in
     // the cell itself): a start there may leave through such cells.
-    bool soft = s == map::CellState::kOccupied && map.raw_state(c) != map::CellState::kOccupied;
+    bool soft = b0 == 3;
     if (!b && config_.clearance > 0.0) {
       // Keep the clearance: occupied space this far away blocks the cell too
       // (unknown space there does not: the centre decides that).
-      const double r = config_.clearance, d = r * std::sqrt(0.5);
-      const Vec3 offsets[10] = {{r, 0, 0},  {-r, 0, 0}, {0, r, 0},  {0, -r, 0}, {d, d, 0},
-                                {d, -d, 0}, {-d, d, 0}, {-d, -d, 0}, {0, 0, r}, {0, 0, -r}};
-      for (const Vec3& o : offsets)
-        if (map.state(c + o) == map::CellState::kOccupied) {
-          b = soft = true;
-          break;
+      if (clear_cells_) {
+        // The search lattice is the map's: the 10 points lie in fixed
+        // neighbour cells, whose (cached) states answer.
+        for (const Eigen::Vector3i& o : clear_offsets_) {
+          const int ox = x + o.x(), oy = y + o.y(), oz = z + o.z();
+          const bool inside = ox >= 0 && oy >= 0 && oz >= 0 && ox < dims_.x() && oy < dims_.y() && oz < dims_.z();
+          const bool occ = inside ? base_state(map, ox, oy, oz) >= 3
+                                  : map.state(origin_ + (Eigen::Vector3d(ox, oy, oz) + Vec3::Constant(0.5)) *
+                                                            config_.resolution) == map::CellState::kOccupied;
+          if (occ) {
+            b = soft = true;
+            break;
+          }
         }
+      } else {
+        const double r = config_.clearance, d = r * std::sqrt(0.5);
+        const Vec3 offsets[10] = {{r, 0, 0},  {-r, 0, 0}, {0, r, 0},  {0, -r, 0}, {d, d, 0},
+                                  {d, -d, 0}, {-d, d, 0}, {-d, -d, 0}, {0, 0, r}, {0, 0, -r}};
+        for (const Vec3& o : offsets)
+          if (map.state(c + o) == map::CellState::kOccupied) {
+            b = soft = true;
+            break;
+          }
+      }
     }
     if (!b && (c.z() < z_lo_ || c.z() > z_hi_)) {
       b = true;
@@ -116,38 +168,111 @@ bool AStar::blocked(const map::OccupancyMap& map, int x, int y, int z) {
           soft = false;
           break;
         }
-    state_[idx] = !b ? (s == map::CellState::kUnknown ? 3 : 1) : (soft ? 4 : 2);
+    nodes_[idx].state = !b ? (b0 == 2 ? 3 : 1) : (soft ? 4 : 2);
   }
-  if (state_[idx] == 4 && leave_cells_ > 0) {
+  if (nodes_[idx].state == 4 && leave_cells_ > 0) {
     // Near a start inside the inflation: the way out.
     const int dx = x - leave_from_.x(), dy = y - leave_from_.y(), dz = z - leave_from_.z();
     if (dx * dx + dy * dy + dz * dz <= leave_cells_ * leave_cells_) return false;
   }
-  return state_[idx] == 2 || state_[idx] == 4;
+  return nodes_[idx].state == 2 || nodes_[idx].state == 4;
 }
+
+namespace {
+/// Lattice cell of p: cells of edge res from the map's minimum corner (p
+/// clamped to the map grown by `pad`, so that the index cannot overflow).
+Eigen::Vector3i lattice_cell(const Vec3& p, const Box3& map, double res, double pad) {
+  const Vec3 q = p.cwiseMax(map.min() - Vec3::Constant(pad)).cwiseMin(map.max() + Vec3::Constant(pad));
+  return ((q - map.min()) / res).array().floor().cast<int>();
+}
+}  // namespace
 
 AStarStatus AStar::search(const map::OccupancyMap& map, const Vec3& start, const Vec3& goal, Vec3List& path) {
   path.clear();
   expansions_ = 0;
   if (!start.allFinite() || !goal.allFinite()) return AStarStatus::kNoPath;
-  const double res = config_.resolution;
-  // Search box: around start and goal, inside the map.
-  Box3 box(start.cwiseMin(goal) - Vec3::Constant(config_.margin), start.cwiseMax(goal) + Vec3::Constant(config_.margin));
+  if (!memo_on_) return search_box(map, start, goal, path);
   const Box3 mb = map.bounds();
-  box = box.intersection(mb);
-  if (box.isEmpty()) return AStarStatus::kStartBlocked;
-  Eigen::Vector3i dims = ((box.max() - box.min()) / res).array().ceil().cast<int>().max(1);
+  const double res = config_.resolution, pad = config_.margin + 2.0 * res;
+  const Eigen::Vector3i sc = lattice_cell(start, mb, res, pad), gc = lattice_cell(goal, mb, res, pad);
+  for (const MemoEntry& e : memo_)
+    if (e.start == sc && e.goal == gc) {
+      ++memo_hits_;
+      if (e.status != AStarStatus::kFound) return e.status;
+      path.assign(memo_points_.begin() + static_cast<std::ptrdiff_t>(e.first),
+                  memo_points_.begin() + static_cast<std::ptrdiff_t>(e.first + e.count));
+      path.front() = start;
+      if (path.size() == 1) path.push_back(goal);
+      else path.back() = goal;
+      return AStarStatus::kFound;
+    }
+  const AStarStatus st = search_box(map, start, goal, path);
+  // Not remembered: a search stopped by the budget (its answer depends on
+  // it), and any beyond kMemoMax (the look-up is linear).
+  if (st == AStarStatus::kLimitReached || memo_.size() >= kMemoMax) return st;
+  try {
+    MemoEntry e{sc, gc, st, memo_points_.size(), 0};
+    if (st == AStarStatus::kFound) {
+      // The cell centres (the ends are this start and goal; a repeat puts
+      // its own there, so only their count matters).
+      memo_points_.insert(memo_points_.end(), path.begin(), path.end());
+      e.count = path.size();
+    }
+    memo_.push_back(e);
+  } catch (const std::bad_alloc&) {
+    clear_memo();
+  }
+  return st;
+}
+
+AStarStatus AStar::search_box(const map::OccupancyMap& map, const Vec3& start, const Vec3& goal, Vec3List& path) {
+  path.clear();
+  expansions_ = 0;
+  const double res = config_.resolution;
+  // Search box: whole lattice cells (edge res, from the map's minimum
+  // corner) within the margin of the start's and the goal's cells, inside
+  // the map: the search depends on the cells of start and goal only.
+  const Box3 mb = map.bounds();
+  const Vec3 corner = mb.min();
+  if (mb.isEmpty()) return AStarStatus::kStartBlocked;
+  const Eigen::Vector3i map_cells = (mb.sizes() / res).array().ceil().cast<int>().max(1);
+  const double pad = config_.margin + 2.0 * res;
+  const Eigen::Vector3i sc0 = lattice_cell(start, mb, res, pad), gc0 = lattice_cell(goal, mb, res, pad);
+  auto box_cells = [&](double margin, Eigen::Vector3i& lo, Eigen::Vector3i& hi) {
+    const int m = static_cast<int>(std::ceil(margin / res - 1e-9));
+    lo = (sc0.cwiseMin(gc0) - Eigen::Vector3i::Constant(m)).cwiseMax(0);
+    hi = (sc0.cwiseMax(gc0) + Eigen::Vector3i::Constant(m + 1)).cwiseMin(map_cells);
+    return (hi.array() > lo.array()).all();
+  };
+  Eigen::Vector3i lo, hi;
+  if (!box_cells(config_.margin, lo, hi)) return AStarStatus::kStartBlocked;
+  Eigen::Vector3i dims = hi - lo;
   // After reserve() the buffers never grow inside a search: a larger box
   // first loses margin, then the search gives up.
   const std::int64_t cap = reserved_ > 0 ? reserved_ : kMaxCells;
   if (static_cast<std::int64_t>(dims.x()) * dims.y() * dims.z() > cap) {
     // Too big: keep it around the segment, thinner margin.
     const double m2 = std::max(res * 4, config_.margin * 0.5);
-    box = Box3(start.cwiseMin(goal) - Vec3::Constant(m2), start.cwiseMax(goal) + Vec3::Constant(m2)).intersection(mb);
-    dims = ((box.max() - box.min()) / res).array().ceil().cast<int>().max(1);
+    if (!box_cells(m2, lo, hi)) return AStarStatus::kStartBlocked;
+    dims = hi - lo;
     if (static_cast<std::int64_t>(dims.x()) * dims.y() * dims.z() > cap) return AStarStatus::kLimitReached;
   }
-  origin_ = box.min();
+  origin_ = corner + lo.cast<double>() * res;
+  // A VoxelGrid of the search's resolution has the search's lattice (both
+  // from the bounds' minimum corner): its cells are read by index.
+  grid_ = dynamic_cast<const map::VoxelGrid*>(&map);
+  if (grid_ && std::abs(grid_->resolution() - res) > 1e-9 * res) grid_ = nullptr;
+  grid_lo_ = lo;
+  // The clearance points of a cell centre lie in fixed neighbour cells when
+  // the map's cells are the search's (same edge, same corner).
+  clear_cells_ = config_.clearance > 0.0 && std::abs(map.resolution() - res) <= 1e-9 * res;
+  if (clear_cells_) {
+    const double r = config_.clearance, d = r * std::sqrt(0.5);
+    const Vec3 offsets[10] = {{r, 0, 0},  {-r, 0, 0}, {0, r, 0},  {0, -r, 0}, {d, d, 0},
+                              {d, -d, 0}, {-d, d, 0}, {-d, -d, 0}, {0, 0, r}, {0, 0, -r}};
+    for (int k = 0; k < 10; ++k)
+      clear_offsets_[k] = (offsets[k] / res + Vec3::Constant(0.5)).array().floor().cast<int>();
+  }
   const std::size_t total = static_cast<std::size_t>(dims.x()) * dims.y() * dims.z();
   if (dims != dims_ || cells_ < total) {
     if (cells_ < total) {
@@ -163,13 +288,14 @@ AStarStatus AStar::search(const map::OccupancyMap& map, const Vec3& start, const
   }
   ++generation_;
   if (generation_ == 0) {  // wrapped
-    std::fill(stamp_.get(), stamp_.get() + cells_, 0u);
+    for (std::size_t i = 0; i < cells_; ++i) nodes_[i].stamp = 0;
     generation_ = 1;
   }
 
-  auto cell_of = [&](const Vec3& p) -> Eigen::Vector3i {
-    Eigen::Vector3i c = ((p - origin_) / res).array().floor().cast<int>();
-    return c.cwiseMax(0).cwiseMin(dims_ - Eigen::Vector3i::Ones());
+  // The start's and the goal's cells in the box (the lattice cells, not
+  // recomputed from the box's corner: no rounding between the two).
+  auto in_box = [&](const Eigen::Vector3i& c) -> Eigen::Vector3i {
+    return (c - lo).cwiseMax(0).cwiseMin(dims_ - Eigen::Vector3i::Ones());
   };
   auto index = [&](const Eigen::Vector3i& c) { return c.x() + dims_.x() * (c.y() + dims_.y() * c.z()); };
   // Two cells round; with a clearance (or for a start leaving the
@@ -202,10 +328,10 @@ AStarStatus AStar::search(const map::OccupancyMap& map, const Vec3& start, const
   };
   Eigen::Vector3i sc, gc;
   leave_cells_ = 0;
-  if (!free_near(cell_of(goal), gc, reach_default)) return AStarStatus::kGoalBlocked;
-  sc = cell_of(start);
+  if (!free_near(in_box(gc0), gc, reach_default)) return AStarStatus::kGoalBlocked;
+  sc = in_box(sc0);
   blocked(map, sc.x(), sc.y(), sc.z());
-  if (state_[static_cast<std::size_t>(index(sc))] == 4) {
+  if (nodes_[static_cast<std::size_t>(index(sc))].state == 4) {
     // A start inside the inflation (or the clearance), not in a sensed
     // obstacle: the search leaves through the inflated cells within one
     // cell more than its nearest free cell, each step there at kLeaveCost,
@@ -236,7 +362,7 @@ AStarStatus AStar::search(const map::OccupancyMap& map, const Vec3& start, const
                         static_cast<float>(std::sqrt(h2 + v * config_.vertical_cost * config_.vertical_cost));
   const float unknown_factor = static_cast<float>(config_.unknown_cost);
   heap_.clear();
-  g_[static_cast<std::size_t>(s_idx)] = 0.0f;
+  nodes_[static_cast<std::size_t>(s_idx)].g = 0.0f;
   heap_.emplace_back(h(sc), s_idx);
   const auto cmp = std::greater<std::pair<float, int>>();
   const int nx = dims_.x(), nxy = dims_.x() * dims_.y();
@@ -246,8 +372,8 @@ AStarStatus AStar::search(const map::OccupancyMap& map, const Vec3& start, const
     const int cur = heap_.back().second;
     heap_.pop_back();
     const std::size_t ucur = static_cast<std::size_t>(cur);
-    if (closed_[ucur]) continue;
-    closed_[ucur] = 1;
+    if (nodes_[ucur].closed) continue;
+    nodes_[ucur].closed = 1;
     if (cur == g_idx) {
       found = true;
       break;
@@ -256,7 +382,7 @@ AStarStatus AStar::search(const map::OccupancyMap& map, const Vec3& start, const
     // Poll the budget every 32 expansions (~15 us).
     if ((expansions_ & 31) == 0 && budget_ && budget_->expired()) return AStarStatus::kLimitReached;
     const int cz = cur / nxy, cy = (cur - cz * nxy) / nx, cx = cur - cz * nxy - cy * nx;
-    const float gcur = g_[ucur];
+    const float gcur = nodes_[ucur].g;
     for (int dz = -1; dz <= 1; ++dz) {
       const int z = cz + dz;
       if (z < 0 || z >= dims_.z()) continue;
@@ -269,14 +395,14 @@ AStarStatus AStar::search(const map::OccupancyMap& map, const Vec3& start, const
           if (blocked(map, x, y, z)) continue;
           const int ni = x + nx * (y + dims_.y() * z);
           const std::size_t un = static_cast<std::size_t>(ni);
-          if (closed_[un]) continue;
+          if (nodes_[un].closed) continue;
           float step = step_len[dx * dx + dy * dy][dz != 0];
-          if (state_[un] == 3) step *= unknown_factor;
-          else if (state_[un] == 4) step *= kLeaveCost;
+          if (nodes_[un].state == 3) step *= unknown_factor;
+          else if (nodes_[un].state == 4) step *= kLeaveCost;
           const float ng = gcur + step;
-          if (ng < g_[un]) {
-            g_[un] = ng;
-            parent_[un] = cur;
+          if (ng < nodes_[un].g) {
+            nodes_[un].g = ng;
+            nodes_[un].parent = cur;
             heap_.emplace_back(ng + h(Eigen::Vector3i(x, y, z)), ni);
             std::push_heap(heap_.begin(), heap_.end(), cmp);
           }
@@ -285,7 +411,7 @@ AStarStatus AStar::search(const map::OccupancyMap& map, const Vec3& start, const
     }
   }
   if (!found) return AStarStatus::kNoPath;
-  for (int c = g_idx; c != -1; c = parent_[static_cast<std::size_t>(c)]) {
+  for (int c = g_idx; c != -1; c = nodes_[static_cast<std::size_t>(c)].parent) {
     const int cz = c / nxy, cy = (c - cz * nxy) / nx, cx = c - cz * nxy - cy * nx;
     path.push_back(origin_ + (Eigen::Vector3d(cx, cy, cz) + Vec3::Constant(0.5)) * res);
     if (c == s_idx) break;

@@ -3,6 +3,8 @@
 // configuration / requests (field named, status returned).
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include "forest.hpp"
 #include "vcore/map/voxel_grid.hpp"
 #include "vcore/opt.hpp"
@@ -502,6 +504,127 @@ TEST(AStar, FindsAPathAroundAWall) {
   EXPECT_NE(small.search(map, Vec3(0, 0, 1), Vec3(4, 0, 1), path), AStarStatus::kFound);
 }
 
+namespace {
+/// The same map behind the generic interface (not a VoxelGrid): the A*
+/// reads it by coordinates, as it reads an OctoMap.
+class Forwarding final : public map::OccupancyMap {
+ public:
+  explicit Forwarding(const map::OccupancyMap& m) : m_(m) {}
+  map::CellState state(const Vec3& p) const override { return m_.state(p); }
+  map::CellState raw_state(const Vec3& p) const override { return m_.raw_state(p); }
+  double resolution() const override { return m_.resolution(); }
+  Box3 bounds() const override { return m_.bounds(); }
+  double inflation() const override { return m_.inflation(); }
+  map::RayHit raycast(const Vec3& a, const Vec3& b, bool u) const override { return m_.raycast(a, b, u); }
+
+ private:
+  const map::OccupancyMap& m_;
+};
+
+/// Searches between trunks of a seeded forest: from x = 3 to x = 9 across it.
+struct ForestQueries {
+  map::VoxelGrid grid{test::forest_grid_config()};
+  std::vector<std::pair<Vec3, Vec3>> queries;
+  ForestQueries() {
+    const auto trunks = test::make_forest(7, {Vec3(0, 0, 1)}, 140);
+    test::fill_grid(grid, trunks);
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> uy(-4.0, 4.0), uz(0.6, 1.4);
+    while (queries.size() < 40) {
+      const Vec3 a(3.0, uy(rng), uz(rng)), b(9.0, uy(rng), uz(rng));
+      if (!grid.is_occupied(a) && !grid.is_occupied(b)) queries.emplace_back(a, b);
+    }
+  }
+};
+
+Vec3List interior(const Vec3List& p) { return p.size() <= 2 ? Vec3List{} : Vec3List(p.begin() + 1, p.end() - 1); }
+}  // namespace
+
+// The search box lies on the map's lattice: ends moved within their cells
+// give the same way (only the exact ends differ).
+TEST(AStar, TheWayDependsOnlyOnTheCellsOfItsEnds) {
+  ForestQueries f;
+  AStar astar;
+  Vec3List p1, p2;
+  int found = 0;
+  for (const auto& [a, b] : f.queries) {
+    // Both ends moved inside their cells (cells of 0.1 m from the corner).
+    const Vec3 ca = ((a - f.grid.bounds().min()) / 0.1).array().floor().matrix() * 0.1 + f.grid.bounds().min();
+    const Vec3 cb = ((b - f.grid.bounds().min()) / 0.1).array().floor().matrix() * 0.1 + f.grid.bounds().min();
+    const Vec3 a2 = ca + Vec3(0.09, 0.01, 0.05), b2 = cb + Vec3(0.01, 0.08, 0.02);
+    const Vec3 a1 = ca + Vec3(0.01, 0.09, 0.01), b1 = cb + Vec3(0.09, 0.02, 0.09);
+    const AStarStatus s1 = astar.search(f.grid, a1, b1, p1);
+    const AStarStatus s2 = astar.search(f.grid, a2, b2, p2);
+    ASSERT_EQ(s1, s2);
+    if (s1 != AStarStatus::kFound) continue;
+    ++found;
+    EXPECT_EQ(p1.front(), a1);
+    EXPECT_EQ(p2.back(), b2);
+    EXPECT_EQ(interior(p1), interior(p2));
+  }
+  EXPECT_GT(found, 30);
+}
+
+// The memo (on for LocalPlanner's searches) answers a repeat with the path a
+// new search would find, and forgets when the search changes.
+TEST(AStar, TheMemoAnswersARepeatAsANewSearchWould) {
+  ForestQueries f;
+  AStar fresh, memo;
+  memo.set_memo(true);
+  EXPECT_EQ(memo.memo_hits(), 0);
+  Vec3List pf, pm;
+  for (const auto& [a, b] : f.queries) ASSERT_EQ(memo.search(f.grid, a, b, pm), fresh.search(f.grid, a, b, pf));
+  EXPECT_EQ(memo.memo_hits(), 0);
+  // Repeats, with the ends moved a little (mostly within their cells).
+  int hits_expected = 0;
+  for (const auto& [a, b] : f.queries) {
+    const Vec3 a2 = a + Vec3(0.004, -0.003, 0.002), b2 = b + Vec3(0.002, 0.004, 0.003);
+    const auto cell = [&](const Vec3& x) {
+      return Eigen::Vector3i(((x - f.grid.bounds().min()) / 0.1).array().floor().cast<int>());
+    };
+    if (cell(a2) == cell(a) && cell(b2) == cell(b)) ++hits_expected;
+    const int before = memo.memo_hits();
+    const AStarStatus sm = memo.search(f.grid, a2, b2, pm);
+    const bool hit = memo.memo_hits() == before + 1;
+    EXPECT_EQ(hit, cell(a2) == cell(a) && cell(b2) == cell(b));
+    EXPECT_EQ(hit, memo.last_expansions() == 0);
+    ASSERT_EQ(sm, fresh.search(f.grid, a2, b2, pf));
+    EXPECT_EQ(pm, pf);
+  }
+  EXPECT_EQ(memo.memo_hits(), hits_expected);
+  EXPECT_GT(hits_expected, 30);
+  // Another altitude band is another search: forgotten.
+  memo.set_altitude_band(0.5, 1.5);
+  EXPECT_EQ(memo.memo_hits(), 0);
+  fresh.set_altitude_band(0.5, 1.5);
+  const auto& [a, b] = f.queries.front();
+  ASSERT_EQ(memo.search(f.grid, a, b, pm), fresh.search(f.grid, a, b, pf));
+  EXPECT_EQ(memo.memo_hits(), 0);
+  EXPECT_EQ(pm, pf);
+}
+
+// A VoxelGrid is read by index, with the clearance points taken as fixed
+// neighbour cells; the generic interface reads it by coordinates. Same ways.
+TEST(AStar, AVoxelGridReadByIndexGivesTheWaysOfTheGenericMap) {
+  ForestQueries f;
+  const Forwarding generic(f.grid);
+  for (const double clearance : {0.0, 0.1, 0.12}) {
+    AStarConfig c;
+    c.clearance = clearance;
+    AStar by_index(c), by_point(c);
+    Vec3List pi, pp;
+    int found = 0;
+    for (const auto& [a, b] : f.queries) {
+      const AStarStatus si = by_index.search(f.grid, a, b, pi);
+      ASSERT_EQ(si, by_point.search(generic, a, b, pp)) << "clearance " << clearance;
+      EXPECT_EQ(pi, pp) << "clearance " << clearance;
+      found += si == AStarStatus::kFound;
+      for (const Vec3& x : interior(pi)) EXPECT_FALSE(f.grid.is_occupied(x));
+    }
+    EXPECT_GT(found, 20) << "clearance " << clearance;
+  }
+}
+
 // A wall across x = 2 with a gap at each end: the one past y = 2.5 through
 // space the map has seen free, the one past y = -0.8 (nearer the straight line)
 // through unknown space. unknown_cost picks the seen way; 1 the short one.
@@ -525,6 +648,7 @@ TEST(AStar, UnknownCostPrefersSpaceSeenFree) {
   c.resolution = 0.2;
   c.margin = 4.0;
   c.max_expansions = 200000;
+  c.heuristic_weight = 1.0;  // optimal paths: the costs decide, not the greedy order
   auto min_y_at_wall = [&](const Vec3List& path) {
     double y = 0.0;
     for (const Vec3& p : path)

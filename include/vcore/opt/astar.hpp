@@ -3,7 +3,9 @@
 /// Grid A* on an OccupancyMap: the front end that gives the obstacle term's
 /// {p, v} anchors a path around a colliding run of control points
 /// (EGO-Planner / EGO-Swarm). Searches a bounded box around start and goal
-/// at a fixed resolution; reuses its buffers.
+/// at a fixed resolution, on a lattice fixed to the map's bounds (so a
+/// search depends on the cells of its start and goal, not on where in them
+/// they lie); reuses its buffers and, on request, its results.
 #include <cstdint>
 #include <cstdlib>
 #include <memory>
@@ -14,6 +16,10 @@
 #include "vcore/core/cpu_budget.hpp"
 #include "vcore/core/types.hpp"
 #include "vcore/map/occupancy_map.hpp"
+
+namespace vcore::map {
+class VoxelGrid;
+}
 
 namespace vcore::opt {
 
@@ -60,7 +66,12 @@ class AStar {
   /// takes the shortest way out, and cannot tunnel through a gap the
   /// inflation closes farther off. A start in a sensed obstacle, or a blocked
   /// goal, is moved to the nearest free cell within 2 cells (with a
-  /// clearance: 2 cells plus clearance + inflation). Never throws.
+  /// clearance: 2 cells plus clearance + inflation). The searched box is
+  /// made of whole cells of the lattice of edge `resolution` from the map's
+  /// minimum corner, within `margin` of the start's and the goal's cells:
+  /// the path between its ends depends on those two cells only. On a
+  /// VoxelGrid of the same resolution the lattice is the grid's own, whose
+  /// cells are read by index. Never throws.
   AStarStatus search(const map::OccupancyMap& map, const Vec3& start, const Vec3& goal, Vec3List& path);
   /// Give up (kLimitReached) once `budget` (not owned; nullptr = none)
   /// expires; polled every 32 expansions.
@@ -77,13 +88,35 @@ class AStar {
   /// empty = none) count as blocked, as if occupied: a caller that failed
   /// to pass somewhere asks for another way. The start and the goal are
   /// not exempt (keep them outside).
-  void set_avoid(const std::vector<Avoid>* regions) noexcept { avoid_ = regions; }
+  void set_avoid(const std::vector<Avoid>* regions) noexcept {
+    if (regions != avoid_) clear_memo();
+    avoid_ = regions;
+  }
   /// Cells whose centre lies below z_lo or above z_hi [m] count as blocked
   /// (the default: none). Keep the start and the goal inside.
   void set_altitude_band(double z_lo, double z_hi) noexcept {
+    if (z_lo != z_lo_ || z_hi != z_hi_) clear_memo();
     z_lo_ = z_lo;
     z_hi_ = z_hi;
   }
+  /// Remember results: a search whose start and goal lie in the same
+  /// lattice cells as an earlier one (same map, avoid regions and band)
+  /// returns that search's path at once, with this start and goal at its
+  /// ends. The rebound loop of a replan asks for the same way round the same
+  /// trunk many times over. Only valid while the map does not change: call
+  /// clear_memo() whenever it may have (LocalPlanner does at every plan()).
+  /// Searches stopped by the budget are not remembered. Off by default.
+  void set_memo(bool on) noexcept {
+    memo_on_ = on;
+    clear_memo();
+  }
+  void clear_memo() noexcept {
+    memo_.clear();
+    memo_points_.clear();
+    memo_hits_ = 0;
+  }
+  /// Searches answered from the memo since the last clear_memo().
+  int memo_hits() const noexcept { return memo_hits_; }
   /// Size the search buffers for boxes of up to `cells` cells (capped at
   /// 4M). From then on searches never allocate: a larger box is searched
   /// with half the margin, or given up (kLimitReached). Never throws.
@@ -91,24 +124,42 @@ class AStar {
   int last_expansions() const noexcept { return expansions_; }
 
  private:
+  AStarStatus search_box(const map::OccupancyMap& map, const Vec3& start, const Vec3& goal, Vec3List& path);
   bool blocked(const map::OccupancyMap& map, int x, int y, int z);
+  bool blocked_slow(const map::OccupancyMap& map, int x, int y, int z, std::size_t idx);
+  void touch(std::size_t idx);  ///< reset a cell's data when it is first met in this search
+  /// The map at a cell's centre (cached): 1 free, 2 unknown, 3 occupied by
+  /// the inflation only, 4 a sensed obstacle.
+  unsigned char base_state(const map::OccupancyMap& map, int x, int y, int z);
   void resize_buffers(std::size_t cells);  ///< every buffer to `cells`, all stamps invalid
   AStarConfig config_;
   Vec3 origin_ = Vec3::Zero();
   Eigen::Vector3i dims_ = Eigen::Vector3i::Zero();
-  // Per-cell buffers of capacity cells_. Only stamp_ needs zeros (it says
-  // which cells hold valid data); it is calloc'd, the others are left
-  // uninitialised: pages a search never reaches are never touched, so a
-  // large reserve costs neither page faults nor resident memory.
+  // Per-cell data of capacity cells_, one 16-byte record per cell (a
+  // search touches a cell's fields together: one cache line, not six).
+  // calloc'd: every stamp 0 (invalid); pages a search never reaches are
+  // never touched, so a large reserve costs neither page faults nor
+  // resident memory.
   struct FreeDeleter {
     void operator()(void* p) const noexcept { std::free(p); }
   };
+  struct Node {
+    float g;                ///< cost from the start
+    int parent;             ///< index of the predecessor, -1 none
+    unsigned stamp;         ///< generation when the rest is valid
+    unsigned char state;    ///< 0 not queried, 1 free, 2 blocked, 3 unknown taken as free, 4 blocked by inflation / clearance only
+    unsigned char base;     ///< base_state() cache (0: not queried)
+    unsigned char closed;
+    unsigned char pad;
+  };
   std::size_t cells_ = 0;
-  std::unique_ptr<float[]> g_;
-  std::unique_ptr<int[]> parent_;
-  std::unique_ptr<unsigned[], FreeDeleter> stamp_;  ///< generation when g_/parent_ are valid
-  std::unique_ptr<unsigned char[]> state_;  ///< 0 not queried, 1 free, 2 blocked, 3 unknown taken as free, 4 blocked by inflation / clearance only (cached map query)
-  std::unique_ptr<unsigned char[]> closed_;
+  std::unique_ptr<Node[], FreeDeleter> nodes_;
+  /// With a clearance on a map of the search's resolution: the cells that
+  /// hold the 10 clearance points of a cell's centre (offsets in cells).
+  bool clear_cells_ = false;
+  Eigen::Vector3i clear_offsets_[10];
+  const map::VoxelGrid* grid_ = nullptr;  ///< the searched map when it is a VoxelGrid of this resolution
+  Eigen::Vector3i grid_lo_ = Eigen::Vector3i::Zero();  ///< the box's first cell in the map's lattice
   unsigned generation_ = 0;
   std::vector<std::pair<float, int>> heap_;
   int expansions_ = 0;
@@ -117,6 +168,15 @@ class AStar {
   double z_lo_ = -std::numeric_limits<double>::infinity();
   double z_hi_ = std::numeric_limits<double>::infinity();
   std::int64_t reserved_ = 0;  ///< capacity fixed by reserve() (0: grow as needed)
+  struct MemoEntry {
+    Eigen::Vector3i start, goal;  ///< lattice cells (relative to the map's minimum corner)
+    AStarStatus status;
+    std::size_t first, count;     ///< cell centres in memo_points_
+  };
+  bool memo_on_ = false;
+  int memo_hits_ = 0;
+  std::vector<MemoEntry> memo_;
+  Vec3List memo_points_;
   Eigen::Vector3i leave_from_ = Eigen::Vector3i::Zero();  ///< start cell inside the inflation
   int leave_cells_ = 0;  ///< radius [cells] within which inflated cells are passable (0: none)
 };
