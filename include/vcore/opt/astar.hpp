@@ -118,8 +118,10 @@ class AStar {
   /// Searches answered from the memo since the last clear_memo().
   int memo_hits() const noexcept { return memo_hits_; }
   /// Size the search buffers for boxes of up to `cells` cells (capped at
-  /// 4M). From then on searches never allocate: a larger box is searched
-  /// with half the margin, or given up (kLimitReached). Never throws.
+  /// 4M), and the memo for 256 searches of 64 cells on average. From then
+  /// on the search buffers never grow: a larger box is searched with half
+  /// the margin, or given up (kLimitReached); only a memo of longer paths
+  /// grows once. Never throws.
   void reserve(std::int64_t cells) noexcept;
   int last_expansions() const noexcept { return expansions_; }
 
