@@ -41,13 +41,7 @@ world:
   obstacles:
     - {type: cylinder, center: [4.5, -1.5], radius: 0.4, height: 3}
     - {type: cylinder, center: [5.5, 1.5], radius: 0.4, height: 3}
-swarm:
-  start: [[0, -3, 1], [0, -1, 1], [0, 1, 1], [0, 3, 1]]
-  goal_offset: [14, 0, 0]
-  max_speed: 1.5
-planner:
-  time_budget_ms: 1000
-)",
+)" + kFourDrones,
                         "sim-steps.yaml");
 }
 
@@ -115,13 +109,7 @@ world:
   generators:
     - {type: forest, region: {min: [3, -6], max: [11, 6]}, count: 40, radius: [0.25, 0.4], height: 3,
        min_gap: 0.5, keep_clear: 1.5}
-swarm:
-  start: [[0, -3, 1], [0, -1, 1], [0, 1, 1], [0, 3, 1]]
-  goal_offset: [14, 0, 0]
-  max_speed: 1.5
-planner:
-  time_budget_ms: 1000
-)";
+)" + kFourDrones;
   auto counters = [](const Scenario& sc) {
     Simulation sim(sc, 0);
     while (sim.step()) {
