@@ -198,8 +198,10 @@ void BM_TrialPhases(benchmark::State& state, const char* file) {
   const Scenario s = load_scenario(std::string(VCORE_SOURCE_DIR) + "/scenarios/" + file);
   PhaseTimes sum;
   double simulated = 0.0;
+  SimulationOptions so;
+  so.profile_phases = true;
   for (auto _ : state) {
-    Simulation sim(s, 0);
+    Simulation sim(s, 0, so);
     while (sim.step()) {
     }
     simulated += sim.time();

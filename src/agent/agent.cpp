@@ -229,13 +229,14 @@ std::string Agent::Impl::fmt(const Vec3& v) {
 
 StepResult Agent::Impl::step(double now) {
   if (std::isnan(first_step)) first_step = now;
-  // One CPU-clock read at each end (a system call of about 1 us on a
-  // virtual machine, read 100 times a second per drone).
-  const double t_start = now_ms();
+  // The whole step on the steady clock: the CPU clock is a system call of
+  // about 1 us on a virtual machine, and most steps (100 a second per
+  // drone) do far less than that.
+  const double t_start = steady_ms();
   update_peers(now);
   StepResult r = step_planning(now);
   announce(now, r);
-  r.timings.total_ms = now_ms() - t_start;
+  r.timings.total_ms = steady_ms() - t_start;
   return r;
 }
 

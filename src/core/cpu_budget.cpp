@@ -25,6 +25,7 @@ CpuBudget::CpuBudget(double budget_ms) noexcept
   if (std::isfinite(budget_ms_)) {
     cpu0_ms_ = thread_cpu_ms();
     wall0_ = std::chrono::steady_clock::now();
+    next_read_ms_ = 0.5 * budget_ms_;
   }
 }
 
@@ -34,10 +35,15 @@ bool CpuBudget::expired() const noexcept {
   // A thread's CPU time cannot outrun the wall clock, but on a virtual
   // machine the two clocks come from different sources and the CPU clock
   // was measured to jump by up to 1 ms at once: read it (a system call)
-  // once half the budget has passed on the steady clock.
+  // once half the budget has passed on the steady clock, and after each
+  // read again only once half of what was then left has passed (the CPU
+  // cannot have spent it sooner): a handful of reads per budget, not one
+  // per poll.
   const double wall = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall0_).count();
-  if (wall < 0.5 * budget_ms_) return false;
-  expired_ = thread_cpu_ms() - cpu0_ms_ >= budget_ms_;
+  if (wall < next_read_ms_) return false;
+  const double left = budget_ms_ - (thread_cpu_ms() - cpu0_ms_);
+  expired_ = left <= 0.0;
+  next_read_ms_ = left > kReadEveryPollMs ? wall + 0.5 * left : wall;
   return expired_;
 }
 

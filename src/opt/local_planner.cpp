@@ -63,6 +63,10 @@ void PlannerConfig::validate() const {
   require(finite_pos(planning_horizon), "PlannerConfig.planning_horizon", planning_horizon, "must be finite and > 0");
   require(max_rebounds >= 0, "PlannerConfig.max_rebounds", max_rebounds, "must be >= 0");
   require(max_weight_raises >= 0, "PlannerConfig.max_weight_raises", max_weight_raises, "must be >= 0");
+  require(std::isfinite(weight_raise_factor) && weight_raise_factor > 1.0, "PlannerConfig.weight_raise_factor",
+          weight_raise_factor, "must be finite and > 1");
+  require(std::isfinite(reallocation_feasibility_factor) && reallocation_feasibility_factor >= 1.0,
+          "PlannerConfig.reallocation_feasibility_factor", reallocation_feasibility_factor, "must be finite and >= 1");
   require(max_time_reallocations >= 0, "PlannerConfig.max_time_reallocations", max_time_reallocations, "must be >= 0");
   require(std::isfinite(approximate_limit_ratio) && approximate_limit_ratio >= 1.0, "PlannerConfig.approximate_limit_ratio",
           approximate_limit_ratio, "must be finite and >= 1");
@@ -1228,7 +1232,7 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budg
       if (coll) {
         if (res.weight_raises < c.max_weight_raises) {
           ++res.weight_raises;
-          lambda_c *= 2.0;
+          lambda_c *= c.weight_raise_factor;
           if (mark(dt, true)) anchor_runs();
           charge(res.check_ms);
           continue;
@@ -1240,7 +1244,7 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budg
         // Time re-allocation: stretch the knot span and refit the same path.
         ++reallocs;
         res.time_reallocated = true;
-        lambda_d *= 4.0;  // the soft limit lost against the other terms once: weigh it more
+        lambda_d *= c.reallocation_feasibility_factor;  // the soft limit lost once: weigh it more
         const double new_dt = dt * ratio;
         m.waypoints.clear();
         for (int k = 0; k <= traj.num_segments(); ++k) m.waypoints.push_back(traj.position(req.start_time + k * dt));

@@ -133,6 +133,7 @@ struct Simulation::Impl {
   std::vector<agent::StepResult> result;          // per drone, this step's plan
   std::vector<std::string> error;                 // per drone: what its agent threw this step
   detail::WorkerPool pool;
+  bool profile;  // SimulationOptions::profile_phases
   PhaseTimes times;
   SolutionTracker solutions;  // solution_ms (docs/scenarios.md): see vcore/sim/solution.hpp
   long steps;
@@ -172,6 +173,7 @@ struct Simulation::Impl {
         result(n),
         error(n),
         pool(so.threads),
+        profile(so.profile_phases),
         solutions(n),
         steps(static_cast<long>(std::ceil(s.time_limit / s.sim.dt))) {
     // Per-drone maps, cameras, agents.
@@ -332,9 +334,7 @@ struct Simulation::Impl {
 
   void plan(double t) {
     pool.for_each(n, [&](int i) { plan_drone(i, t); });
-    const double c = thread_cpu_ms();
-    times.plan += c - mark;
-    mark = c;
+    lap(times.plan);
     // Applied in drone order: the bus sees the same publications in the same
     // order for any thread count.
     for (int i = 0; i < n; ++i) {
@@ -407,8 +407,9 @@ struct Simulation::Impl {
   }
 
   double mark = 0.0;  // thread CPU time at the end of the last timed phase [ms]
-  /// Charge the CPU time since the last mark to `phase`.
+  /// Charge the CPU time since the last mark to `phase` (with profile).
   void lap(double& phase) {
+    if (!profile) return;
     const double c = thread_cpu_ms();
     phase += c - mark;
     mark = c;
@@ -416,7 +417,7 @@ struct Simulation::Impl {
 
   bool step() {
     if (over) return false;
-    mark = thread_cpu_ms();
+    if (profile) mark = thread_cpu_ms();
     const double t = k * dt;
     record_states(t);
     apply_faults(t);

@@ -198,6 +198,12 @@ TEST(PlannerConfig, InvalidFieldsAreNamed) {
   c.solver.memory = 0;
   EXPECT_EQ(field_of(c), "SolverConfig.memory");
   c = {};
+  c.weight_raise_factor = 1.0;  // a raise that raises nothing
+  EXPECT_EQ(field_of(c), "PlannerConfig.weight_raise_factor");
+  c = {};
+  c.reallocation_feasibility_factor = 0.5;
+  EXPECT_EQ(field_of(c), "PlannerConfig.reallocation_feasibility_factor");
+  c = {};
   c.astar.resolution = 0.0;
   EXPECT_EQ(field_of(c), "AStarConfig.resolution");
   c = {};

@@ -70,6 +70,27 @@ TEST(Simulation, SteppedToTheEndIsRunTrial) {
   EXPECT_GT(steps, 100);
 }
 
+
+// Phase times only when asked (each is a system call), and asking for them
+// changes nothing else.
+TEST(Simulation, TimesItsPhasesOnlyWhenAsked) {
+  const Scenario sc = small_forest();
+  Simulation plain(sc, 0);
+  SimulationOptions o;
+  o.profile_phases = true;
+  Simulation timed(sc, 0, o);
+  for (;;) {
+    const bool a = plain.step(), b = timed.step();
+    ASSERT_EQ(a, b);
+    if (!a) break;
+    for (int i = 0; i < sc.swarm.size(); ++i) ASSERT_EQ(plain.state(i).position, timed.state(i).position);
+  }
+  EXPECT_EQ(plain.phase_times().total(), 0.0);
+  const PhaseTimes& p = timed.phase_times();
+  EXPECT_GT(p.sense, 0.0);
+  EXPECT_GT(p.plan, 0.0);
+  EXPECT_GE(p.total(), p.sense + p.plan);
+}
 // results.json counters: how often each of our additions to the paper's
 // method fired, summed over the drones (AgentStats).
 TEST(Simulation, CountsTheAdditionsThatFired) {

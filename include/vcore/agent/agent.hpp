@@ -239,7 +239,8 @@ std::ostream& operator<<(std::ostream& os, AgentStatus s);
 
 /// Compute time of one step's parts [ms]: CPU time of the calling thread
 /// (POSIX CLOCK_THREAD_CPUTIME_ID; a steady clock elsewhere), so a step
-/// preempted on a loaded computer is not charged for the others' work.
+/// preempted on a loaded computer is not charged for the others' work
+/// (total_ms and the *_wall_ms fields: the steady clock).
 struct StepTimings {
   double plan_ms = 0;        ///< local replan (front end + optimization), 0 when none
   double core_ms = 0;        ///< core (re-)planning
@@ -254,6 +255,8 @@ struct StepTimings {
   /// Detour search of a drone that stopped getting closer to its goal (a
   /// coarse A* to the final goal on its own map), 0 when none ran.
   double detour_ms = 0;
+  /// The whole step() on the steady (wall) clock, whatever ran in it: what
+  /// a control loop's deadline sees (includes preemption).
   double total_ms = 0;
   /// Wall-clock time of the same parts as search_ms, alas_ms and plan_ms
   /// (steady clock: includes the time the thread was preempted; the

@@ -3,10 +3,12 @@
 /// A CPU-time budget of the calling thread (POSIX CLOCK_THREAD_CPUTIME_ID
 /// where it exists, a steady clock elsewhere), cheap to poll: expired()
 /// reads the (system-call) CPU clock only once half the budget has passed
-/// on the steady clock (a thread's CPU time cannot outrun the wall clock;
-/// the half leaves room for a virtual machine's clocks, which disagree by
-/// up to about 1 ms). On a loaded computer a preempted computation is
-/// therefore not charged the other processes' time.
+/// on the steady clock, and after each read once half of the budget then
+/// left has passed (a thread's CPU time cannot outrun the wall clock; the
+/// half leaves room for a virtual machine's clocks, which disagree by up to
+/// about 1 ms): about log2(budget / 0.02 ms) reads per budget. On a loaded
+/// computer a preempted computation is therefore not charged the other
+/// processes' time.
 #include <chrono>
 #include <limits>
 
@@ -48,6 +50,8 @@ class CpuBudget {
   double budget_ms_ = std::numeric_limits<double>::infinity();
   double cpu0_ms_ = 0.0;
   std::chrono::steady_clock::time_point wall0_{};
+  static constexpr double kReadEveryPollMs = 0.02;  ///< below this much left, every poll reads
+  mutable double next_read_ms_ = 0.0;  ///< steady-clock time since construction of the next CPU read [ms]
   mutable bool expired_ = false;
 };
 

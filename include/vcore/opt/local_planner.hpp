@@ -34,8 +34,15 @@ struct PlannerConfig {
   double swarm_check_fraction = 2.0 / 3.0;  ///< part of the trajectory J_w checks, in (0, 1]
   double planning_horizon = 7.5;       ///< local goals farther than this are pulled in [m], > 0
   int max_rebounds = 20;               ///< rebound restarts per plan, >= 0
-  int max_weight_raises = 3;           ///< lambda_c doublings after a failed check, >= 0
+  int max_weight_raises = 3;           ///< lambda_c raises after a failed final check, >= 0
+  /// lambda_c is multiplied by this at each raise, > 1 (EGO-Planner's
+  /// rebound raises its collision weight the same way; 2 chosen by hand).
+  double weight_raise_factor = 2.0;
   int max_time_reallocations = 2;      ///< knot-span stretches per plan, >= 0
+  /// lambda_d is multiplied by this at each time re-allocation, >= 1: the
+  /// soft limit lost against the other terms once, so the stretched curve
+  /// weighs it more (chosen by hand; 1 keeps the paper's lambda_d).
+  double reallocation_feasibility_factor = 4.0;
   /// Re-allocate when a control-point limit is exceeded by more than this
   /// relative amount (the convex hull bounds the curve), >= 0.
   double reallocation_tolerance = 0.02;

@@ -57,10 +57,15 @@ struct SimulationOptions {
   /// Threads that sense and plan the drones within a step, >= 1 (1: all on
   /// the caller's thread). Started by the Simulation, joined by its destructor.
   int threads = 1;
+  /// Time the phases (phase_times()): two reads of the thread's CPU clock
+  /// per phase and step, each a system call of about 1 us on a virtual
+  /// machine (about 4 % of an E3 trial's CPU). Off: phase_times() stays 0.
+  bool profile_phases = false;
 };
 
 /// Where a Simulation's time went: CPU time of the thread calling step(),
-/// per phase, summed over the steps so far [ms]. With threads > 1 the
+/// per phase, summed over the steps so far [ms], with
+/// SimulationOptions::profile_phases (all 0 without). With threads > 1 the
 /// workers' share of sense and plan is not in it (profile with one thread).
 struct PhaseTimes {
   double record = 0.0;       ///< record, faults, arrival
@@ -107,7 +112,7 @@ class Simulation {
   const World& world() const noexcept;
   /// The record so far (series, events, failure).
   const TrialRecord& record() const noexcept;
-  /// CPU time per phase so far (see PhaseTimes).
+  /// CPU time per phase so far (see PhaseTimes; 0 unless profile_phases).
   const PhaseTimes& phase_times() const noexcept;
 
   /// Close the trial (final samples, counters, clearances, solution times)

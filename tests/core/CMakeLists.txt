@@ -1,0 +1,1 @@
+vcore_add_test(test_cpu_budget SOURCES test_cpu_budget.cpp)
