@@ -198,6 +198,8 @@ Agent::Impl::Impl(const AgentConfig& c, DroneId i, const map::OccupancyMap& m)
   comm::check_limits(limits);
   others.resize(c.num_drones);
   heard.resize(c.num_drones);
+  neighbour_slot.assign(static_cast<std::size_t>(c.num_drones), -1);
+  trajectory_changed.assign(static_cast<std::size_t>(c.num_drones), 0);
   odom.position = c.starts[id];
   // Work buffers up front: no first-use allocation inside a solution.
   if (large_obstacles_on()) detector.reserve(m);

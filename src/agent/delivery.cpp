@@ -32,8 +32,21 @@ void Agent::Impl::on_sighting(const Sighting& si, double now) {
 }
 
 void Agent::Impl::rebuild_neighbours() {
-  if (!neighbours_dirty) return;
+  if (!neighbours_dirty) {
+    if (!any_trajectory_changed) return;
+    // Only trajectories replaced: the same list with those entries updated.
+    for (std::size_t j = 0; j < trajectory_changed.size(); ++j) {
+      if (!trajectory_changed[j]) continue;
+      trajectory_changed[j] = 0;
+      if (neighbour_slot[j] >= 0) neighbours[static_cast<std::size_t>(neighbour_slot[j])].trajectory = *others[j];
+    }
+    any_trajectory_changed = false;
+    return;
+  }
   neighbours.clear();
+  std::fill(neighbour_slot.begin(), neighbour_slot.end(), -1);
+  std::fill(trajectory_changed.begin(), trajectory_changed.end(), 0);
+  any_trajectory_changed = false;
   for (int j = 0; j < cfg.num_drones; ++j) {
     if (j == id) continue;
     if (heard[j].on_sighting) {
@@ -42,6 +55,7 @@ void Agent::Impl::rebuild_neighbours() {
     }
     if (!others[j]) continue;
     if (!heard[j].lost) {
+      neighbour_slot[static_cast<std::size_t>(j)] = static_cast<int>(neighbours.size());
       neighbours.push_back(opt::Neighbour{j, *others[j], heard[j].margin});
     } else if (cfg.mode == FormationMode::kVirtualCore && core) {
       // Lost, but it may still fly (a silent radio): it keeps to its slot
@@ -165,9 +179,13 @@ void Agent::Impl::on_message(const comm::Message& msg, double now) {
       // Reordered by the link: an older trajectory than the one held.
       if (others[t->sender] && t->sequence < p.seq) return refuse(msg, comm::Rejection::kStale);
       if (!others[t->sender] || t->sequence != p.seq) {
+        // The first trajectory of a drone adds it to the neighbours; a
+        // later one replaces its entry only.
+        if (!others[t->sender]) neighbours_dirty = true;
         others[t->sender] = from_data(t->spline);
         if (laplacian) laplacian->set_trajectory(t->sender, &*others[t->sender]);
-        neighbours_dirty = true;
+        trajectory_changed[static_cast<std::size_t>(t->sender)] = 1;
+        any_trajectory_changed = true;
       }
       // A re-send only refreshes the age; the list changes if it had a margin.
       if (p.margin != 0.0 || p.lost) neighbours_dirty = true;

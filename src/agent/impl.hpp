@@ -62,7 +62,13 @@ struct Agent::Impl {
 
   std::vector<std::optional<spline::UniformBSpline>> others;  // by drone id
   std::vector<opt::Neighbour> neighbours;
-  bool neighbours_dirty = true;
+  bool neighbours_dirty = true;  // rebuild the whole list (who is in it, how)
+  // A neighbour's new trajectory alone changes only its own entry, copied in
+  // place: in a large swarm some neighbour's trajectory arrives nearly every
+  // step, and copying all N - 1 each time was a tenth of the CPU at N = 64.
+  std::vector<int> neighbour_slot;       // by drone id: index of its trajectory entry, -1 none
+  std::vector<char> trajectory_changed;  // by drone id: others[j] replaced since the last rebuild
+  bool any_trajectory_changed = false;
 
   // Delivery (docs/integration.md, "Delivery"): what this drone knows of
   // each neighbour's messages, and what it re-sends.

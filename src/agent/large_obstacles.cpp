@@ -269,13 +269,20 @@ void Agent::Impl::restore_core_speed(double now, StepResult& r) {
 }
 
 void Agent::Impl::handle_large_obstacles(double now, const State& s, StepResult& r) {
-  const search::PeerPositions peers = peer_positions(now);
+  // The peers' positions now, evaluated once and only when a search needs
+  // them (a waiting search does not: N - 1 evaluations every step).
+  std::optional<search::PeerPositions> peers_now;
+  auto peers = [&]() -> const search::PeerPositions& {
+    if (!peers_now) peers_now = peer_positions(now);
+    return *peers_now;
+  };
   for (const auto& m : inbox_search) {
     if (const auto* a = std::get_if<comm::ActivationMsg>(&m)) process(fsm.on_activation(*a, now), now, s, r);
     else if (const auto* b = std::get_if<comm::BoundaryResolvedMsg>(&m)) process(fsm.on_resolved(*b, now), now, s, r);
   }
   inbox_search.clear();
-  process(fsm.tick(now, s.position, peers), now, s, r);
+  static const search::PeerPositions kNone;
+  process(fsm.tick(now, s.position, fsm.state() == search::SearchState::kWaiting ? kNone : peers()), now, s, r);
   if (pending_resolution && core_track.version() >= pending_resolution->core_version) {
     set_guide(pending_resolution->core_guide_point, now, r);
     pending_resolution.reset();
@@ -292,7 +299,7 @@ void Agent::Impl::handle_large_obstacles(double now, const State& s, StepResult&
   if (log_enabled(LogLevel::kInfo))
     log_event(now, "large obstacle at " + fmt(det.collision_point) + ", endpoints " + fmt(det.obstacle.endpoint1) +
                      " " + fmt(det.obstacle.endpoint2) + " (" + std::to_string(det_ms) + " ms)");
-  search::SearchOutput out = fsm.initiate(now, to_report(det), s.position, peers);
+  search::SearchOutput out = fsm.initiate(now, to_report(det), s.position, peers());
   if (out.event == search::SearchEvent::kInitiated) {
     r.large_obstacle_declared = true;
     r.timings.search_ms += det_ms;

@@ -118,6 +118,31 @@ std::optional<double> first_collision(const spline::UniformBSpline& traj, const 
   return std::nullopt;
 }
 
+namespace {
+/// Axis-aligned box of the control points that shape `s` on [ta, tb]
+/// (clamped to its domain): by the convex-hull property the curve there,
+/// and every clamped evaluation, lies inside it.
+void hull_box(const spline::UniformBSpline& s, double ta, double tb, Vec3& lo, Vec3& hi) {
+  const double t0 = s.start_time(), dt = s.knot_span();
+  const int segs = s.num_segments(), p = s.degree();
+  auto segment = [&](double t) {
+    const double f = std::floor((std::clamp(t, t0, s.end_time()) - t0) / dt);
+    return f >= 0.0 ? std::min(static_cast<int>(f), segs - 1) : 0;  // (NaN -> 0)
+  };
+  const int k0 = segment(ta), k1 = segment(tb);
+  const ControlPoints& q = s.control_points();
+  lo = hi = q.col(k0);
+  for (int i = k0 + 1; i <= k1 + p; ++i) {
+    lo = lo.cwiseMin(q.col(i));
+    hi = hi.cwiseMax(q.col(i));
+  }
+}
+double box_gap2(const Vec3& alo, const Vec3& ahi, const Vec3& blo, const Vec3& bhi) {
+  const Vec3 g = (blo - ahi).cwiseMax(alo - bhi).cwiseMax(0.0);
+  return g.squaredNorm();
+}
+}  // namespace
+
 std::optional<Conflict> first_conflict(const spline::UniformBSpline& traj, const std::vector<Neighbour>& neighbours,
                                        double t0, double t1, double step, double min_distance) {
   if (traj.empty() || neighbours.empty() || !(step > 0.0) || !std::isfinite(t0) || !std::isfinite(t1))
@@ -125,10 +150,37 @@ std::optional<Conflict> first_conflict(const spline::UniformBSpline& traj, const
   t0 = std::max(t0, traj.start_time());
   t1 = std::min(t1, traj.end_time());
   if (t1 < t0) return std::nullopt;
-  auto check = [&](double t) -> std::optional<Conflict> {
-    const Vec3 x = traj.position(t);
-    for (const Neighbour& nb : neighbours) {
+  // The samples go through windows of kWindow seconds; in each, only the
+  // neighbours whose hull box over the window comes within reach of this
+  // trajectory's are evaluated (the others cannot conflict there: the same
+  // answer as checking all, at a fraction of the evaluations in a large
+  // swarm).
+  constexpr double kWindow = 0.5, kPad = 1e-6;
+  std::vector<int> near;
+  near.reserve(neighbours.size());
+  long window = -1;
+  auto enter = [&](double t) {
+    const long w = static_cast<long>(std::floor((t - t0) / kWindow));
+    if (w == window) return;
+    window = w;
+    const double wa = t0 + static_cast<double>(w) * kWindow - kPad, wb = wa + kWindow + 2.0 * kPad;
+    Vec3 lo, hi, nlo, nhi;
+    hull_box(traj, wa, wb, lo, hi);
+    near.clear();
+    for (std::size_t k = 0; k < neighbours.size(); ++k) {
+      const Neighbour& nb = neighbours[k];
       if (nb.trajectory.empty()) continue;
+      hull_box(nb.trajectory, wa, wb, nlo, nhi);
+      const double reach = min_distance + nb.margin + 1e-9;  // (rounding of the evaluations)
+      if (box_gap2(lo, hi, nlo, nhi) < reach * reach) near.push_back(static_cast<int>(k));
+    }
+  };
+  auto check = [&](double t) -> std::optional<Conflict> {
+    enter(t);
+    if (near.empty()) return std::nullopt;
+    const Vec3 x = traj.position(t);
+    for (const int k : near) {
+      const Neighbour& nb = neighbours[static_cast<std::size_t>(k)];
       const double tn = std::clamp(t, nb.trajectory.start_time(), nb.trajectory.end_time());
       const double dd = (nb.trajectory.position(tn) - x).squaredNorm();
       const double dmin = min_distance + nb.margin;

@@ -3,6 +3,7 @@
 // configuration / requests (field named, status returned).
 #include <gtest/gtest.h>
 
+#include <optional>
 #include <random>
 
 #include "forest.hpp"
@@ -862,6 +863,68 @@ TEST(FirstConflict, FindsTheFirstCloseApproachAndWho) {
   EXPECT_FALSE(first_conflict(self, nb, 0.0, 2.5, 0.01, 0.6).has_value());
   EXPECT_FALSE(first_conflict(self, nb, 0.0, 6.0, 0.01, 0.25).has_value());
   EXPECT_FALSE(first_conflict(self, {}, 0.0, 6.0, 0.01, 0.6).has_value());
+}
+
+// The check skips neighbours whose control-point boxes stay out of reach
+// (per half-second window): the answer must be the one of evaluating every
+// neighbour at every sample, the definition written out here.
+TEST(FirstConflict, GivesTheAnswerOfCheckingEveryNeighbourAtEverySample) {
+  auto reference = [](const spline::UniformBSpline& tr, const std::vector<Neighbour>& nbs, double t0, double t1,
+                      double step, double dmin0) -> std::optional<Conflict> {
+    t0 = std::max(t0, tr.start_time());
+    t1 = std::min(t1, tr.end_time());
+    if (t1 < t0) return std::nullopt;
+    auto at = [&](double t) -> std::optional<Conflict> {
+      const Vec3 x = tr.position(t);
+      for (const Neighbour& nb : nbs) {
+        if (nb.trajectory.empty()) continue;
+        const double tn = std::clamp(t, nb.trajectory.start_time(), nb.trajectory.end_time());
+        const double dd = (nb.trajectory.position(tn) - x).squaredNorm();
+        const double dmin = dmin0 + nb.margin;
+        if (dd < dmin * dmin) return Conflict{t, nb.id, std::sqrt(dd)};
+      }
+      return std::nullopt;
+    };
+    for (double t = t0; t < t1; t += step)
+      if (auto c = at(t)) return c;
+    return at(t1);
+  };
+  std::mt19937 rng(20261217);  // printed on failure through the trial number
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  auto random_spline = [&](double spread) {
+    const int n = 4 + static_cast<int>(std::abs(u(rng)) * 12);
+    ControlPoints q(3, n);
+    Vec3 x(spread * u(rng), spread * u(rng), 1.0 + 0.5 * u(rng));
+    const Vec3 v(u(rng), u(rng), 0.2 * u(rng));
+    for (int i = 0; i < n; ++i) {
+      x += v + 0.3 * Vec3(u(rng), u(rng), 0.1 * u(rng));
+      q.col(i) = x;
+    }
+    return spline::UniformBSpline(q, 3, 0.3 + 0.4 * std::abs(u(rng)), 2.0 * u(rng));
+  };
+  int conflicts = 0, clear = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const auto self = random_spline(1.0);
+    std::vector<Neighbour> nbs;
+    const int m = static_cast<int>(std::abs(u(rng)) * 30);
+    for (int k = 0; k < m; ++k)
+      nbs.push_back({static_cast<DroneId>(k), random_spline(4.0 + 4.0 * std::abs(u(rng))), 0.3 * std::abs(u(rng))});
+    const double t0 = self.start_time() + u(rng), t1 = t0 + 4.0 * std::abs(u(rng));
+    const double dmin = 0.2 + 0.8 * std::abs(u(rng));
+    const auto a = first_conflict(self, nbs, t0, t1, 0.05, dmin), b = reference(self, nbs, t0, t1, 0.05, dmin);
+    ASSERT_EQ(a.has_value(), b.has_value()) << "trial " << trial;
+    if (!a) {
+      ++clear;
+      continue;
+    }
+    ++conflicts;
+    EXPECT_EQ(a->time, b->time) << "trial " << trial;
+    EXPECT_EQ(a->neighbour, b->neighbour) << "trial " << trial;
+    EXPECT_EQ(a->distance, b->distance) << "trial " << trial;
+  }
+  // Both kinds of answer were asked for.
+  EXPECT_GT(conflicts, 40);
+  EXPECT_GT(clear, 40);
 }
 
 TEST(FirstConflict, AFinishedNeighbourHoversAtItsEnd) {

@@ -79,7 +79,10 @@ class UniformBSpline {
     locate(t, k, x);
     Eigen::Matrix<double, 3, kMaxDegree + 1> d;
     const int m = p_ + 1;
-    d.leftCols(m) = q_.middleCols(k, m);
+    // Column by column: a block copy of dynamic width becomes a memcpy
+    // call, which cost more than the evaluation (neighbour checks make
+    // millions of these a second at N = 64).
+    for (int j = 0; j < m; ++j) d.col(j) = q_.col(k + j);
     // Differencing: control points of the order-th derivative spline.
     const double inv_dt = 1.0 / dt_;
     for (int r = 0; r < order; ++r)
