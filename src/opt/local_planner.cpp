@@ -156,8 +156,22 @@ std::optional<Conflict> first_conflict(const spline::UniformBSpline& traj, const
   // answer as checking all, at a fraction of the evaluations in a large
   // swarm).
   constexpr double kWindow = 0.5, kPad = 1e-6;
-  std::vector<int> near;
+  // First the whole interval: the windows look only at these.
+  std::vector<int> reachable, near;
+  reachable.reserve(neighbours.size());
   near.reserve(neighbours.size());
+  {
+    Vec3 lo, hi, nlo, nhi;
+    hull_box(traj, t0 - kPad, t1 + kPad, lo, hi);
+    for (std::size_t k = 0; k < neighbours.size(); ++k) {
+      const Neighbour& nb = neighbours[k];
+      if (nb.trajectory.empty()) continue;
+      hull_box(nb.trajectory, t0 - kPad, t1 + kPad, nlo, nhi);
+      const double reach = min_distance + nb.margin + 1e-9;  // (rounding of the evaluations)
+      if (box_gap2(lo, hi, nlo, nhi) < reach * reach) reachable.push_back(static_cast<int>(k));
+    }
+  }
+  if (reachable.empty()) return std::nullopt;
   long window = -1;
   auto enter = [&](double t) {
     const long w = static_cast<long>(std::floor((t - t0) / kWindow));
@@ -167,12 +181,11 @@ std::optional<Conflict> first_conflict(const spline::UniformBSpline& traj, const
     Vec3 lo, hi, nlo, nhi;
     hull_box(traj, wa, wb, lo, hi);
     near.clear();
-    for (std::size_t k = 0; k < neighbours.size(); ++k) {
-      const Neighbour& nb = neighbours[k];
-      if (nb.trajectory.empty()) continue;
+    for (const int k : reachable) {
+      const Neighbour& nb = neighbours[static_cast<std::size_t>(k)];
       hull_box(nb.trajectory, wa, wb, nlo, nhi);
-      const double reach = min_distance + nb.margin + 1e-9;  // (rounding of the evaluations)
-      if (box_gap2(lo, hi, nlo, nhi) < reach * reach) near.push_back(static_cast<int>(k));
+      const double reach = min_distance + nb.margin + 1e-9;
+      if (box_gap2(lo, hi, nlo, nhi) < reach * reach) near.push_back(k);
     }
   };
   auto check = [&](double t) -> std::optional<Conflict> {
