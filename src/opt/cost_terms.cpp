@@ -218,6 +218,16 @@ double ReciprocalCost::evaluate(const SplineView& s, ControlPoints& g) const {
             tr.empty() ? Vec3::Constant(std::numeric_limits<double>::infinity()) : tr.position(t);
       }
     }
+    const Vec3 scale(1.0, 1.0, 1.0 / config_.z_scale);
+    box_lo_.assign(static_cast<std::size_t>(m), Vec3::Constant(std::numeric_limits<double>::infinity()));
+    box_hi_.assign(static_cast<std::size_t>(m), Vec3::Constant(-std::numeric_limits<double>::infinity()));
+    for (int i = 0; i < last; ++i)
+      for (int k = 0; k < m; ++k) {
+        const Vec3 o = cache_.col(static_cast<Eigen::Index>(i) * m + k);
+        if (!o.allFinite()) continue;
+        box_lo_[static_cast<std::size_t>(k)] = box_lo_[static_cast<std::size_t>(k)].cwiseMin(o.cwiseProduct(scale));
+        box_hi_[static_cast<std::size_t>(k)] = box_hi_[static_cast<std::size_t>(k)].cwiseMax(o.cwiseProduct(scale));
+      }
     cache_owner_ = neighbours_;
     cache_n_ = n;
     cache_p_ = s.degree;
@@ -226,8 +236,27 @@ double ReciprocalCost::evaluate(const SplineView& s, ControlPoints& g) const {
   }
   const double iz2 = 1.0 / (config_.z_scale * config_.z_scale);
   double cost = 0.0;
-  for (int i = s.first_free; i < last; ++i) {
+  if (s.first_free >= last) return cost;
+  // The neighbours within reach of the free control points' box (scaled
+  // as the distance is); the others' terms are all zero.
+  {
+    const Vec3 scale(1.0, 1.0, 1.0 / config_.z_scale);
+    Vec3 lo = s.q.col(s.first_free).cwiseProduct(scale), hi = lo;
+    for (int i = s.first_free + 1; i < last; ++i) {
+      lo = lo.cwiseMin(s.q.col(i).cwiseProduct(scale));
+      hi = hi.cwiseMax(s.q.col(i).cwiseProduct(scale));
+    }
+    active_.clear();
     for (int k = 0; k < m; ++k) {
+      const std::size_t uk = static_cast<std::size_t>(k);
+      if (!(box_lo_[uk].x() <= box_hi_[uk].x())) continue;  // no finite position
+      const double C = config_.clearance + (*neighbours_)[uk].margin + 1e-9;
+      const Vec3 gap = (box_lo_[uk] - hi).cwiseMax(lo - box_hi_[uk]).cwiseMax(0.0);
+      if (gap.squaredNorm() < C * C) active_.push_back(k);
+    }
+  }
+  for (int i = s.first_free; i < last; ++i) {
+    for (const int k : active_) {
       const double C = config_.clearance + (*neighbours_)[static_cast<std::size_t>(k)].margin;
       const Vec3 other = cache_.col(static_cast<Eigen::Index>(i) * m + k);
       if (!other.allFinite()) continue;

@@ -147,6 +147,12 @@ class ReciprocalCost final : public CostTerm {
   mutable double cache_t0_ = std::numeric_limits<double>::quiet_NaN(), cache_dt_ = 0.0;
   mutable int cache_n_ = -1, cache_p_ = -1;
   mutable const std::vector<Neighbour>* cache_owner_ = nullptr;
+  /// Per neighbour: the box of its cached positions (z divided by
+  /// z_scale); a neighbour whose box stays C away from the control points'
+  /// box adds nothing and is skipped. The neighbours not skipped this
+  /// evaluation, in order.
+  mutable std::vector<Vec3> box_lo_, box_hi_;
+  mutable std::vector<int> active_;
 };
 
 /// Floor and ceiling: per control point, the quadratic penalty e^2 of how far
