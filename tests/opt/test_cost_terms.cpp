@@ -219,6 +219,57 @@ TEST(ReciprocalCost, OnlyFirstFractionAndEllipsoid) {
   EXPECT_NEAR(r.evaluate(SplineView{q, 3, 0.3, 0.0, 0}, g), 8 * 0.25 * 0.25, 1e-12);
 }
 
+// J_w skips neighbours whose positions stay out of reach of the control
+// points' box: the cost and the gradient must be those of the definition
+// (every free control point against every neighbour), bit for bit.
+TEST(ReciprocalCost, GivesTheDefinitionsCostAndGradientWithFarNeighboursSkipped) {
+  std::mt19937 rng(1217);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int near_cases = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const int n = 6 + static_cast<int>(std::abs(u(rng)) * 14);
+    const double dt = 0.2 + 0.3 * std::abs(u(rng)), t0 = 3.0 * u(rng);
+    ControlPoints q(3, n);
+    Vec3 x(u(rng), u(rng), 1.0);
+    for (int i = 0; i < n; ++i) q.col(i) = x += Vec3(0.4 + 0.2 * u(rng), 0.3 * u(rng), 0.1 * u(rng));
+    std::vector<Neighbour> nbs;
+    const int m = static_cast<int>(std::abs(u(rng)) * 25);
+    for (int k = 0; k < m; ++k) {
+      ControlPoints qn(3, 8);
+      Vec3 y(6.0 * u(rng), 6.0 * u(rng), 1.0 + u(rng));
+      for (int i = 0; i < 8; ++i) qn.col(i) = y += Vec3(0.4 * u(rng), 0.4 * u(rng), 0.1 * u(rng));
+      nbs.push_back({static_cast<DroneId>(k), spline::UniformBSpline(qn, 3, 0.3, t0 + u(rng)), 0.3 * std::abs(u(rng))});
+    }
+    ReciprocalCost::Config rc;
+    rc.z_scale = 1.0 + 2.0 * std::abs(u(rng));
+    ReciprocalCost r(rc);
+    r.set_neighbours(&nbs);
+    const int first_free = 3;
+    ControlPoints g = ControlPoints::Zero(3, n);
+    const double c = r.evaluate(SplineView{q, 3, dt, t0, first_free}, g);
+    // The definition.
+    const int last = std::min(n, static_cast<int>(std::ceil(rc.check_fraction * n)));
+    const double iz2 = 1.0 / (rc.z_scale * rc.z_scale);
+    double cr = 0.0;
+    ControlPoints gr = ControlPoints::Zero(3, n);
+    for (int i = first_free; i < last; ++i)
+      for (const Neighbour& nb : nbs) {
+        const double t = t0 + (i - 1.0) * dt;
+        const Vec3 diff = q.col(i) - nb.trajectory.position(t);
+        const double d2 = diff.x() * diff.x() + diff.y() * diff.y() + diff.z() * diff.z() * iz2;
+        const double C = rc.clearance + nb.margin;
+        if (d2 >= C * C) continue;
+        const double d = std::sqrt(d2), e = C - d;
+        cr += e * e;
+        if (d > 1e-12) gr.col(i) += -2.0 * e * Vec3(diff.x() / d, diff.y() / d, diff.z() * iz2 / d);
+      }
+    ASSERT_EQ(c, cr) << "trial " << trial;
+    ASSERT_EQ(g, gr) << "trial " << trial;
+    near_cases += cr > 0.0;
+  }
+  EXPECT_GT(near_cases, 30);  // neighbours within reach were part of it
+}
+
 TEST(AltitudeCost, ZeroInsideTheBandAndPushesInward) {
   AltitudeCost a(AltitudeCost::Limits{0.0, 3.0, 0.3});
   ControlPoints q(3, 6);
