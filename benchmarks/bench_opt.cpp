@@ -9,11 +9,19 @@
 //  BM_Optimizer/<solver>/<N>: minimize() alone on a fixed problem with N
 //    control points (J_s + J_d + J_c anchors + terminal).
 //  BM_AStar: the front end's search around one trunk.
+//  BM_FirstConflict/<N> and BM_FirstConflictEveryNeighbour/<N>: the
+//    agent's 20 Hz drone-drone check (1.5 s ahead at 0.05 s steps, 0.6 m)
+//    of one drone of an N-drone grid (2 m apart, flying in parallel)
+//    against the other N - 1: opt::first_conflict (neighbours culled by
+//    their control-point boxes) and the definition (every neighbour at
+//    every sample) on the same input; no conflict, so every sample is
+//    checked.
 #include <benchmark/benchmark.h>
 #include <time.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <memory>
 #include <numeric>
 
@@ -162,5 +170,45 @@ void BM_AStar(benchmark::State& state) {
 BENCHMARK(BM_AStar)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
+
+namespace {
+std::vector<Neighbour> grid_swarm(int n, spline::UniformBSpline& self) {
+  const int side = static_cast<int>(std::ceil(std::sqrt(static_cast<double>(n))));
+  std::vector<Neighbour> nbs;
+  for (int k = 0; k < n; ++k) {
+    ControlPoints q(3, 20);
+    const Vec3 start(-2.0 * (k / side), 2.0 * (k % side), 1.0);
+    for (int i = 0; i < 20; ++i) q.col(i) = start + Vec3(0.45 * (i - 1), 0.05 * std::sin(0.7 * i + k), 0.0);
+    spline::UniformBSpline s(q, 3, 0.3, 0.0);
+    if (k == 0) self = s;
+    else nbs.push_back(Neighbour{static_cast<DroneId>(k), s, 0.0});
+  }
+  return nbs;
+}
+}  // namespace
+
+void BM_FirstConflict(benchmark::State& state) {
+  spline::UniformBSpline self;
+  const std::vector<Neighbour> nbs = grid_swarm(static_cast<int>(state.range(0)), self);
+  for (auto _ : state) benchmark::DoNotOptimize(first_conflict(self, nbs, 1.0, 2.5, 0.05, 0.6));
+}
+BENCHMARK(BM_FirstConflict)->Arg(4)->Arg(16)->Arg(64)->Unit(benchmark::kMicrosecond);
+
+void BM_FirstConflictEveryNeighbour(benchmark::State& state) {
+  spline::UniformBSpline self;
+  const std::vector<Neighbour> nbs = grid_swarm(static_cast<int>(state.range(0)), self);
+  auto reference = [&](double t0, double t1, double step, double dmin) -> bool {
+    for (double t = t0; t < t1; t += step) {
+      const Vec3 x = self.position(t);
+      for (const Neighbour& nb : nbs)
+        if ((nb.trajectory.position(std::clamp(t, nb.trajectory.start_time(), nb.trajectory.end_time())) - x)
+                .squaredNorm() < dmin * dmin)
+          return true;
+    }
+    return false;
+  };
+  for (auto _ : state) benchmark::DoNotOptimize(reference(1.0, 2.5, 0.05, 0.6));
+}
+BENCHMARK(BM_FirstConflictEveryNeighbour)->Arg(4)->Arg(16)->Arg(64)->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();
