@@ -197,17 +197,8 @@ BENCHMARK(BM_FirstConflict)->Arg(4)->Arg(16)->Arg(64)->Unit(benchmark::kMicrosec
 void BM_FirstConflictEveryNeighbour(benchmark::State& state) {
   spline::UniformBSpline self;
   const std::vector<Neighbour> nbs = grid_swarm(static_cast<int>(state.range(0)), self);
-  auto reference = [&](double t0, double t1, double step, double dmin) -> bool {
-    for (double t = t0; t < t1; t += step) {
-      const Vec3 x = self.position(t);
-      for (const Neighbour& nb : nbs)
-        if ((nb.trajectory.position(std::clamp(t, nb.trajectory.start_time(), nb.trajectory.end_time())) - x)
-                .squaredNorm() < dmin * dmin)
-          return true;
-    }
-    return false;
-  };
-  for (auto _ : state) benchmark::DoNotOptimize(reference(1.0, 2.5, 0.05, 0.6));
+  for (auto _ : state)
+    benchmark::DoNotOptimize(test::first_conflict_by_definition(self, nbs, 1.0, 2.5, 0.05, 0.6));
 }
 BENCHMARK(BM_FirstConflictEveryNeighbour)->Arg(4)->Arg(16)->Arg(64)->Unit(benchmark::kMicrosecond);
 

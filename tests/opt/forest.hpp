@@ -2,6 +2,7 @@
 // Test-only helpers of module opt: an analytic OccupancyMap over vertical
 // cylinders (for unit tests without a grid) and the seeded E3 forest
 // generator (E3 in docs/scenarios.md), plus filling a VoxelGrid.
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -243,6 +244,30 @@ inline FlightOutcome fly(const std::vector<Cylinder>& trunks, const map::Occupan
     out.problem = os.str();
   }
   return out;
+}
+
+/// opt::first_conflict by its definition: every neighbour at every sample
+/// (the reference for the culled implementation's test and benchmark).
+inline std::optional<Conflict> first_conflict_by_definition(const spline::UniformBSpline& tr,
+                                                            const std::vector<Neighbour>& nbs, double t0, double t1,
+                                                            double step, double min_distance) {
+  t0 = std::max(t0, tr.start_time());
+  t1 = std::min(t1, tr.end_time());
+  if (t1 < t0) return std::nullopt;
+  auto at = [&](double t) -> std::optional<Conflict> {
+    const Vec3 x = tr.position(t);
+    for (const Neighbour& nb : nbs) {
+      if (nb.trajectory.empty()) continue;
+      const double tn = std::clamp(t, nb.trajectory.start_time(), nb.trajectory.end_time());
+      const double dd = (nb.trajectory.position(tn) - x).squaredNorm();
+      const double dmin = min_distance + nb.margin;
+      if (dd < dmin * dmin) return Conflict{t, nb.id, std::sqrt(dd)};
+    }
+    return std::nullopt;
+  };
+  for (double t = t0; t < t1; t += step)
+    if (auto c = at(t)) return c;
+  return at(t1);
 }
 
 inline map::VoxelGridConfig forest_grid_config(double inflation = 0.3) {

@@ -869,26 +869,6 @@ TEST(FirstConflict, FindsTheFirstCloseApproachAndWho) {
 // (per half-second window): the answer must be the one of evaluating every
 // neighbour at every sample, the definition written out here.
 TEST(FirstConflict, GivesTheAnswerOfCheckingEveryNeighbourAtEverySample) {
-  auto reference = [](const spline::UniformBSpline& tr, const std::vector<Neighbour>& nbs, double t0, double t1,
-                      double step, double dmin0) -> std::optional<Conflict> {
-    t0 = std::max(t0, tr.start_time());
-    t1 = std::min(t1, tr.end_time());
-    if (t1 < t0) return std::nullopt;
-    auto at = [&](double t) -> std::optional<Conflict> {
-      const Vec3 x = tr.position(t);
-      for (const Neighbour& nb : nbs) {
-        if (nb.trajectory.empty()) continue;
-        const double tn = std::clamp(t, nb.trajectory.start_time(), nb.trajectory.end_time());
-        const double dd = (nb.trajectory.position(tn) - x).squaredNorm();
-        const double dmin = dmin0 + nb.margin;
-        if (dd < dmin * dmin) return Conflict{t, nb.id, std::sqrt(dd)};
-      }
-      return std::nullopt;
-    };
-    for (double t = t0; t < t1; t += step)
-      if (auto c = at(t)) return c;
-    return at(t1);
-  };
   std::mt19937 rng(20261217);  // printed on failure through the trial number
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   auto random_spline = [&](double spread) {
@@ -911,7 +891,8 @@ TEST(FirstConflict, GivesTheAnswerOfCheckingEveryNeighbourAtEverySample) {
       nbs.push_back({static_cast<DroneId>(k), random_spline(4.0 + 4.0 * std::abs(u(rng))), 0.3 * std::abs(u(rng))});
     const double t0 = self.start_time() + u(rng), t1 = t0 + 4.0 * std::abs(u(rng));
     const double dmin = 0.2 + 0.8 * std::abs(u(rng));
-    const auto a = first_conflict(self, nbs, t0, t1, 0.05, dmin), b = reference(self, nbs, t0, t1, 0.05, dmin);
+    const auto a = first_conflict(self, nbs, t0, t1, 0.05, dmin);
+    const auto b = test::first_conflict_by_definition(self, nbs, t0, t1, 0.05, dmin);
     ASSERT_EQ(a.has_value(), b.has_value()) << "trial " << trial;
     if (!a) {
       ++clear;
