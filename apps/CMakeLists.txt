@@ -1,15 +1,17 @@
 # Programs: vcore-sim (installed).
 find_package(CLI11 REQUIRED)
 find_package(Git QUIET)
-set(VCORE_VERSION_STRING "${PROJECT_VERSION}")
-if(GIT_FOUND AND EXISTS "${PROJECT_SOURCE_DIR}/.git")
-  execute_process(COMMAND ${GIT_EXECUTABLE} describe --always --dirty --tags
-                  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                  OUTPUT_VARIABLE _vcore_describe OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-  if(_vcore_describe)
-    set(VCORE_VERSION_STRING "${PROJECT_VERSION}-${_vcore_describe}")
-  endif()
-endif()
+# The version names the commit built from: generated at every build (not
+# at configure time, which a later commit in the same build tree would
+# leave behind in --version and results.json).
+set(_vcore_version_header "${CMAKE_CURRENT_BINARY_DIR}/generated/vcore_version.hpp")
+add_custom_target(vcore_version_header
+  COMMAND ${CMAKE_COMMAND} "-DSOURCE_DIR=${PROJECT_SOURCE_DIR}" "-DOUT=${_vcore_version_header}"
+          "-DBASE_VERSION=${PROJECT_VERSION}" "-DGIT=${GIT_EXECUTABLE}"
+          -P "${PROJECT_SOURCE_DIR}/cmake/VcoreVersion.cmake"
+  BYPRODUCTS "${_vcore_version_header}"
+  COMMENT "vcore-sim: version from git describe"
+  VERBATIM)
 
 add_executable(vcore-sim vcore_sim.cpp replay.cpp)
 target_link_libraries(vcore-sim PRIVATE vcore::sim CLI11::CLI11 nlohmann_json::nlohmann_json vcore_warnings)
@@ -29,9 +31,9 @@ foreach(f ${_vcore_share_files})
   list(APPEND _vcore_share_build "${_dst}")
 endforeach()
 add_custom_target(vcore_plot_script ALL DEPENDS ${_vcore_share_build})
-add_dependencies(vcore-sim vcore_plot_script)
+add_dependencies(vcore-sim vcore_plot_script vcore_version_header)
+target_include_directories(vcore-sim PRIVATE "${CMAKE_CURRENT_BINARY_DIR}/generated")
 target_compile_definitions(vcore-sim PRIVATE
-  VCORE_VERSION_STRING="${VCORE_VERSION_STRING}"
   VCORE_PLOT_RELPATH="${VCORE_PLOT_RELDIR}/plot_results.py"
   VCORE_REPLAY_RELPATH="${VCORE_PLOT_RELDIR}/replay.html")
 install(TARGETS vcore-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

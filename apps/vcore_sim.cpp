@@ -32,6 +32,7 @@
 #include "dds_run.hpp"
 #endif
 
+#include "vcore_version.hpp"  // generated at build time (cmake/VcoreVersion.cmake)
 #ifndef VCORE_VERSION_STRING
 #define VCORE_VERSION_STRING "unknown"
 #endif
