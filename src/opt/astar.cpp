@@ -54,6 +54,17 @@ void AStar::resize_buffers(std::size_t cells) {
   nodes_.reset(static_cast<Node*>(std::calloc(cells, sizeof(Node))));
   if (!nodes_ && cells > 0) throw std::bad_alloc();
   cells_ = cells;
+  generation_ = 0;
+  cache_generation_ = 0;
+  frame_map_ = nullptr;  // no frame: the next search frames its box
+  dims_ = Eigen::Vector3i::Zero();
+}
+
+void AStar::invalidate_cache() noexcept {
+  if (++cache_generation_ == 0) {  // wrapped: every stamp invalid again
+    for (std::size_t i = 0; i < cells_; ++i) nodes_[i].cache_stamp = 0;
+    cache_generation_ = 1;
+  }
 }
 
 void AStar::reserve(std::int64_t cells) noexcept {
@@ -69,8 +80,6 @@ void AStar::reserve(std::int64_t cells) noexcept {
   }
   try {
     resize_buffers(total);
-    generation_ = 1;
-    dims_ = Eigen::Vector3i::Zero();
     reserved_ = static_cast<std::int64_t>(total);
   } catch (const std::bad_alloc&) {
     // Searches size the buffers themselves later.
@@ -78,12 +87,18 @@ void AStar::reserve(std::int64_t cells) noexcept {
 }
 
 
-void AStar::touch(std::size_t idx) {
+inline void AStar::touch(std::size_t idx) {
   if (nodes_[idx].stamp != generation_) {
     nodes_[idx].stamp = generation_;
     nodes_[idx].g = std::numeric_limits<float>::infinity();
-    nodes_[idx].parent = -1;
+    nodes_[idx].parent = kNoParent;
     nodes_[idx].closed = 0;
+  }
+}
+
+inline void AStar::touch_cache(std::size_t idx) {
+  if (nodes_[idx].cache_stamp != cache_generation_) {
+    nodes_[idx].cache_stamp = cache_generation_;
     nodes_[idx].state = 0;
     nodes_[idx].base = 0;
   }
@@ -91,12 +106,12 @@ void AStar::touch(std::size_t idx) {
 
 unsigned char AStar::base_state(const map::OccupancyMap& map, int x, int y, int z) {
   const std::size_t idx = static_cast<std::size_t>(x + dims_.x() * (y + dims_.y() * z));
-  touch(idx);
+  touch_cache(idx);
   if (nodes_[idx].base == 0) {
     map::CellState s, raw;
     if (grid_) {
       // The map's own cell: read by index (no coordinates, no virtual call).
-      const int mx = grid_lo_.x() + x, my = grid_lo_.y() + y, mz = grid_lo_.z() + z;
+      const int mx = frame_lo_.x() + x, my = frame_lo_.y() + y, mz = frame_lo_.z() + z;
       const Eigen::Vector3i gd = grid_->dims();
       if (mx >= gd.x() || my >= gd.y() || mz >= gd.z()) {
         s = raw = map::CellState::kUnknown;
@@ -106,7 +121,7 @@ unsigned char AStar::base_state(const map::OccupancyMap& map, int x, int y, int 
         raw = s == map::CellState::kOccupied ? grid_->raw_state_of(i) : s;
       }
     } else {
-      const Vec3 c = origin_ + (Eigen::Vector3d(x, y, z) + Vec3::Constant(0.5)) * config_.resolution;
+      const Vec3 c = centre(x, y, z);
       s = map.state(c);
       raw = s == map::CellState::kOccupied ? map.raw_state(c) : s;
     }
@@ -116,16 +131,20 @@ unsigned char AStar::base_state(const map::OccupancyMap& map, int x, int y, int 
 }
 
 inline bool AStar::blocked(const map::OccupancyMap& map, int x, int y, int z) {
-  const std::size_t idx = static_cast<std::size_t>(x + dims_.x() * (y + dims_.y() * z));
-  if (nodes_[idx].stamp == generation_ && nodes_[idx].state != 0 && (nodes_[idx].state != 4 || leave_cells_ == 0))
+  return blocked(map, x, y, z, static_cast<std::size_t>(x + dims_.x() * (y + dims_.y() * z)));
+}
+
+inline bool AStar::blocked(const map::OccupancyMap& map, int x, int y, int z, std::size_t idx) {
+  if (nodes_[idx].cache_stamp == cache_generation_ && nodes_[idx].state != 0 &&
+      (nodes_[idx].state != 4 || leave_cells_ == 0))
     return nodes_[idx].state == 2 || nodes_[idx].state == 4;  // known (the common case)
   return blocked_slow(map, x, y, z, idx);
 }
 
 bool AStar::blocked_slow(const map::OccupancyMap& map, int x, int y, int z, std::size_t idx) {
-  touch(idx);
+  touch_cache(idx);
   if (nodes_[idx].state == 0) {
-    const Vec3 c = origin_ + (Eigen::Vector3d(x, y, z) + Vec3::Constant(0.5)) * config_.resolution;
+    const Vec3 c = centre(x, y, z);
     const unsigned char b0 = base_state(map, x, y, z);
     bool b = b0 >= 3 || (b0 == 2 && !config_.unknown_is_free);
     // Blocked by the inflation or the clearance only (no sensed obstacle in
@@ -141,8 +160,7 @@ bool AStar::blocked_slow(const map::OccupancyMap& map, int x, int y, int z, std:
           const int ox = x + o.x(), oy = y + o.y(), oz = z + o.z();
           const bool inside = ox >= 0 && oy >= 0 && oz >= 0 && ox < dims_.x() && oy < dims_.y() && oz < dims_.z();
           const bool occ = inside ? base_state(map, ox, oy, oz) >= 3
-                                  : map.state(origin_ + (Eigen::Vector3d(ox, oy, oz) + Vec3::Constant(0.5)) *
-                                                            config_.resolution) == map::CellState::kOccupied;
+                                  : map.state(centre(ox, oy, oz)) == map::CellState::kOccupied;
           if (occ) {
             b = soft = true;
             break;
@@ -189,6 +207,40 @@ Eigen::Vector3i lattice_cell(const Vec3& p, const Box3& map, double res, double 
   return ((q - map.min()) / res).array().floor().cast<int>();
 }
 }  // namespace
+
+void AStar::frame(const map::OccupancyMap& map, const Eigen::Vector3i& lo, const Eigen::Vector3i& hi,
+                  const Eigen::Vector3i& map_cells) {
+  const Box3 mb = map.bounds();
+  const bool same_map = frame_map_ == &map && frame_bounds_.min() == mb.min() && frame_bounds_.max() == mb.max();
+  if (same_map && (lo.array() >= frame_lo_.array()).all() && (hi.array() <= (frame_lo_ + dims_).array()).all())
+    return;
+  const Eigen::Vector3i need = hi - lo;
+  const std::size_t total = static_cast<std::size_t>(need.x()) * need.y() * need.z();
+  if (cells_ < total) {
+    // Grow by half again: a flight's boxes vary, few re-allocations.
+    resize_buffers(std::min<std::size_t>(static_cast<std::size_t>(kMaxCells), std::max(total, cells_ + cells_ / 2)));
+  }
+  // As much room round the box as the buffer holds (up to 32 cells a side),
+  // so that the next boxes nearby fit too.
+  auto dims_with = [&](int g) -> Eigen::Vector3i { return (need + Eigen::Vector3i::Constant(2 * g)).cwiseMin(map_cells); };
+  auto cells_of = [](const Eigen::Vector3i& d) {
+    return static_cast<std::size_t>(d.x()) * static_cast<std::size_t>(d.y()) * static_cast<std::size_t>(d.z());
+  };
+  int g = 0;
+  while (g < 32 && cells_of(dims_with(g + 1)) <= cells_) ++g;
+  dims_ = dims_with(g);
+  for (int a = 0; a < 3; ++a)
+    frame_lo_[a] = std::clamp(lo[a] - g, std::max(0, hi[a] - dims_[a]), std::min(lo[a], map_cells[a] - dims_[a]));
+  frame_map_ = &map;
+  frame_bounds_ = mb;
+  // Indexing changed: invalidate everything.
+  ++generation_;
+  if (generation_ == 0) {
+    for (std::size_t i = 0; i < cells_; ++i) nodes_[i].stamp = 0;
+    generation_ = 1;
+  }
+  invalidate_cache();
+}
 
 AStarStatus AStar::search(const map::OccupancyMap& map, const Vec3& start, const Vec3& goal, Vec3List& path) {
   path.clear();
@@ -260,12 +312,10 @@ AStarStatus AStar::search_box(const map::OccupancyMap& map, const Vec3& start, c
     dims = hi - lo;
     if (static_cast<std::int64_t>(dims.x()) * dims.y() * dims.z() > cap) return AStarStatus::kLimitReached;
   }
-  origin_ = corner + lo.cast<double>() * res;
   // A VoxelGrid of the search's resolution has the search's lattice (both
   // from the bounds' minimum corner): its cells are read by index.
   grid_ = dynamic_cast<const map::VoxelGrid*>(&map);
   if (grid_ && std::abs(grid_->resolution() - res) > 1e-9 * res) grid_ = nullptr;
-  grid_lo_ = lo;
   // The clearance points of a cell centre lie in fixed neighbour cells when
   // the map's cells are the search's (same edge, same corner).
   clear_cells_ = config_.clearance > 0.0 && std::abs(map.resolution() - res) <= 1e-9 * res;
@@ -276,29 +326,23 @@ AStarStatus AStar::search_box(const map::OccupancyMap& map, const Vec3& start, c
     for (int k = 0; k < 10; ++k)
       clear_offsets_[k] = (offsets[k] / res + Vec3::Constant(0.5)).array().floor().cast<int>();
   }
-  const std::size_t total = static_cast<std::size_t>(dims.x()) * dims.y() * dims.z();
-  if (dims != dims_ || cells_ < total) {
-    if (cells_ < total) {
-      // Grow by half again: a flight's boxes vary, few re-allocations.
-      const std::size_t grown = std::min<std::size_t>(static_cast<std::size_t>(kMaxCells),
-                                                      std::max(total, cells_ + cells_ / 2));
-      resize_buffers(grown);
-      generation_ = 0;
-    }
-    dims_ = dims;
-    // Indexing changed: invalidate everything.
-    ++generation_;
-  }
+  frame(map, lo, hi, map_cells);
   ++generation_;
   if (generation_ == 0) {  // wrapped
     for (std::size_t i = 0; i < cells_; ++i) nodes_[i].stamp = 0;
     generation_ = 1;
   }
+  // Cached map states outlive a search only while the memo's promise holds
+  // (the caller clears it whenever the map may have changed).
+  if (!memo_on_) invalidate_cache();
+  box_origin_ = corner + lo.cast<double>() * res;
+  box_offset_ = lo - frame_lo_;
+  const Eigen::Vector3i blo = box_offset_, bhi = box_offset_ + dims;  // the box in frame cells
 
   // The start's and the goal's cells in the box (the lattice cells, not
   // recomputed from the box's corner: no rounding between the two).
   auto in_box = [&](const Eigen::Vector3i& c) -> Eigen::Vector3i {
-    return (c - lo).cwiseMax(0).cwiseMin(dims_ - Eigen::Vector3i::Ones());
+    return (c - lo).cwiseMax(0).cwiseMin(dims - Eigen::Vector3i::Ones()) + blo;
   };
   auto index = [&](const Eigen::Vector3i& c) { return c.x() + dims_.x() * (c.y() + dims_.y() * c.z()); };
   // Two cells round; with a clearance (or for a start leaving the
@@ -318,7 +362,7 @@ AStarStatus AStar::search_box(const map::OccupancyMap& map, const Vec3& start, c
         for (int dy = -r; dy <= r; ++dy)
           for (int dx = -r; dx <= r; ++dx) {
             const Eigen::Vector3i n = c + Eigen::Vector3i(dx, dy, dz);
-            if ((n.array() < 0).any() || (n.array() >= dims_.array()).any()) continue;
+            if ((n.array() < blo.array()).any() || (n.array() >= bhi.array()).any()) continue;
             if (blocked(map, n.x(), n.y(), n.z())) continue;
             const double d = Eigen::Vector3d(dx, dy, dz).squaredNorm();
             if (d < best) {
@@ -349,6 +393,10 @@ AStarStatus AStar::search_box(const map::OccupancyMap& map, const Vec3& start, c
     return AStarStatus::kStartBlocked;
   }
   const int s_idx = index(sc), g_idx = index(gc);
+  // The open list orders equal keys by the cell's index in the box (not in
+  // the frame): a search's answer depends on its box alone.
+  const int bnx = dims.x(), bnxy = dims.x() * dims.y();
+  auto box_index = [&](int x, int y, int z) { return (x - blo.x()) + bnx * ((y - blo.y()) + dims.y() * (z - blo.z())); };
 
   // Scaled by the unknown cost: the way ahead is mostly unseen, and an
   // unscaled heuristic would search every known cell first.
@@ -365,15 +413,19 @@ AStarStatus AStar::search_box(const map::OccupancyMap& map, const Vec3& start, c
                         static_cast<float>(std::sqrt(h2 + v * config_.vertical_cost * config_.vertical_cost));
   const float unknown_factor = static_cast<float>(config_.unknown_cost);
   heap_.clear();
+  touch(static_cast<std::size_t>(s_idx));
   nodes_[static_cast<std::size_t>(s_idx)].g = 0.0f;
-  heap_.emplace_back(h(sc), s_idx);
+  heap_.emplace_back(h(sc), box_index(sc.x(), sc.y(), sc.z()));
   const auto cmp = std::greater<std::pair<float, int>>();
   const int nx = dims_.x(), nxy = dims_.x() * dims_.y();
   bool found = false;
   while (!heap_.empty()) {
     std::pop_heap(heap_.begin(), heap_.end(), cmp);
-    const int cur = heap_.back().second;
+    const int bcur = heap_.back().second;
     heap_.pop_back();
+    const int bz = bcur / bnxy, by = (bcur - bz * bnxy) / bnx, bx = bcur - bz * bnxy - by * bnx;
+    const int cx = bx + blo.x(), cy = by + blo.y(), cz = bz + blo.z();
+    const int cur = cx + nx * cy + nxy * cz;
     const std::size_t ucur = static_cast<std::size_t>(cur);
     if (nodes_[ucur].closed) continue;
     nodes_[ucur].closed = 1;
@@ -384,29 +436,35 @@ AStarStatus AStar::search_box(const map::OccupancyMap& map, const Vec3& start, c
     if (++expansions_ > config_.max_expansions) return AStarStatus::kLimitReached;
     // Poll the budget every 32 expansions (~15 us).
     if ((expansions_ & 31) == 0 && budget_ && budget_->expired()) return AStarStatus::kLimitReached;
-    const int cz = cur / nxy, cy = (cur - cz * nxy) / nx, cx = cur - cz * nxy - cy * nx;
     const float gcur = nodes_[ucur].g;
+    unsigned char dir = 0;  // the step's number in this loop's order (the parent's code)
     for (int dz = -1; dz <= 1; ++dz) {
       const int z = cz + dz;
-      if (z < 0 || z >= dims_.z()) continue;
+      if (z < blo.z() || z >= bhi.z()) {
+        dir += 9;
+        continue;
+      }
       for (int dy = -1; dy <= 1; ++dy) {
         const int y = cy + dy;
-        if (y < 0 || y >= dims_.y()) continue;
-        for (int dx = -1; dx <= 1; ++dx) {
+        if (y < blo.y() || y >= bhi.y()) {
+          dir += 3;
+          continue;
+        }
+        const int row = cur + nx * dy + nxy * dz, brow = bcur + bnx * dy + bnxy * dz;
+        for (int dx = -1; dx <= 1; ++dx, ++dir) {
           const int x = cx + dx;
-          if (x < 0 || x >= nx || (dx == 0 && dy == 0 && dz == 0)) continue;
-          if (blocked(map, x, y, z)) continue;
-          const int ni = x + nx * (y + dims_.y() * z);
-          const std::size_t un = static_cast<std::size_t>(ni);
-          if (nodes_[un].closed) continue;
+          if (x < blo.x() || x >= bhi.x() || (dx == 0 && dy == 0 && dz == 0)) continue;
+          const std::size_t un = static_cast<std::size_t>(row + dx);
+          touch(un);
+          if (nodes_[un].closed || blocked(map, x, y, z, un)) continue;
           float step = step_len[dx * dx + dy * dy][dz != 0];
           if (nodes_[un].state == 3) step *= unknown_factor;
           else if (nodes_[un].state == 4) step *= kLeaveCost;
           const float ng = gcur + step;
           if (ng < nodes_[un].g) {
             nodes_[un].g = ng;
-            nodes_[un].parent = cur;
-            heap_.emplace_back(ng + h(Eigen::Vector3i(x, y, z)), ni);
+            nodes_[un].parent = dir;
+            heap_.emplace_back(ng + h(Eigen::Vector3i(x, y, z)), brow + dx);
             std::push_heap(heap_.begin(), heap_.end(), cmp);
           }
         }
@@ -414,10 +472,12 @@ AStarStatus AStar::search_box(const map::OccupancyMap& map, const Vec3& start, c
     }
   }
   if (!found) return AStarStatus::kNoPath;
-  for (int c = g_idx; c != -1; c = nodes_[static_cast<std::size_t>(c)].parent) {
-    const int cz = c / nxy, cy = (c - cz * nxy) / nx, cx = c - cz * nxy - cy * nx;
-    path.push_back(origin_ + (Eigen::Vector3d(cx, cy, cz) + Vec3::Constant(0.5)) * res);
-    if (c == s_idx) break;
+  Eigen::Vector3i c = gc;
+  for (;;) {
+    path.push_back(centre(c.x(), c.y(), c.z()));
+    const unsigned char d = nodes_[static_cast<std::size_t>(index(c))].parent;
+    if (index(c) == s_idx || d == kNoParent) break;
+    c -= Eigen::Vector3i(d % 3 - 1, (d / 3) % 3 - 1, d / 9 - 1);  // back along the step
   }
   std::reverse(path.begin(), path.end());
   path.front() = start;

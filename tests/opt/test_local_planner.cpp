@@ -610,6 +610,67 @@ TEST(AStar, TheMemoAnswersARepeatAsANewSearchWould) {
   EXPECT_EQ(pm, pf);
 }
 
+// One A* answers many searches from one buffer frame (and, with the memo on,
+// with the map states its earlier searches cached): every answer is the one
+// a new A* gives, in any order of searches, with or without a clearance,
+// from starts inside the inflation, on the grid and behind the generic
+// interface; and after the map changes and the memo is cleared, the answers
+// follow the new map.
+TEST(AStar, AnswersDoNotDependOnTheSearchesBefore) {
+  ForestQueries f;
+  const Forwarding generic(f.grid);
+  std::mt19937 rng(17);
+  // Ends across the whole map too (re-framing), and ends inside the inflation.
+  auto queries = f.queries;
+  std::uniform_real_distribution<double> ux(-1.0, 12.0), uy(-5.0, 5.0), uz(0.4, 1.6);
+  while (queries.size() < 80) queries.emplace_back(Vec3(ux(rng), uy(rng), uz(rng)), Vec3(ux(rng), uy(rng), uz(rng)));
+  std::shuffle(queries.begin(), queries.end(), rng);
+  for (const double clearance : {0.0, 0.12})
+    for (const bool memo : {false, true})
+      for (const bool by_index : {true, false}) {
+        AStarConfig c;
+        c.clearance = clearance;
+        c.margin = 1.5;
+        AStar reused(c);
+        reused.set_memo(memo);
+        reused.reserve(300000);  // smaller than the largest boxes: those lose margin or fail alike
+        const map::OccupancyMap& m = by_index ? static_cast<const map::OccupancyMap&>(f.grid) : generic;
+        Vec3List pr, pf;
+        int found = 0;
+        for (const auto& [a, b] : queries) {
+          AStar fresh(c);
+          fresh.reserve(300000);
+          const AStarStatus sr = reused.search(m, a, b, pr);
+          ASSERT_EQ(sr, fresh.search(m, a, b, pf)) << "clearance " << clearance << " memo " << memo << " index " << by_index;
+          ASSERT_EQ(pr, pf) << "clearance " << clearance << " memo " << memo << " index " << by_index;
+          found += sr == AStarStatus::kFound;
+        }
+        EXPECT_GT(found, 40);
+      }
+  // The map changes: a wall at x = 6 across most of the queries' span, with
+  // a gap. After clear_memo() the cached states are gone: the answers are
+  // a new A*'s, and the ways keep out of the wall.
+  AStar reused;
+  reused.set_memo(true);
+  Vec3List pr, pf;
+  for (const auto& [a, b] : f.queries) reused.search(f.grid, a, b, pr);
+  for (double y = -4.0; y <= 4.0; y += 0.05)
+    if (std::abs(y - 1.0) > 0.6)
+      for (double z = 0.0; z <= 3.0; z += 0.05) f.grid.set_occupied(Vec3(6.0, y, z));
+  reused.clear_memo();
+  int found = 0;
+  for (const auto& [a, b] : f.queries) {
+    AStar fresh;
+    const AStarStatus sr = reused.search(f.grid, a, b, pr);
+    ASSERT_EQ(sr, fresh.search(f.grid, a, b, pf));
+    ASSERT_EQ(pr, pf);
+    if (sr != AStarStatus::kFound) continue;
+    ++found;
+    for (const Vec3& x : interior(pr)) ASSERT_NE(f.grid.raw_state(x), map::CellState::kOccupied) << x.transpose();
+  }
+  EXPECT_GT(found, 10);
+}
+
 // A VoxelGrid is read by index, with the clearance points taken as fixed
 // neighbour cells; the generic interface reads it by coordinates. Same ways.
 TEST(AStar, AVoxelGridReadByIndexGivesTheWaysOfTheGenericMap) {

@@ -111,6 +111,7 @@ class AStar {
     clear_memo();
   }
   void clear_memo() noexcept {
+    invalidate_cache();
     memo_.clear();
     memo_points_.clear();
     memo_hits_ = 0;
@@ -127,16 +128,42 @@ class AStar {
 
  private:
   AStarStatus search_box(const map::OccupancyMap& map, const Vec3& start, const Vec3& goal, Vec3List& path);
+  // Cell arguments below are in frame coordinates (see frame_lo_).
   bool blocked(const map::OccupancyMap& map, int x, int y, int z);
+  bool blocked(const map::OccupancyMap& map, int x, int y, int z, std::size_t idx);  ///< idx: the cell's index
   bool blocked_slow(const map::OccupancyMap& map, int x, int y, int z, std::size_t idx);
-  void touch(std::size_t idx);  ///< reset a cell's data when it is first met in this search
+  void touch(std::size_t idx);        ///< reset a cell's search data when it is first met in this search
+  void touch_cache(std::size_t idx);  ///< reset a cell's cached map states when they are stale
   /// The map at a cell's centre (cached): 1 free, 2 unknown, 3 occupied by
   /// the inflation only, 4 a sensed obstacle.
   unsigned char base_state(const map::OccupancyMap& map, int x, int y, int z);
+  void invalidate_cache() noexcept;  ///< every cell's cached map states stale
   void resize_buffers(std::size_t cells);  ///< every buffer to `cells`, all stamps invalid
+  /// Make the frame hold the lattice box [lo, hi) of `map` (re-framing, and
+  /// so invalidating every cell, only when it does not already).
+  void frame(const map::OccupancyMap& map, const Eigen::Vector3i& lo, const Eigen::Vector3i& hi,
+             const Eigen::Vector3i& map_cells);
   AStarConfig config_;
-  Vec3 origin_ = Vec3::Zero();
-  Eigen::Vector3i dims_ = Eigen::Vector3i::Zero();
+  // The frame: a box of the map's lattice (from its minimum corner, edge
+  // `resolution`) that the node buffer covers, cell (x, y, z) of the frame
+  // at x + dims_.x() * (y + dims_.y() * z). A search's box lies inside it;
+  // the frame stays while the searches' boxes fit, so that the rebound
+  // loop's searches round the same trunk meet the same memory (hot in the
+  // cache) and, with the memo on, the cells' map states cached by earlier
+  // searches (valid until clear_memo()).
+  Eigen::Vector3i dims_ = Eigen::Vector3i::Zero();        ///< frame size [cells]
+  Eigen::Vector3i frame_lo_ = Eigen::Vector3i::Zero();    ///< frame's first cell in the map's lattice
+  const map::OccupancyMap* frame_map_ = nullptr;          ///< the map the frame is of
+  Box3 frame_bounds_;                                     ///< that map's bounds when framed
+  // The current search's box: its minimum corner [m] and its first cell in
+  // the frame. Cell centres are computed from the box's corner.
+  Vec3 box_origin_ = Vec3::Zero();
+  Eigen::Vector3i box_offset_ = Eigen::Vector3i::Zero();
+  /// Centre of the frame's cell (x, y, z) [m].
+  Vec3 centre(int x, int y, int z) const {
+    return box_origin_ + (Eigen::Vector3d(x - box_offset_.x(), y - box_offset_.y(), z - box_offset_.z()) +
+                          Vec3::Constant(0.5)) * config_.resolution;
+  }
   // Per-cell data of capacity cells_, one 16-byte record per cell (a
   // search touches a cell's fields together: one cache line, not six).
   // calloc'd: every stamp 0 (invalid); pages a search never reaches are
@@ -146,14 +173,15 @@ class AStar {
     void operator()(void* p) const noexcept { std::free(p); }
   };
   struct Node {
-    float g;                ///< cost from the start
-    int parent;             ///< index of the predecessor, -1 none
-    unsigned stamp;         ///< generation when the rest is valid
-    unsigned char state;    ///< 0 not queried, 1 free, 2 blocked, 3 unknown taken as free, 4 blocked by inflation / clearance only
-    unsigned char base;     ///< base_state() cache (0: not queried)
+    float g;                  ///< cost from the start (valid when stamp == generation_)
+    unsigned stamp;           ///< search generation when g, parent and closed are valid
+    unsigned cache_stamp;     ///< cache generation when state and base are valid
+    unsigned char parent;     ///< step from the predecessor (index into the 26 steps), kNoParent none
+    unsigned char state;      ///< 0 not queried, 1 free, 2 blocked, 3 unknown taken as free, 4 blocked by inflation / clearance only
+    unsigned char base;       ///< base_state() cache (0: not queried)
     unsigned char closed;
-    unsigned char pad;
   };
+  static constexpr unsigned char kNoParent = 255;
   std::size_t cells_ = 0;
   std::unique_ptr<Node[], FreeDeleter> nodes_;
   /// With a clearance on a map of the search's resolution: the cells that
@@ -161,8 +189,8 @@ class AStar {
   bool clear_cells_ = false;
   Eigen::Vector3i clear_offsets_[10];
   const map::VoxelGrid* grid_ = nullptr;  ///< the searched map when it is a VoxelGrid of this resolution
-  Eigen::Vector3i grid_lo_ = Eigen::Vector3i::Zero();  ///< the box's first cell in the map's lattice
   unsigned generation_ = 0;
+  unsigned cache_generation_ = 0;
   std::vector<std::pair<float, int>> heap_;
   int expansions_ = 0;
   const CpuBudget* budget_ = nullptr;
