@@ -66,12 +66,26 @@ VoxelGrid::VoxelGrid(const VoxelGridConfig& config) : config_(config) {
   config_.validate();
   const Vec3 d = dims_of(config_);
   dims_ = d.cast<int>();
+  cell_count_ = static_cast<std::int64_t>(d.prod());
   inv_resolution_ = 1.0 / config_.resolution;
   extent_cells_ = (config_.bounds.max() - config_.bounds.min()) * inv_resolution_;
   static_assert(encode(CellState::kUnknown) == kUnknownCode && encode(CellState::kFree) == kFreeCode &&
                     encode(CellState::kOccupied) == kOccupiedCode,
                 "cell codes");
-  raw_.reset(static_cast<std::size_t>(d.prod()));  // all kUnknown
+  // Bricks of 4^3 cells, row-major; a cell's slot is the sum of one term per axis.
+  constexpr int side = 1 << kBrickShift, mask = side - 1;
+  const std::int64_t brick = std::int64_t(side) * side * side;
+  std::int64_t nb[3];
+  for (int a = 0; a < 3; ++a) nb[a] = (dims_[a] + mask) >> kBrickShift;
+  slot_x_.resize(static_cast<std::size_t>(dims_[0]));
+  slot_y_.resize(static_cast<std::size_t>(dims_[1]));
+  slot_z_.resize(static_cast<std::size_t>(dims_[2]));
+  for (int x = 0; x < dims_[0]; ++x) slot_x_[static_cast<std::size_t>(x)] = (x >> kBrickShift) * brick + (x & mask);
+  for (int y = 0; y < dims_[1]; ++y)
+    slot_y_[static_cast<std::size_t>(y)] = (y >> kBrickShift) * brick * nb[0] + (y & mask) * side;
+  for (int z = 0; z < dims_[2]; ++z)
+    slot_z_[static_cast<std::size_t>(z)] = (z >> kBrickShift) * brick * nb[0] * nb[1] + (z & mask) * side * side;
+  raw_.reset(static_cast<std::size_t>(brick * nb[0] * nb[1] * nb[2]));  // all kUnknown
 
   // Offsets whose cell centre lies within the inflation radius of the
   // centre of the occupied cell (including the cell itself).
@@ -80,25 +94,27 @@ VoxelGrid::VoxelGrid(const VoxelGridConfig& config) : config_(config) {
   for (int z = -reach; z <= reach; ++z)
     for (int y = -reach; y <= reach; ++y)
       for (int x = -reach; x <= reach; ++x)
-        if (double(x) * x + double(y) * y + double(z) * z <= r2) {
-          inflation_offsets_.emplace_back(x, y, z);
-          inflation_linear_.push_back(x + static_cast<std::int64_t>(dims_[0]) *
-                                              (y + static_cast<std::int64_t>(dims_[1]) * z));
-        }
+        if (double(x) * x + double(y) * y + double(z) * z <= r2) inflation_offsets_.emplace_back(x, y, z);
   inflation_reach_ = reach;
   if (inflation_offsets_.size() > 1) inflated_.reset(raw_.size());
 }
 
-std::int64_t VoxelGrid::index_of(const Vec3& p) const {
+bool VoxelGrid::cell_of(const Vec3& p, int& x, int& y, int& z) const {
   const Vec3 g = (p - config_.bounds.min()) * inv_resolution_;
   // Negated comparisons so that NaN lands outside.
   if (!(g[0] >= 0.0 && g[1] >= 0.0 && g[2] >= 0.0 && g[0] <= extent_cells_[0] &&
         g[1] <= extent_cells_[1] && g[2] <= extent_cells_[2]))
-    return -1;
-  const std::int64_t x = std::min(static_cast<int>(g[0]), dims_[0] - 1);
-  const std::int64_t y = std::min(static_cast<int>(g[1]), dims_[1] - 1);
-  const std::int64_t z = std::min(static_cast<int>(g[2]), dims_[2] - 1);
-  return x + dims_[0] * (y + dims_[1] * z);
+    return false;
+  x = std::min(static_cast<int>(g[0]), dims_[0] - 1);
+  y = std::min(static_cast<int>(g[1]), dims_[1] - 1);
+  z = std::min(static_cast<int>(g[2]), dims_[2] - 1);
+  return true;
+}
+
+std::int64_t VoxelGrid::index_of(const Vec3& p) const {
+  int x, y, z;
+  if (!cell_of(p, x, y, z)) return -1;
+  return x + std::int64_t(dims_[0]) * (y + std::int64_t(dims_[1]) * z);
 }
 
 Vec3 VoxelGrid::center_of(std::int64_t index) const {
@@ -110,70 +126,54 @@ Vec3 VoxelGrid::center_of(std::int64_t index) const {
 }
 
 CellState VoxelGrid::state(const Vec3& p) const {
-  const std::int64_t i = index_of(p);
-  return i < 0 ? CellState::kUnknown : state_of(i);
+  int x, y, z;
+  return cell_of(p, x, y, z) ? state_of_slot(slot(x, y, z)) : CellState::kUnknown;
 }
 
 CellState VoxelGrid::raw_state(const Vec3& p) const {
-  const std::int64_t i = index_of(p);
-  return i < 0 ? CellState::kUnknown : decode(raw_[static_cast<std::size_t>(i)]);
+  int x, y, z;
+  return cell_of(p, x, y, z) ? decode(raw_[slot(x, y, z)]) : CellState::kUnknown;
 }
 
 std::int64_t VoxelGrid::count(CellState s) const {
-  return static_cast<std::int64_t>(std::count(raw_.data(), raw_.data() + raw_.size(), encode(s)));
+  const std::uint8_t code = encode(s);
+  const auto n = static_cast<std::int64_t>(std::count(raw_.data(), raw_.data() + raw_.size(), code));
+  // Padding cells hold the code of the last fill().
+  return code == padding_code_ ? n - (static_cast<std::int64_t>(raw_.size()) - cell_count_) : n;
 }
 
-void VoxelGrid::inflate_around(std::int64_t idx) {
+void VoxelGrid::inflate_around(int x, int y, int z, int delta) {
   if (inflated_.empty()) return;
-  const std::int64_t nx = dims_[0], nxy = nx * dims_[1];
-  const int z = static_cast<int>(idx / nxy);
-  const int y = static_cast<int>((idx - z * nxy) / nx);
-  const int x = static_cast<int>(idx - z * nxy - y * nx);
+  std::uint16_t* c = inflated_.data();
   const int r = inflation_reach_;
+  const auto u = static_cast<std::uint16_t>(delta);  // +1 or -1 (mod 2^16)
   if (x >= r && y >= r && z >= r && x + r < dims_[0] && y + r < dims_[1] && z + r < dims_[2]) {
-    for (const std::int64_t off : inflation_linear_) ++inflated_[static_cast<std::size_t>(idx + off)];
+    for (const Eigen::Vector3i& o : inflation_offsets_) c[slot(x + o[0], y + o[1], z + o[2])] += u;
     return;
   }
   for (const Eigen::Vector3i& o : inflation_offsets_) {
-    const int a = x + o[0], b = y + o[1], c = z + o[2];
-    if (a < 0 || b < 0 || c < 0 || a >= dims_[0] || b >= dims_[1] || c >= dims_[2]) continue;
-    ++inflated_[static_cast<std::size_t>(a + nx * (b + std::int64_t(dims_[1]) * c))];
-  }
-}
-
-void VoxelGrid::deflate_around(std::int64_t idx) {
-  if (inflated_.empty()) return;
-  const std::int64_t nx = dims_[0], nxy = nx * dims_[1];
-  const int z = static_cast<int>(idx / nxy);
-  const int y = static_cast<int>((idx - z * nxy) / nx);
-  const int x = static_cast<int>(idx - z * nxy - y * nx);
-  const int r = inflation_reach_;
-  if (x >= r && y >= r && z >= r && x + r < dims_[0] && y + r < dims_[1] && z + r < dims_[2]) {
-    for (const std::int64_t off : inflation_linear_) --inflated_[static_cast<std::size_t>(idx + off)];
-    return;
-  }
-  for (const Eigen::Vector3i& o : inflation_offsets_) {
-    const int a = x + o[0], b = y + o[1], c = z + o[2];
-    if (a < 0 || b < 0 || c < 0 || a >= dims_[0] || b >= dims_[1] || c >= dims_[2]) continue;
-    --inflated_[static_cast<std::size_t>(a + nx * (b + std::int64_t(dims_[1]) * c))];
+    const int a = x + o[0], b = y + o[1], cz = z + o[2];
+    if (a < 0 || b < 0 || cz < 0 || a >= dims_[0] || b >= dims_[1] || cz >= dims_[2]) continue;
+    c[slot(a, b, cz)] += u;
   }
 }
 
 void VoxelGrid::rebuild_inflation() {
   if (inflated_.empty()) return;
   inflated_.reset(inflated_.size());
-  const auto n = static_cast<std::int64_t>(raw_.size());
-  for (std::int64_t i = 0; i < n; ++i)
-    if (raw_[static_cast<std::size_t>(i)] == kOccupiedCode) inflate_around(i);
+  for (int z = 0; z < dims_[2]; ++z)
+    for (int y = 0; y < dims_[1]; ++y)
+      for (int x = 0; x < dims_[0]; ++x)
+        if (raw_[slot(x, y, z)] == kOccupiedCode) inflate_around(x, y, z, +1);
 }
 
-void VoxelGrid::set_cell(std::int64_t idx, CellState s) {
-  std::uint8_t& c = raw_[static_cast<std::size_t>(idx)];
+void VoxelGrid::set_cell(int x, int y, int z, CellState s) {
+  std::uint8_t& c = raw_[slot(x, y, z)];
   const std::uint8_t code = encode(s);
   if (c == code) return;
-  if (c == kOccupiedCode) deflate_around(idx);
+  if (c == kOccupiedCode) inflate_around(x, y, z, -1);
   c = code;
-  if (code == kOccupiedCode) inflate_around(idx);
+  if (code == kOccupiedCode) inflate_around(x, y, z, +1);
 }
 
 void VoxelGrid::fill(CellState s) {
@@ -181,6 +181,7 @@ void VoxelGrid::fill(CellState s) {
     raw_.reset(raw_.size());  // fresh zero pages
   else
     std::memset(raw_.data(), encode(s), raw_.size());
+  padding_code_ = encode(s);
   if (s == CellState::kOccupied)
     rebuild_inflation();
   else if (!inflated_.empty())
@@ -188,13 +189,13 @@ void VoxelGrid::fill(CellState s) {
 }
 
 void VoxelGrid::set_occupied(const Vec3& p) {
-  const std::int64_t i = index_of(p);
-  if (i >= 0) set_cell(i, CellState::kOccupied);
+  int x, y, z;
+  if (cell_of(p, x, y, z)) set_cell(x, y, z, CellState::kOccupied);
 }
 
 void VoxelGrid::set_free(const Vec3& p) {
-  const std::int64_t i = index_of(p);
-  if (i >= 0) set_cell(i, CellState::kFree);
+  int x, y, z;
+  if (cell_of(p, x, y, z)) set_cell(x, y, z, CellState::kFree);
 }
 
 void VoxelGrid::insert_ray(const Vec3& origin, const Vec3& end, bool end_is_hit) {
@@ -205,16 +206,17 @@ void VoxelGrid::insert_ray(const Vec3& origin, const Vec3& end, bool end_is_hit)
   if (!detail::clip_segment(g0, g1, extent_cells_, clip)) return;
   const bool end_inside = clip.t1 >= 1.0;
   // Free space: unknown cells become free, free and occupied ones stay.
-  // (Skipping the cells of 4x4x4 blocks without unknown cells, through a
-  // per-block count, was measured slower: the block lookup per cell costs
-  // more than the cache misses it saves; docs/performance.md.)
   std::uint8_t* raw = raw_.data();
-  detail::walk_indices(g0, g1, clip, dims_, [&](std::int64_t idx, int, int, int, bool last) {
+  const std::int64_t* sx = slot_x_.data();
+  const std::int64_t* sy = slot_y_.data();
+  const std::int64_t* sz = slot_z_.data();
+  detail::walk_indices(g0, g1, clip, dims_, [&](std::int64_t, int x, int y, int z, bool last) {
     if (last && end_inside) {
-      if (end_is_hit) set_cell(idx, CellState::kOccupied);
-    } else if (raw[idx] == kUnknownCode) {
-      raw[idx] = kFreeCode;
+      if (end_is_hit) set_cell(x, y, z, CellState::kOccupied);
+      return;
     }
+    std::uint8_t& c = raw[sx[x] + sy[y] + sz[z]];
+    if (c == kUnknownCode) c = kFreeCode;
   });
 }
 
@@ -261,11 +263,11 @@ RayHit VoxelGrid::raycast(const Vec3& from, const Vec3& to, bool unknown_is_free
   std::int64_t hit_idx = -1;
   CellState hit_state = CellState::kFree;
   detail::walk_cells(g0, g1, clip, dims_, [&](const Eigen::Vector3i& c, bool) {
-    const std::int64_t idx = c[0] + nx * c[1] + nxy * c[2];
-    CellState s = decode(raw[idx]);
-    if (infl && infl[idx]) s = CellState::kOccupied;
+    const std::size_t i = slot(c[0], c[1], c[2]);
+    CellState s = decode(raw[i]);
+    if (infl && infl[i]) s = CellState::kOccupied;
     if (s == CellState::kFree || (unknown_is_free && s == CellState::kUnknown)) return true;
-    hit_idx = idx;
+    hit_idx = c[0] + nx * c[1] + nxy * c[2];
     hit_state = s;
     return false;
   });

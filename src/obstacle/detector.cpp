@@ -118,7 +118,7 @@ map::CellState LargeObstacleDetector::window_raw_state(const map::OccupancyMap& 
     const Eigen::Vector3i d = grid_->dims();
     // Interior cells only; the last layer keeps the exact bounds test of index_of().
     if (g.x() >= 0 && g.y() >= 0 && g.z() >= 0 && g.x() < d.x() - 1 && g.y() < d.y() - 1 && g.z() < d.z() - 1)
-      return grid_->raw_state_of(g.x() + static_cast<std::int64_t>(d.x()) * (g.y() + static_cast<std::int64_t>(d.y()) * g.z()));
+      return grid_->raw_cell_state(g.x(), g.y(), g.z());
   }
   return map.raw_state(cell_center(dx, dy, dz));
 }

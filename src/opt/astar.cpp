@@ -116,9 +116,8 @@ unsigned char AStar::base_state(const map::OccupancyMap& map, int x, int y, int 
       if (mx >= gd.x() || my >= gd.y() || mz >= gd.z()) {
         s = raw = map::CellState::kUnknown;
       } else {
-        const std::int64_t i = mx + static_cast<std::int64_t>(gd.x()) * (my + static_cast<std::int64_t>(gd.y()) * mz);
-        s = grid_->state_of(i);
-        raw = s == map::CellState::kOccupied ? grid_->raw_state_of(i) : s;
+        s = grid_->cell_state(mx, my, mz);
+        raw = s == map::CellState::kOccupied ? grid_->raw_cell_state(mx, my, mz) : s;
       }
     } else {
       const Vec3 c = centre(x, y, z);

@@ -177,6 +177,40 @@ TEST(VoxelGrid, IncrementalInflationMatchesBruteForce) {
   }
 }
 
+// Cells are stored in bricks of 4^3: a grid of 13 x 7 x 5 cells has padding
+// cells in every axis, which no count, fill or state may show.
+TEST(VoxelGrid, CountsAndStatesIgnoreTheBrickPadding) {
+  VoxelGridConfig c;
+  c.bounds = Box3(Vec3(0, 0, 0), Vec3(1.3, 0.7, 0.5));
+  c.resolution = 0.1;
+  c.inflation = 0.1;
+  VoxelGrid g(c);
+  ASSERT_EQ(g.dims(), Eigen::Vector3i(13, 7, 5));
+  ASSERT_EQ(g.cell_count(), 13 * 7 * 5);
+  EXPECT_EQ(g.count(CellState::kUnknown), g.cell_count());
+  for (CellState s : {CellState::kFree, CellState::kOccupied, CellState::kUnknown, CellState::kFree}) {
+    g.fill(s);
+    for (CellState t : {CellState::kFree, CellState::kOccupied, CellState::kUnknown})
+      EXPECT_EQ(g.count(t), t == s ? g.cell_count() : 0) << int(s) << " " << int(t);
+  }
+  // Every cell its own: set one at a time, the others keep their state.
+  std::int64_t occupied = 0;
+  for (std::int64_t i = 0; i < g.cell_count(); i += 3) {
+    g.set_occupied(g.center_of(i));
+    ++occupied;
+  }
+  EXPECT_EQ(g.count(CellState::kOccupied), occupied);
+  EXPECT_EQ(g.count(CellState::kFree), g.cell_count() - occupied);
+  for (std::int64_t i = 0; i < g.cell_count(); ++i) {
+    const Eigen::Vector3i d = g.dims();
+    const int x = static_cast<int>(i % d.x()), y = static_cast<int>((i / d.x()) % d.y()), z = static_cast<int>(i / (d.x() * d.y()));
+    ASSERT_EQ(g.raw_state_of(i), i % 3 == 0 ? CellState::kOccupied : CellState::kFree) << i;
+    ASSERT_EQ(g.raw_cell_state(x, y, z), g.raw_state_of(i)) << i;
+    ASSERT_EQ(g.cell_state(x, y, z), g.state_of(i)) << i;
+    ASSERT_EQ(g.state(g.center_of(i)), g.state_of(i)) << i;
+  }
+}
+
 TEST(VoxelGrid, FillOccupiedThenFreeOneCell) {
   VoxelGrid g(small_config(0.1));
   g.fill(CellState::kOccupied);

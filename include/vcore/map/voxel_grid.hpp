@@ -97,8 +97,8 @@ class VoxelGrid final : public OccupancyMap {
   /// than `max_range` only clear free space up to max_range.
   void insert_point_cloud(const Vec3& origin, const Vec3List& points, double max_range);
 
-  /// Grid index helpers (row-major x fastest). Index of the cell holding p,
-  /// or -1 outside.
+  /// Cell ids (row-major, x fastest): the id of the cell holding p, or -1
+  /// outside. Ids name cells; they are not the storage order (below).
   std::int64_t index_of(const Vec3& p) const;
   Vec3 center_of(std::int64_t index) const;
   Eigen::Vector3i dims() const noexcept { return dims_; }
@@ -106,37 +106,59 @@ class VoxelGrid final : public OccupancyMap {
   std::int64_t count(CellState s) const;
 
   /// Total number of cells (dims().prod()).
-  std::int64_t cell_count() const noexcept { return static_cast<std::int64_t>(raw_.size()); }
-  /// Inflated / raw state of a cell by index (precondition: 0 <= index < cell_count()).
-  CellState state_of(std::int64_t index) const noexcept {
-    const auto i = static_cast<std::size_t>(index);
-    if (raw_[i] == kOccupiedCode || (!inflated_.empty() && inflated_[i] != 0)) return CellState::kOccupied;
-    return decode(raw_[i]);
-  }
-  CellState raw_state_of(std::int64_t index) const noexcept {
-    return decode(raw_[static_cast<std::size_t>(index)]);
-  }
+  std::int64_t cell_count() const noexcept { return cell_count_; }
+  /// Inflated / raw state of a cell by id (precondition: 0 <= index < cell_count()).
+  CellState state_of(std::int64_t index) const noexcept { return state_of_slot(slot_of_id(index)); }
+  CellState raw_state_of(std::int64_t index) const noexcept { return decode(raw_[slot_of_id(index)]); }
+  /// Inflated / raw state of the cell (x, y, z) of the grid (precondition:
+  /// 0 <= x < dims().x(), and so on): the fast read for searches that walk
+  /// the grid's own lattice.
+  CellState cell_state(int x, int y, int z) const noexcept { return state_of_slot(slot(x, y, z)); }
+  CellState raw_cell_state(int x, int y, int z) const noexcept { return decode(raw_[slot(x, y, z)]); }
   /// Number of cell offsets in the inflation sphere (1 when inflation < resolution / 2).
   std::size_t inflation_offset_count() const noexcept { return inflation_offsets_.size(); }
 
  private:
-  void inflate_around(std::int64_t idx);
-  void deflate_around(std::int64_t idx);
+  // Storage: bricks of 4 x 4 x 4 cells, 64 one-byte codes (one cache line)
+  // each, bricks row-major. A ray, a search's neighbourhood or a window
+  // meets a few bricks instead of a row of cells per cell in y and z
+  // (docs/performance.md). The slot of cell (x, y, z) is
+  // slot_x_[x] + slot_y_[y] + slot_z_[z]; the grid is padded to whole
+  // bricks, and padding cells are written by fill() only.
+  static constexpr int kBrickShift = 2;  ///< bricks of 2^2 = 4 cells a side
+  std::size_t slot(int x, int y, int z) const noexcept {
+    return static_cast<std::size_t>(slot_x_[static_cast<std::size_t>(x)] + slot_y_[static_cast<std::size_t>(y)] +
+                                    slot_z_[static_cast<std::size_t>(z)]);
+  }
+  std::size_t slot_of_id(std::int64_t id) const noexcept {
+    const std::int64_t nx = dims_[0], nxy = nx * dims_[1];
+    const std::int64_t z = id / nxy, rem = id - z * nxy, y = rem / nx;
+    return slot(static_cast<int>(rem - y * nx), static_cast<int>(y), static_cast<int>(z));
+  }
+  CellState state_of_slot(std::size_t i) const noexcept {
+    if (raw_[i] == kOccupiedCode || (!inflated_.empty() && inflated_[i] != 0)) return CellState::kOccupied;
+    return decode(raw_[i]);
+  }
+  /// Cell coordinates of p; false outside.
+  bool cell_of(const Vec3& p, int& x, int& y, int& z) const;
+  void inflate_around(int x, int y, int z, int delta);
   void rebuild_inflation();
-  void set_cell(std::int64_t idx, CellState s);
+  void set_cell(int x, int y, int z, CellState s);
   double inv_resolution_ = 10.0;
   Vec3 extent_cells_ = Vec3::Zero();  ///< bounds size in cells (not rounded)
-  std::vector<std::int64_t> inflation_linear_;  ///< inflation_offsets_ as index deltas
-  int inflation_reach_ = 0;                     ///< max |offset| component [cells]
+  int inflation_reach_ = 0;           ///< max |offset| component [cells]
   VoxelGridConfig config_;
   Eigen::Vector3i dims_;
+  std::int64_t cell_count_ = 0;
+  std::vector<std::int64_t> slot_x_, slot_y_, slot_z_;  ///< slot of a cell = the sum of its three
   /// Stored cell codes: CellState XOR 2, so that the zero of fresh storage
   /// is kUnknown (kFree is 2, kOccupied 3).
   static constexpr std::uint8_t encode(CellState s) noexcept { return static_cast<std::uint8_t>(static_cast<unsigned>(s) ^ 2u); }
   static constexpr CellState decode(std::uint8_t c) noexcept { return static_cast<CellState>(c ^ 2u); }
   static constexpr std::uint8_t kUnknownCode = 0, kFreeCode = 2, kOccupiedCode = 3;
+  std::uint8_t padding_code_ = kUnknownCode;  ///< the code of every padding cell (the last fill())
   detail::ZeroedCells<std::uint8_t> raw_;
-  detail::ZeroedCells<std::uint16_t> inflated_;  ///< number of occupied cells within inflation
+  detail::ZeroedCells<std::uint16_t> inflated_;  ///< number of occupied cells within inflation (same slots)
   std::vector<Eigen::Vector3i> inflation_offsets_;
 };
 
