@@ -8,7 +8,8 @@
 //    plans, median cost.
 //  BM_Optimizer/<solver>/<N>: minimize() alone on a fixed problem with N
 //    control points (J_s + J_d + J_c anchors + terminal).
-//  BM_AStar: the front end's search around one trunk.
+//  BM_AStar: the front end's search around one trunk (an analytic map).
+//  BM_AStarGrid: the same in a VoxelGrid, as the planner searches it.
 //  BM_FirstConflict/<N> and BM_FirstConflictEveryNeighbour/<N>: the
 //    agent's 20 Hz drone-drone check (1.5 s ahead at 0.05 s steps, 0.6 m)
 //    of one drone of an N-drone grid (2 m apart, flying in parallel)
@@ -168,6 +169,23 @@ void BM_AStar(benchmark::State& state) {
   state.counters["expansions"] = astar.last_expansions();
 }
 BENCHMARK(BM_AStar)->Unit(benchmark::kMicrosecond);
+
+// The planner's case: the same trunk in a VoxelGrid of the search's
+// resolution (read by index), the memo on and cleared before every search
+// as LocalPlanner clears it at every plan.
+void BM_AStarGrid(benchmark::State& state) {
+  map::VoxelGrid grid(test::forest_grid_config(0.3));
+  test::fill_grid(grid, {{3.0, 0.05, 0.4}});
+  AStar astar;
+  astar.set_memo(true);
+  Vec3List path;
+  for (auto _ : state) {
+    astar.clear_memo();
+    benchmark::DoNotOptimize(astar.search(grid, Vec3(1.5, 0, 1), Vec3(4.5, 0, 1), path));
+  }
+  state.counters["expansions"] = astar.last_expansions();
+}
+BENCHMARK(BM_AStarGrid)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 
