@@ -48,11 +48,16 @@ constexpr std::size_t kMemoMax = 256;           // searches remembered at most (
 AStar::AStar(const AStarConfig& config) : config_(config) { config_.validate(); }
 
 void AStar::resize_buffers(std::size_t cells) {
-  // calloc'd: every stamp zero (every cell invalid), and pages never
+  // Zero-filled: every stamp zero (every cell invalid), and pages never
   // reached are never touched. No capacity until the buffer is there.
   cells_ = 0;
-  nodes_.reset(static_cast<Node*>(std::calloc(cells, sizeof(Node))));
+  vcore::memory::zeroed_free(nodes_.p, nodes_.n * sizeof(Node));
+  nodes_.p = nullptr;
+  nodes_.n = 0;
+  if (cells > static_cast<std::size_t>(-1) / sizeof(Node)) throw std::bad_alloc();
+  nodes_.p = static_cast<Node*>(vcore::memory::zeroed_alloc(cells * sizeof(Node)));
   if (!nodes_ && cells > 0) throw std::bad_alloc();
+  nodes_.n = cells;
   cells_ = cells;
   generation_ = 0;
   cache_generation_ = 0;

@@ -2,6 +2,7 @@
 // incremental inflation and config validation.
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <limits>
 #include <random>
 
@@ -208,6 +209,39 @@ TEST(VoxelGrid, CountsAndStatesIgnoreTheBrickPadding) {
     ASSERT_EQ(g.raw_cell_state(x, y, z), g.raw_state_of(i)) << i;
     ASSERT_EQ(g.cell_state(x, y, z), g.state_of(i)) << i;
     ASSERT_EQ(g.state(g.center_of(i)), g.state_of(i)) << i;
+  }
+}
+
+namespace {
+/// Resident set of this process [bytes] (Linux: /proc/self/statm), -1 elsewhere.
+long long resident_bytes() {
+  std::ifstream f("/proc/self/statm");
+  long long size = 0, resident = 0;
+  if (!(f >> size >> resident)) return -1;
+  return resident * 4096LL;
+}
+}  // namespace
+
+// A grid's storage goes back to the system when the grid goes, however many
+// grids came before (from calloc, a freed block would raise glibc's mmap
+// threshold and the next grids would live on the heap: written in full by
+// calloc and never returned; a 64-drone run held 2 GB after ten trials).
+TEST(VoxelGrid, StorageIsReturnedWhenTheGridGoes) {
+  if (resident_bytes() < 0) GTEST_SKIP() << "no /proc/self/statm";
+  VoxelGridConfig c;
+  c.bounds = Box3(Vec3(0, 0, 0), Vec3(20, 10, 3));  // 0.6 M cells: 0.6 MB codes + 1.2 MB counts
+  c.resolution = 0.1;
+  c.inflation = 0.3;
+  for (int k = 0; k < 6; ++k) {
+    const long long before = resident_bytes();
+    {
+      VoxelGrid g(c);
+      const long long empty = resident_bytes();
+      EXPECT_LT(empty - before, 256 * 1024) << "round " << k << ": a new grid is not resident";
+      g.fill(CellState::kOccupied);  // every code and count written
+      EXPECT_GT(resident_bytes() - before, 1500 * 1024) << "round " << k;
+    }
+    EXPECT_LT(resident_bytes() - before, 256 * 1024) << "round " << k << ": the grid's pages went back";
   }
 }
 

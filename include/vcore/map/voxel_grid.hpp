@@ -10,14 +10,16 @@
 #include <utility>
 #include <vector>
 
+#include "vcore/core/zeroed_memory.hpp"
 #include "vcore/map/occupancy_map.hpp"
 
 namespace vcore::map {
 
 namespace detail {
-/// Cell storage of a VoxelGrid: n zero-initialised values from calloc, so
-/// that the pages of a large grid that are never written cost neither time
-/// nor memory (the system maps them on first touch). Copyable.
+/// Cell storage of a VoxelGrid: n zero-initialised values from
+/// zeroed_alloc, so that the pages of a large grid that are never written
+/// cost neither time nor memory (the system maps them on first touch).
+/// Copyable.
 template <class T>
 class ZeroedCells {
  public:
@@ -32,14 +34,15 @@ class ZeroedCells {
     std::swap(n_, o.n_);
     return *this;
   }
-  ~ZeroedCells() { std::free(p_); }
+  ~ZeroedCells() { vcore::memory::zeroed_free(p_, n_ * sizeof(T)); }
   /// n values, all zero (fresh pages; the old contents are released).
   void reset(std::size_t n) {
-    std::free(p_);
+    vcore::memory::zeroed_free(p_, n_ * sizeof(T));
     p_ = nullptr;
     n_ = 0;
     if (n == 0) return;
-    p_ = static_cast<T*>(std::calloc(n, sizeof(T)));
+    if (n > static_cast<std::size_t>(-1) / sizeof(T)) throw std::bad_alloc();
+    p_ = static_cast<T*>(vcore::memory::zeroed_alloc(n * sizeof(T)));
     if (p_ == nullptr) throw std::bad_alloc();
     n_ = n;
   }

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "vcore/core/cpu_budget.hpp"
+#include "vcore/core/zeroed_memory.hpp"
 #include "vcore/core/types.hpp"
 #include "vcore/map/occupancy_map.hpp"
 
@@ -166,12 +167,9 @@ class AStar {
   }
   // Per-cell data of capacity cells_, one 16-byte record per cell (a
   // search touches a cell's fields together: one cache line, not six).
-  // calloc'd: every stamp 0 (invalid); pages a search never reaches are
-  // never touched, so a large reserve costs neither page faults nor
-  // resident memory.
-  struct FreeDeleter {
-    void operator()(void* p) const noexcept { std::free(p); }
-  };
+  // From zeroed_alloc: every stamp 0 (invalid); pages a search never
+  // reaches are never touched, so a large reserve costs neither page
+  // faults nor resident memory.
   struct Node {
     float g;                  ///< cost from the start (valid when stamp == generation_)
     unsigned stamp;           ///< search generation when g, parent and closed are valid
@@ -183,7 +181,18 @@ class AStar {
   };
   static constexpr unsigned char kNoParent = 255;
   std::size_t cells_ = 0;
-  std::unique_ptr<Node[], FreeDeleter> nodes_;
+  struct NodeBuffer {
+    Node* p = nullptr;
+    std::size_t n = 0;
+    NodeBuffer() = default;
+    NodeBuffer(const NodeBuffer&) = delete;
+    NodeBuffer& operator=(const NodeBuffer&) = delete;
+    ~NodeBuffer() { vcore::memory::zeroed_free(p, n * sizeof(Node)); }
+    Node& operator[](std::size_t i) noexcept { return p[i]; }
+    const Node& operator[](std::size_t i) const noexcept { return p[i]; }
+    explicit operator bool() const noexcept { return p != nullptr; }
+  };
+  NodeBuffer nodes_;
   /// With a clearance on a map of the search's resolution: the cells that
   /// hold the 10 clearance points of a cell's centre (offsets in cells).
   bool clear_cells_ = false;
