@@ -107,7 +107,8 @@ void Agent::Impl::safety_check(double now) {
 bool Agent::Impl::drone_conflict(double now) {
   if (!traj) return false;
   rebuild_neighbours();
-  return opt::first_conflict(*traj, neighbours, now, now + cfg.conflict_horizon, 0.05, cfg.conflict_distance)
+  return opt::first_conflict(*traj, neighbours, now, now + cfg.conflict_horizon, 0.05, cfg.conflict_distance,
+                             opt::ConflictRule::kNoCloserThanAtStart)
       .has_value();
 }
 

@@ -144,7 +144,7 @@ double box_gap2(const Vec3& alo, const Vec3& ahi, const Vec3& blo, const Vec3& b
 }  // namespace
 
 std::optional<Conflict> first_conflict(const spline::UniformBSpline& traj, const std::vector<Neighbour>& neighbours,
-                                       double t0, double t1, double step, double min_distance) {
+                                       double t0, double t1, double step, double min_distance, ConflictRule rule) {
   if (traj.empty() || neighbours.empty() || !(step > 0.0) || !std::isfinite(t0) || !std::isfinite(t1))
     return std::nullopt;
   t0 = std::max(t0, traj.start_time());
@@ -156,6 +156,7 @@ std::optional<Conflict> first_conflict(const spline::UniformBSpline& traj, const
   // answer as checking all, at a fraction of the evaluations in a large
   // swarm).
   constexpr double kWindow = 0.5, kPad = 1e-6;
+  constexpr double kStartTolerance = 1e-3;  // [m] ConflictRule::kNoCloserThanAtStart
   // First the whole interval: the windows look only at these.
   std::vector<int> reachable, near;
   reachable.reserve(neighbours.size());
@@ -172,6 +173,21 @@ std::optional<Conflict> first_conflict(const spline::UniformBSpline& traj, const
     }
   }
   if (reachable.empty()) return std::nullopt;
+  // Each reachable neighbour's limit: min_distance + its margin, or, by the
+  // relaxed rule, no closer than it is at t0 when that is nearer.
+  std::vector<double> limit(neighbours.size(), 0.0);
+  {
+    const Vec3 x0 = traj.position(t0);
+    for (const int k : reachable) {
+      const Neighbour& nb = neighbours[static_cast<std::size_t>(k)];
+      double lim = min_distance + nb.margin;
+      if (rule == ConflictRule::kNoCloserThanAtStart) {
+        const double tn = std::clamp(t0, nb.trajectory.start_time(), nb.trajectory.end_time());
+        lim = std::min(lim, (nb.trajectory.position(tn) - x0).norm() - kStartTolerance);
+      }
+      limit[static_cast<std::size_t>(k)] = lim;
+    }
+  }
   long window = -1;
   auto enter = [&](double t) {
     const long w = static_cast<long>(std::floor((t - t0) / kWindow));
@@ -196,8 +212,8 @@ std::optional<Conflict> first_conflict(const spline::UniformBSpline& traj, const
       const Neighbour& nb = neighbours[static_cast<std::size_t>(k)];
       const double tn = std::clamp(t, nb.trajectory.start_time(), nb.trajectory.end_time());
       const double dd = (nb.trajectory.position(tn) - x).squaredNorm();
-      const double dmin = min_distance + nb.margin;
-      if (dd < dmin * dmin) return Conflict{t, nb.id, std::sqrt(dd)};
+      const double dmin = limit[static_cast<std::size_t>(k)];
+      if (dmin > 0.0 && dd < dmin * dmin) return Conflict{t, nb.id, std::sqrt(dd)};
     }
     return std::nullopt;
   };
@@ -862,7 +878,8 @@ PlanResult LocalPlanner::creep(const PlanRequest& req, const Vec3& goal) {
   const double dur = res.trajectory.duration();
   if (req.neighbours && !req.neighbours->empty()) {
     const double t1 = req.start_time + c.swarm_check_fraction * dur;
-    if (const auto cf = first_conflict(res.trajectory, *req.neighbours, req.start_time, t1, 0.05, c.conflict_distance)) {
+    if (const auto cf = first_conflict(res.trajectory, *req.neighbours, req.start_time, t1, 0.05, c.conflict_distance,
+                                       ConflictRule::kNoCloserThanAtStart)) {
       res.reason = PlanFailure::kDroneConflict;
       res.detail = "creep: final check: " + std::to_string(cf->distance) + " m from drone " +
                    std::to_string(cf->neighbour) + " at t = " + std::to_string(cf->time) + " s";
@@ -1375,7 +1392,7 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budg
     if (res.status != PlanStatus::kFailed && req.neighbours && !req.neighbours->empty()) {
       const double t1 = req.start_time + c.swarm_check_fraction * dur;
       if (const auto cf = first_conflict(res.trajectory, *req.neighbours, req.start_time, t1, 0.05,
-                                         c.conflict_distance)) {
+                                         c.conflict_distance, ConflictRule::kNoCloserThanAtStart)) {
         res.status = PlanStatus::kFailed;
         res.reason = PlanFailure::kDroneConflict;
         res.detail = "final check: " + std::to_string(cf->distance) + " m from drone " +

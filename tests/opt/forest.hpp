@@ -250,18 +250,22 @@ inline FlightOutcome fly(const std::vector<Cylinder>& trunks, const map::Occupan
 /// (the reference for the culled implementation's test and benchmark).
 inline std::optional<Conflict> first_conflict_by_definition(const spline::UniformBSpline& tr,
                                                             const std::vector<Neighbour>& nbs, double t0, double t1,
-                                                            double step, double min_distance) {
+                                                            double step, double min_distance,
+                                                            ConflictRule rule = ConflictRule::kStrict) {
   t0 = std::max(t0, tr.start_time());
   t1 = std::min(t1, tr.end_time());
   if (t1 < t0) return std::nullopt;
+  auto distance = [&](const Neighbour& nb, double t) {
+    const double tn = std::clamp(t, nb.trajectory.start_time(), nb.trajectory.end_time());
+    return (nb.trajectory.position(tn) - tr.position(t)).norm();
+  };
   auto at = [&](double t) -> std::optional<Conflict> {
-    const Vec3 x = tr.position(t);
     for (const Neighbour& nb : nbs) {
       if (nb.trajectory.empty()) continue;
-      const double tn = std::clamp(t, nb.trajectory.start_time(), nb.trajectory.end_time());
-      const double dd = (nb.trajectory.position(tn) - x).squaredNorm();
-      const double dmin = min_distance + nb.margin;
-      if (dd < dmin * dmin) return Conflict{t, nb.id, std::sqrt(dd)};
+      double dmin = min_distance + nb.margin;
+      if (rule == ConflictRule::kNoCloserThanAtStart) dmin = std::min(dmin, distance(nb, t0) - 1e-3);
+      const double d = distance(nb, t);
+      if (dmin > 0.0 && d < dmin) return Conflict{t, nb.id, d};
     }
     return std::nullopt;
   };

@@ -131,6 +131,27 @@ TEST(LocalPlanner, KeepsClearOfANeighbour) {
   EXPECT_GT(dmin, 0.6);
 }
 
+// A drone that finds itself closer to a neighbour than conflict_distance
+// (0.5 m) plans its way out: the final check accepts a plan that never comes
+// closer than it is now (before, every plan from there failed and a pair of
+// drones stayed wedged for 106 s); a neighbour it would close in on is still
+// a conflict.
+TEST(LocalPlanner, ADroneTooCloseToANeighbourPlansItsWayOut) {
+  CylinderMap map({}, kBounds, 0.3);
+  ControlPoints qn(3, 12);
+  for (int i = 0; i < 12; ++i) qn.col(i) = Vec3(0.0, 0.45, 1.0);  // hovering 0.45 m to the side
+  std::vector<Neighbour> nb{{1, spline::UniformBSpline(qn, 3, 0.3, 10.0)}};
+  LocalPlanner planner;
+  PlanRequest q = request(map, Vec3(0, 0, 1), Vec3(0, -4, 1));  // away from it
+  q.neighbours = &nb;
+  const PlanResult r = planner.plan(q);
+  ASSERT_EQ(r.status, PlanStatus::kSafe) << r.reason << ": " << r.detail;
+  const auto& s = r.trajectory;
+  for (double t = s.start_time(); t < s.end_time(); t += 0.01)
+    ASSERT_GE((s.position(t) - nb[0].trajectory.position(t)).norm(), 0.449) << "t = " << t;
+  EXPECT_GT((s.position(s.end_time()) - nb[0].trajectory.position(s.end_time())).norm(), 3.0);
+}
+
 TEST(LocalPlanner, TimeReallocationStretchesAnInfeasibleResult) {
   CylinderMap map({}, kBounds, 0.3);
   LocalPlanner planner;
@@ -952,21 +973,43 @@ TEST(FirstConflict, GivesTheAnswerOfCheckingEveryNeighbourAtEverySample) {
       nbs.push_back({static_cast<DroneId>(k), random_spline(4.0 + 4.0 * std::abs(u(rng))), 0.3 * std::abs(u(rng))});
     const double t0 = self.start_time() + u(rng), t1 = t0 + 4.0 * std::abs(u(rng));
     const double dmin = 0.2 + 0.8 * std::abs(u(rng));
-    const auto a = first_conflict(self, nbs, t0, t1, 0.05, dmin);
-    const auto b = test::first_conflict_by_definition(self, nbs, t0, t1, 0.05, dmin);
-    ASSERT_EQ(a.has_value(), b.has_value()) << "trial " << trial;
-    if (!a) {
-      ++clear;
-      continue;
+    for (const ConflictRule rule : {ConflictRule::kStrict, ConflictRule::kNoCloserThanAtStart}) {
+      const auto a = first_conflict(self, nbs, t0, t1, 0.05, dmin, rule);
+      const auto b = test::first_conflict_by_definition(self, nbs, t0, t1, 0.05, dmin, rule);
+      ASSERT_EQ(a.has_value(), b.has_value()) << "trial " << trial << " rule " << int(rule);
+      if (!a) {
+        ++clear;
+        continue;
+      }
+      ++conflicts;
+      EXPECT_EQ(a->time, b->time) << "trial " << trial << " rule " << int(rule);
+      EXPECT_EQ(a->neighbour, b->neighbour) << "trial " << trial << " rule " << int(rule);
+      EXPECT_NEAR(a->distance, b->distance, 1e-12) << "trial " << trial << " rule " << int(rule);
     }
-    ++conflicts;
-    EXPECT_EQ(a->time, b->time) << "trial " << trial;
-    EXPECT_EQ(a->neighbour, b->neighbour) << "trial " << trial;
-    EXPECT_EQ(a->distance, b->distance) << "trial " << trial;
   }
   // Both kinds of answer were asked for.
-  EXPECT_GT(conflicts, 40);
-  EXPECT_GT(clear, 40);
+  EXPECT_GT(conflicts, 80);
+  EXPECT_GT(clear, 80);
+}
+
+// Two drones closer than the limit: by the relaxed rule a trajectory that
+// separates them (or keeps the distance) is no conflict, one that closes in
+// still is; by the strict rule both are.
+TEST(FirstConflict, TooCloseAtTheStartMayOnlySeparate) {
+  std::vector<Neighbour> nb{{3, line(Vec3(0, 0.45, 1), Vec3(0, 0, 0), 0.0)}};  // hovering 0.45 m away
+  const auto away = line(Vec3(0, 0, 1), Vec3(0, -0.5, 0), 0.0);
+  const auto along = line(Vec3(0, 0, 1), Vec3(0.0, 0.0, 0), 0.0);
+  const auto closer = line(Vec3(0, 0, 1), Vec3(0, 0.2, 0), 0.0);
+  for (const auto* t : {&away, &along, &closer})
+    EXPECT_TRUE(first_conflict(*t, nb, 0.0, 1.5, 0.05, 0.5).has_value());
+  EXPECT_FALSE(first_conflict(away, nb, 0.0, 1.5, 0.05, 0.5, ConflictRule::kNoCloserThanAtStart).has_value());
+  EXPECT_FALSE(first_conflict(along, nb, 0.0, 1.5, 0.05, 0.5, ConflictRule::kNoCloserThanAtStart).has_value());
+  const auto c = first_conflict(closer, nb, 0.0, 1.5, 0.05, 0.5, ConflictRule::kNoCloserThanAtStart);
+  ASSERT_TRUE(c.has_value());
+  EXPECT_LT(c->distance, 0.449);
+  // A neighbour that was far at the start keeps the full limit.
+  std::vector<Neighbour> far{{4, line(Vec3(0, -1.2, 1), Vec3(0, 0, 0), 0.0)}};
+  EXPECT_TRUE(first_conflict(away, far, 0.0, 1.5, 0.05, 0.5, ConflictRule::kNoCloserThanAtStart).has_value());
 }
 
 TEST(FirstConflict, AFinishedNeighbourHoversAtItsEnd) {

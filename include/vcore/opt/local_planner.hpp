@@ -337,8 +337,16 @@ struct Conflict {
 /// closer than `min_distance` + the neighbour's margin (centre to centre) to a
 /// neighbour's trajectory evaluated at the same time (clamped to its
 /// domain, i.e. a finished neighbour hovers at its end point), or none.
+///
+/// With `ConflictRule::kNoCloserThanAtStart`, a neighbour already closer
+/// than its limit at t0 (distance d0) conflicts only where the trajectory
+/// comes closer to it than d0 - 1 mm: two drones that find themselves too
+/// close (a neighbour's plan changed, a late message) may separate, where
+/// the strict rule refuses every plan from where they are (a pair of the
+/// 64-drone grid stayed wedged 106 s at 0.497 m against a 0.5 m limit).
+enum class ConflictRule { kStrict, kNoCloserThanAtStart };
 std::optional<Conflict> first_conflict(const spline::UniformBSpline& trajectory,
                                        const std::vector<Neighbour>& neighbours, double t0, double t1,
-                                       double step, double min_distance);
+                                       double step, double min_distance, ConflictRule rule = ConflictRule::kStrict);
 
 }  // namespace vcore::opt
