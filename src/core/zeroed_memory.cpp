@@ -1,6 +1,7 @@
 #include "vcore/core/zeroed_memory.hpp"
 
 #include <cstdlib>
+#include <cstring>
 
 #if defined(__linux__)
 #include <sys/mman.h>
@@ -14,15 +15,18 @@ constexpr std::size_t kMapFrom = std::size_t(1) << 17;  // 128 KiB, glibc's init
 #endif
 }  // namespace
 
-void* zeroed_alloc(std::size_t bytes) noexcept {
+void* zeroed_alloc(std::size_t bytes, bool resident) noexcept {
   if (bytes == 0) return nullptr;
 #if defined(__linux__)
   if (bytes >= kMapFrom) {
-    void* p = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    const int flags = MAP_PRIVATE | MAP_ANONYMOUS | (resident ? MAP_POPULATE : 0);
+    void* p = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, flags, -1, 0);
     return p == MAP_FAILED ? nullptr : p;
   }
 #endif
-  return std::calloc(bytes, 1);
+  void* p = std::calloc(bytes, 1);
+  if (p != nullptr && resident) std::memset(p, 0, bytes);  // calloc may have left fresh pages unmapped
+  return p;
 }
 
 void zeroed_free(void* p, std::size_t bytes) noexcept {

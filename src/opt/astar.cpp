@@ -47,7 +47,7 @@ constexpr std::size_t kMemoMax = 256;           // searches remembered at most (
 
 AStar::AStar(const AStarConfig& config) : config_(config) { config_.validate(); }
 
-void AStar::resize_buffers(std::size_t cells) {
+void AStar::resize_buffers(std::size_t cells, bool resident) {
   // Zero-filled: every stamp zero (every cell invalid), and pages never
   // reached are never touched. No capacity until the buffer is there.
   cells_ = 0;
@@ -55,7 +55,7 @@ void AStar::resize_buffers(std::size_t cells) {
   nodes_.p = nullptr;
   nodes_.n = 0;
   if (cells > static_cast<std::size_t>(-1) / sizeof(Node)) throw std::bad_alloc();
-  nodes_.p = static_cast<Node*>(vcore::memory::zeroed_alloc(cells * sizeof(Node)));
+  nodes_.p = static_cast<Node*>(vcore::memory::zeroed_alloc(cells * sizeof(Node), resident));
   if (!nodes_ && cells > 0) throw std::bad_alloc();
   nodes_.n = cells;
   cells_ = cells;
@@ -84,7 +84,7 @@ void AStar::reserve(std::int64_t cells) noexcept {
     return;
   }
   try {
-    resize_buffers(total);
+    resize_buffers(total, /*resident=*/true);
     reserved_ = static_cast<std::int64_t>(total);
   } catch (const std::bad_alloc&) {
     // Searches size the buffers themselves later.

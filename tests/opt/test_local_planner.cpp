@@ -3,6 +3,7 @@
 // configuration / requests (field named, status returned).
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <optional>
 #include <random>
 
@@ -690,6 +691,21 @@ TEST(AStar, AnswersDoNotDependOnTheSearchesBefore) {
     for (const Vec3& x : interior(pr)) ASSERT_NE(f.grid.raw_state(x), map::CellState::kOccupied) << x.transpose();
   }
   EXPECT_GT(found, 10);
+}
+
+// reserve() makes the search buffers resident (16 bytes a cell), so that no
+// search inside a plan's CPU budget pays for first-touch page faults.
+TEST(AStar, ReservedBuffersAreResident) {
+  auto resident = [] {
+    std::ifstream f("/proc/self/statm");
+    long long size = 0, pages = 0;
+    return (f >> size >> pages) ? pages * 4096LL : -1LL;
+  };
+  if (resident() < 0) GTEST_SKIP() << "no /proc/self/statm";
+  const long long before = resident();
+  AStar astar;
+  astar.reserve(1 << 20);  // 16 MiB of nodes
+  EXPECT_GT(resident() - before, 15LL << 20);
 }
 
 // A VoxelGrid is read by index, with the clearance points taken as fixed

@@ -12,8 +12,11 @@
 
 namespace vcore::memory {
 
-/// `bytes` zero bytes (nullptr for 0 bytes or when out of memory).
-void* zeroed_alloc(std::size_t bytes) noexcept;
+/// `bytes` zero bytes (nullptr for 0 bytes or when out of memory). With
+/// `resident`, every page is mapped now (mmap's MAP_POPULATE; elsewhere
+/// written once): for buffers used inside a CPU-time budget, whose first
+/// touches would otherwise spend the budget on page faults.
+void* zeroed_alloc(std::size_t bytes, bool resident = false) noexcept;
 /// Release a block from zeroed_alloc of the same `bytes` (nullptr: nothing).
 void zeroed_free(void* p, std::size_t bytes) noexcept;
 

@@ -123,7 +123,10 @@ class AStar {
   /// 4M), and the memo for 256 searches of 64 cells on average. From then
   /// on the search buffers never grow: a larger box is searched with half
   /// the margin, or given up (kLimitReached); only a memo of longer paths
-  /// grows once. Never throws.
+  /// grows once. The buffers are made resident here (16 bytes a cell):
+  /// first touches inside a search would spend the caller's CPU budget on
+  /// page faults (at the planner's 2 ms budget this cost E5 4 s of flight,
+  /// docs/performance.md). Never throws.
   void reserve(std::int64_t cells) noexcept;
   int last_expansions() const noexcept { return expansions_; }
 
@@ -139,7 +142,8 @@ class AStar {
   /// the inflation only, 4 a sensed obstacle.
   unsigned char base_state(const map::OccupancyMap& map, int x, int y, int z);
   void invalidate_cache() noexcept;  ///< every cell's cached map states stale
-  void resize_buffers(std::size_t cells);  ///< every buffer to `cells`, all stamps invalid
+  /// Every buffer to `cells`, all stamps invalid; `resident`: pages mapped now.
+  void resize_buffers(std::size_t cells, bool resident = false);
   /// Make the frame hold the lattice box [lo, hi) of `map` (re-framing, and
   /// so invalidating every cell, only when it does not already).
   void frame(const map::OccupancyMap& map, const Eigen::Vector3i& lo, const Eigen::Vector3i& hi,
@@ -167,9 +171,10 @@ class AStar {
   }
   // Per-cell data of capacity cells_, one 16-byte record per cell (a
   // search touches a cell's fields together: one cache line, not six).
-  // From zeroed_alloc: every stamp 0 (invalid); pages a search never
-  // reaches are never touched, so a large reserve costs neither page
-  // faults nor resident memory.
+  // From zeroed_alloc: every stamp 0 (invalid). Reserved buffers are
+  // resident from reserve() on, so that no search inside a plan's CPU
+  // budget waits for first-touch page faults; buffers grown by a search
+  // (no reserve) are mapped as they are reached.
   struct Node {
     float g;                  ///< cost from the start (valid when stamp == generation_)
     unsigned stamp;           ///< search generation when g, parent and closed are valid
