@@ -48,8 +48,8 @@ constexpr std::size_t kMemoMax = 256;           // searches remembered at most (
 AStar::AStar(const AStarConfig& config) : config_(config) { config_.validate(); }
 
 void AStar::resize_buffers(std::size_t cells, bool resident) {
-  // Zero-filled: every stamp zero (every cell invalid), and pages never
-  // reached are never touched. No capacity until the buffer is there.
+  // Zero-filled: every stamp zero (every cell invalid); resident at once
+  // or mapped as searches reach them. No capacity until the buffer is there.
   cells_ = 0;
   vcore::memory::zeroed_free(nodes_.p, nodes_.n * sizeof(Node));
   nodes_.p = nullptr;

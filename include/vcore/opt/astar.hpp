@@ -106,7 +106,9 @@ class AStar {
   /// ends. The rebound loop of a replan asks for the same way round the same
   /// trunk many times over. Only valid while the map does not change: call
   /// clear_memo() whenever it may have (LocalPlanner does at every plan()).
-  /// Searches stopped by the budget are not remembered. Off by default.
+  /// Searches stopped by the budget are not remembered. With the memo on,
+  /// the map states a search reads also stay cached for the next searches
+  /// (until clear_memo()). Off by default.
   void set_memo(bool on) noexcept {
     memo_on_ = on;
     clear_memo();
