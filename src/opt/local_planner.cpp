@@ -157,37 +157,35 @@ std::optional<Conflict> first_conflict(const spline::UniformBSpline& traj, const
   // swarm).
   constexpr double kWindow = 0.5, kPad = 1e-6;
   constexpr double kStartTolerance = 1e-3;  // [m] ConflictRule::kNoCloserThanAtStart
-  // First the whole interval: the windows look only at these.
-  std::vector<int> reachable, near;
+  // First the whole interval: the windows look only at these. Each
+  // reachable neighbour with its limit: min_distance + its margin, or, by
+  // the relaxed rule, no closer than it is at t0 when that is nearer.
+  struct Reach {
+    int k;
+    double limit;
+  };
+  std::vector<Reach> reachable, near;
   reachable.reserve(neighbours.size());
   near.reserve(neighbours.size());
   {
     Vec3 lo, hi, nlo, nhi;
     hull_box(traj, t0 - kPad, t1 + kPad, lo, hi);
+    const Vec3 x0 = traj.position(t0);
     for (std::size_t k = 0; k < neighbours.size(); ++k) {
       const Neighbour& nb = neighbours[k];
       if (nb.trajectory.empty()) continue;
       hull_box(nb.trajectory, t0 - kPad, t1 + kPad, nlo, nhi);
       const double reach = min_distance + nb.margin + 1e-9;  // (rounding of the evaluations)
-      if (box_gap2(lo, hi, nlo, nhi) < reach * reach) reachable.push_back(static_cast<int>(k));
-    }
-  }
-  if (reachable.empty()) return std::nullopt;
-  // Each reachable neighbour's limit: min_distance + its margin, or, by the
-  // relaxed rule, no closer than it is at t0 when that is nearer.
-  std::vector<double> limit(neighbours.size(), 0.0);
-  {
-    const Vec3 x0 = traj.position(t0);
-    for (const int k : reachable) {
-      const Neighbour& nb = neighbours[static_cast<std::size_t>(k)];
+      if (!(box_gap2(lo, hi, nlo, nhi) < reach * reach)) continue;
       double lim = min_distance + nb.margin;
       if (rule == ConflictRule::kNoCloserThanAtStart) {
         const double tn = std::clamp(t0, nb.trajectory.start_time(), nb.trajectory.end_time());
         lim = std::min(lim, (nb.trajectory.position(tn) - x0).norm() - kStartTolerance);
       }
-      limit[static_cast<std::size_t>(k)] = lim;
+      reachable.push_back(Reach{static_cast<int>(k), lim});
     }
   }
+  if (reachable.empty()) return std::nullopt;
   long window = -1;
   auto enter = [&](double t) {
     const long w = static_cast<long>(std::floor((t - t0) / kWindow));
@@ -197,23 +195,22 @@ std::optional<Conflict> first_conflict(const spline::UniformBSpline& traj, const
     Vec3 lo, hi, nlo, nhi;
     hull_box(traj, wa, wb, lo, hi);
     near.clear();
-    for (const int k : reachable) {
-      const Neighbour& nb = neighbours[static_cast<std::size_t>(k)];
+    for (const Reach& r : reachable) {
+      const Neighbour& nb = neighbours[static_cast<std::size_t>(r.k)];
       hull_box(nb.trajectory, wa, wb, nlo, nhi);
       const double reach = min_distance + nb.margin + 1e-9;
-      if (box_gap2(lo, hi, nlo, nhi) < reach * reach) near.push_back(k);
+      if (box_gap2(lo, hi, nlo, nhi) < reach * reach) near.push_back(r);
     }
   };
   auto check = [&](double t) -> std::optional<Conflict> {
     enter(t);
     if (near.empty()) return std::nullopt;
     const Vec3 x = traj.position(t);
-    for (const int k : near) {
-      const Neighbour& nb = neighbours[static_cast<std::size_t>(k)];
+    for (const Reach& r : near) {
+      const Neighbour& nb = neighbours[static_cast<std::size_t>(r.k)];
       const double tn = std::clamp(t, nb.trajectory.start_time(), nb.trajectory.end_time());
       const double dd = (nb.trajectory.position(tn) - x).squaredNorm();
-      const double dmin = limit[static_cast<std::size_t>(k)];
-      if (dmin > 0.0 && dd < dmin * dmin) return Conflict{t, nb.id, std::sqrt(dd)};
+      if (r.limit > 0.0 && dd < r.limit * r.limit) return Conflict{t, nb.id, std::sqrt(dd)};
     }
     return std::nullopt;
   };
