@@ -50,24 +50,23 @@ AStar::AStar(const AStarConfig& config) : config_(config) { config_.validate(); 
 void AStar::resize_buffers(std::size_t cells, bool resident) {
   // Zero-filled: every stamp zero (every cell invalid); resident at once
   // or mapped as searches reach them. No capacity until the buffer is there.
-  cells_ = 0;
-  vcore::memory::zeroed_free(nodes_.p, nodes_.n * sizeof(Node));
-  nodes_.p = nullptr;
-  nodes_.n = 0;
-  if (cells > static_cast<std::size_t>(-1) / sizeof(Node)) throw std::bad_alloc();
-  nodes_.p = static_cast<Node*>(vcore::memory::zeroed_alloc(cells * sizeof(Node), resident));
-  if (!nodes_ && cells > 0) throw std::bad_alloc();
-  nodes_.n = cells;
-  cells_ = cells;
+  nodes_.reset(cells, resident);
   generation_ = 0;
   cache_generation_ = 0;
   frame_map_ = nullptr;  // no frame: the next search frames its box
   dims_ = Eigen::Vector3i::Zero();
 }
 
+void AStar::next_generation() noexcept {
+  if (++generation_ == 0) {  // wrapped: every stamp invalid again
+    for (std::size_t i = 0; i < nodes_.size(); ++i) nodes_[i].stamp = 0;
+    generation_ = 1;
+  }
+}
+
 void AStar::invalidate_cache() noexcept {
   if (++cache_generation_ == 0) {  // wrapped: every stamp invalid again
-    for (std::size_t i = 0; i < cells_; ++i) nodes_[i].cache_stamp = 0;
+    for (std::size_t i = 0; i < nodes_.size(); ++i) nodes_[i].cache_stamp = 0;
     cache_generation_ = 1;
   }
 }
@@ -79,8 +78,8 @@ void AStar::reserve(std::int64_t cells) noexcept {
   } catch (const std::bad_alloc&) {
   }
   const std::size_t total = static_cast<std::size_t>(std::clamp<std::int64_t>(cells, 0, 4'000'000));
-  if (cells_ >= total) {
-    reserved_ = std::max<std::int64_t>(reserved_, static_cast<std::int64_t>(cells_));
+  if (nodes_.size() >= total) {
+    reserved_ = std::max<std::int64_t>(reserved_, static_cast<std::int64_t>(nodes_.size()));
     return;
   }
   try {
@@ -220,9 +219,10 @@ void AStar::frame(const map::OccupancyMap& map, const Eigen::Vector3i& lo, const
     return;
   const Eigen::Vector3i need = hi - lo;
   const std::size_t total = static_cast<std::size_t>(need.x()) * need.y() * need.z();
-  if (cells_ < total) {
+  const std::size_t have = nodes_.size();
+  if (have < total) {
     // Grow by half again: a flight's boxes vary, few re-allocations.
-    resize_buffers(std::min<std::size_t>(static_cast<std::size_t>(kMaxCells), std::max(total, cells_ + cells_ / 2)));
+    resize_buffers(std::min<std::size_t>(static_cast<std::size_t>(kMaxCells), std::max(total, have + have / 2)));
   }
   // As much room round the box as the buffer holds (up to 32 cells a side),
   // so that the next boxes nearby fit too.
@@ -231,18 +231,14 @@ void AStar::frame(const map::OccupancyMap& map, const Eigen::Vector3i& lo, const
     return static_cast<std::size_t>(d.x()) * static_cast<std::size_t>(d.y()) * static_cast<std::size_t>(d.z());
   };
   int g = 0;
-  while (g < 32 && cells_of(dims_with(g + 1)) <= cells_) ++g;
+  while (g < 32 && cells_of(dims_with(g + 1)) <= nodes_.size()) ++g;
   dims_ = dims_with(g);
   for (int a = 0; a < 3; ++a)
     frame_lo_[a] = std::clamp(lo[a] - g, std::max(0, hi[a] - dims_[a]), std::min(lo[a], map_cells[a] - dims_[a]));
   frame_map_ = &map;
   frame_bounds_ = mb;
   // Indexing changed: invalidate everything.
-  ++generation_;
-  if (generation_ == 0) {
-    for (std::size_t i = 0; i < cells_; ++i) nodes_[i].stamp = 0;
-    generation_ = 1;
-  }
+  next_generation();
   invalidate_cache();
 }
 
@@ -331,11 +327,7 @@ AStarStatus AStar::search_box(const map::OccupancyMap& map, const Vec3& start, c
       clear_offsets_[k] = (offsets[k] / res + Vec3::Constant(0.5)).array().floor().cast<int>();
   }
   frame(map, lo, hi, map_cells);
-  ++generation_;
-  if (generation_ == 0) {  // wrapped
-    for (std::size_t i = 0; i < cells_; ++i) nodes_[i].stamp = 0;
-    generation_ = 1;
-  }
+  next_generation();
   // Cached map states outlive a search only while the memo's promise holds
   // (the caller clears it whenever the map may have changed).
   if (!memo_on_) invalidate_cache();

@@ -2,10 +2,10 @@
 // incremental inflation and config validation.
 #include <gtest/gtest.h>
 
-#include <fstream>
 #include <limits>
 #include <random>
 
+#include "../resident.hpp"
 #include "map_suite.hpp"
 #include "vcore/core/error.hpp"
 #include "vcore/map.hpp"
@@ -212,36 +212,26 @@ TEST(VoxelGrid, CountsAndStatesIgnoreTheBrickPadding) {
   }
 }
 
-namespace {
-/// Resident set of this process [bytes] (Linux: /proc/self/statm), -1 elsewhere.
-long long resident_bytes() {
-  std::ifstream f("/proc/self/statm");
-  long long size = 0, resident = 0;
-  if (!(f >> size >> resident)) return -1;
-  return resident * 4096LL;
-}
-}  // namespace
-
 // A grid's storage goes back to the system when the grid goes, however many
 // grids came before (from calloc, a freed block would raise glibc's mmap
 // threshold and the next grids would live on the heap: written in full by
 // calloc and never returned; a 64-drone run held 2 GB after ten trials).
 TEST(VoxelGrid, StorageIsReturnedWhenTheGridGoes) {
-  if (resident_bytes() < 0) GTEST_SKIP() << "no /proc/self/statm";
+  if (vcore_test::resident_bytes() < 0) GTEST_SKIP() << "no /proc/self/statm";
   VoxelGridConfig c;
   c.bounds = Box3(Vec3(0, 0, 0), Vec3(20, 10, 3));  // 0.6 M cells: 0.6 MB codes + 1.2 MB counts
   c.resolution = 0.1;
   c.inflation = 0.3;
   for (int k = 0; k < 6; ++k) {
-    const long long before = resident_bytes();
+    const long long before = vcore_test::resident_bytes();
     {
       VoxelGrid g(c);
-      const long long empty = resident_bytes();
+      const long long empty = vcore_test::resident_bytes();
       EXPECT_LT(empty - before, 256 * 1024) << "round " << k << ": a new grid is not resident";
       g.fill(CellState::kOccupied);  // every code and count written
-      EXPECT_GT(resident_bytes() - before, 1500 * 1024) << "round " << k;
+      EXPECT_GT(vcore_test::resident_bytes() - before, 1500 * 1024) << "round " << k;
     }
-    EXPECT_LT(resident_bytes() - before, 256 * 1024) << "round " << k << ": the grid's pages went back";
+    EXPECT_LT(vcore_test::resident_bytes() - before, 256 * 1024) << "round " << k << ": the grid's pages went back";
   }
 }
 

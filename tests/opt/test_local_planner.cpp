@@ -3,10 +3,10 @@
 // configuration / requests (field named, status returned).
 #include <gtest/gtest.h>
 
-#include <fstream>
 #include <optional>
 #include <random>
 
+#include "../resident.hpp"
 #include "forest.hpp"
 #include "vcore/map/voxel_grid.hpp"
 #include "vcore/opt.hpp"
@@ -696,11 +696,7 @@ TEST(AStar, AnswersDoNotDependOnTheSearchesBefore) {
 // reserve() makes the search buffers resident (16 bytes a cell), so that no
 // search inside a plan's CPU budget pays for first-touch page faults.
 TEST(AStar, ReservedBuffersAreResident) {
-  auto resident = [] {
-    std::ifstream f("/proc/self/statm");
-    long long size = 0, pages = 0;
-    return (f >> size >> pages) ? pages * 4096LL : -1LL;
-  };
+  auto resident = [] { return vcore_test::resident_bytes(); };
   if (resident() < 0) GTEST_SKIP() << "no /proc/self/statm";
   const long long before = resident();
   AStar astar;

@@ -4,60 +4,12 @@
 /// and a fast map for integrators with a bounded flight volume.
 /// (Declarations fixed by the project lead; implementation in src/map.)
 #include <cstdint>
-#include <cstdlib>
-#include <cstring>
-#include <new>
-#include <utility>
 #include <vector>
 
 #include "vcore/core/zeroed_memory.hpp"
 #include "vcore/map/occupancy_map.hpp"
 
 namespace vcore::map {
-
-namespace detail {
-/// Cell storage of a VoxelGrid: n zero-initialised values from
-/// zeroed_alloc, so that the pages of a large grid that are never written
-/// cost neither time nor memory (the system maps them on first touch).
-/// Copyable.
-template <class T>
-class ZeroedCells {
- public:
-  ZeroedCells() = default;
-  ZeroedCells(const ZeroedCells& o) {
-    reset(o.n_);
-    if (o.n_ > 0) std::memcpy(p_, o.p_, o.n_ * sizeof(T));
-  }
-  ZeroedCells(ZeroedCells&& o) noexcept : p_(std::exchange(o.p_, nullptr)), n_(std::exchange(o.n_, 0)) {}
-  ZeroedCells& operator=(ZeroedCells o) noexcept {
-    std::swap(p_, o.p_);
-    std::swap(n_, o.n_);
-    return *this;
-  }
-  ~ZeroedCells() { vcore::memory::zeroed_free(p_, n_ * sizeof(T)); }
-  /// n values, all zero (fresh pages; the old contents are released).
-  void reset(std::size_t n) {
-    vcore::memory::zeroed_free(p_, n_ * sizeof(T));
-    p_ = nullptr;
-    n_ = 0;
-    if (n == 0) return;
-    if (n > static_cast<std::size_t>(-1) / sizeof(T)) throw std::bad_alloc();
-    p_ = static_cast<T*>(vcore::memory::zeroed_alloc(n * sizeof(T)));
-    if (p_ == nullptr) throw std::bad_alloc();
-    n_ = n;
-  }
-  std::size_t size() const noexcept { return n_; }
-  bool empty() const noexcept { return n_ == 0; }
-  T* data() noexcept { return p_; }
-  const T* data() const noexcept { return p_; }
-  T& operator[](std::size_t i) noexcept { return p_[i]; }
-  const T& operator[](std::size_t i) const noexcept { return p_[i]; }
-
- private:
-  T* p_ = nullptr;
-  std::size_t n_ = 0;
-};
-}  // namespace detail
 
 struct VoxelGridConfig {
   Box3 bounds = Box3(Vec3(-10, -10, 0), Vec3(10, 10, 3));  ///< covered volume [m]
@@ -160,8 +112,8 @@ class VoxelGrid final : public OccupancyMap {
   static constexpr CellState decode(std::uint8_t c) noexcept { return static_cast<CellState>(c ^ 2u); }
   static constexpr std::uint8_t kUnknownCode = 0, kFreeCode = 2, kOccupiedCode = 3;
   std::uint8_t padding_code_ = kUnknownCode;  ///< the code of every padding cell (the last fill())
-  detail::ZeroedCells<std::uint8_t> raw_;
-  detail::ZeroedCells<std::uint16_t> inflated_;  ///< number of occupied cells within inflation (same slots)
+  memory::ZeroedArray<std::uint8_t> raw_;  ///< cell codes (zeroed_memory.hpp: lazily mapped)
+  memory::ZeroedArray<std::uint16_t> inflated_;  ///< number of occupied cells within inflation (same slots)
   std::vector<Eigen::Vector3i> inflation_offsets_;
 };
 

@@ -144,6 +144,7 @@ class AStar {
   /// the inflation only, 4 a sensed obstacle.
   unsigned char base_state(const map::OccupancyMap& map, int x, int y, int z);
   void invalidate_cache() noexcept;  ///< every cell's cached map states stale
+  void next_generation() noexcept;   ///< every cell's search data stale
   /// Every buffer to `cells`, all stamps invalid; `resident`: pages mapped now.
   void resize_buffers(std::size_t cells, bool resident = false);
   /// Make the frame hold the lattice box [lo, hi) of `map` (re-framing, and
@@ -171,7 +172,7 @@ class AStar {
     return box_origin_ + (Eigen::Vector3d(x - box_offset_.x(), y - box_offset_.y(), z - box_offset_.z()) +
                           Vec3::Constant(0.5)) * config_.resolution;
   }
-  // Per-cell data of capacity cells_, one 16-byte record per cell (a
+  // Per-cell data of capacity nodes_.size(), one 16-byte record per cell (a
   // search touches a cell's fields together: one cache line, not six).
   // From zeroed_alloc: every stamp 0 (invalid). Reserved buffers are
   // resident from reserve() on, so that no search inside a plan's CPU
@@ -187,19 +188,7 @@ class AStar {
     unsigned char closed;
   };
   static constexpr unsigned char kNoParent = 255;
-  std::size_t cells_ = 0;
-  struct NodeBuffer {
-    Node* p = nullptr;
-    std::size_t n = 0;
-    NodeBuffer() = default;
-    NodeBuffer(const NodeBuffer&) = delete;
-    NodeBuffer& operator=(const NodeBuffer&) = delete;
-    ~NodeBuffer() { vcore::memory::zeroed_free(p, n * sizeof(Node)); }
-    Node& operator[](std::size_t i) noexcept { return p[i]; }
-    const Node& operator[](std::size_t i) const noexcept { return p[i]; }
-    explicit operator bool() const noexcept { return p != nullptr; }
-  };
-  NodeBuffer nodes_;
+  memory::ZeroedArray<Node> nodes_;  ///< capacity nodes_.size()
   /// With a clearance on a map of the search's resolution: the cells that
   /// hold the 10 clearance points of a cell's centre (offsets in cells).
   bool clear_cells_ = false;
