@@ -23,10 +23,10 @@ opt::AStarConfig Agent::Impl::detour_astar_config(double margin, double clearanc
   // go on up), and a detour through it is closed as soon as it is seen.
   a.unknown_cost = 2.0;
   a.vertical_cost = 1.0;
-  // 0.15 m beyond the inflation: the optimizer (soft clearance 0.5 m)
-  // cannot fly a smooth curve through gaps the inflated map only just
-  // keeps open, and a detour through one leads the drone to the same
-  // failure again and again (docs/experiments.md, E3 dense).
+  // Beyond the inflation (AgentPolicy::detour_clearance): the optimizer
+  // (soft clearance 0.5 m) cannot fly a smooth curve through gaps the
+  // inflated map only just keeps open, and a detour through one leads the
+  // drone to the same failure again and again (docs/experiments.md, E3 dense).
   a.clearance = clearance;
   return a;
 }
@@ -151,6 +151,19 @@ void Agent::Impl::track_progress(double now, const State& s, StepResult& r) {
       acc += (detour[k + 1] - detour[k]).norm();
     }
   }
+  // Plans failing in a row: the way the drone is led (its slot, the
+  // straight line, an old detour) is blocked on its map; a detour to the
+  // goal now, not only after progress_timeout (at most once per
+  // detour_search_period while they keep failing).
+  if (consecutive_failures >= cfg.policy.detour_after_failures && !guide &&
+      now - last_failure_detour >= cfg.policy.detour_search_period) {
+    last_failure_detour = now;
+    if (search_detour(now, s, r)) {
+      ++stats.detours;
+      ++stats.failure_detours;
+    }
+    return;
+  }
   if (!blocked_ahead && (now - best_goal_time < cfg.progress_timeout || guide)) return;
   best_goal_time = now;  // at most one search per timeout
   best_goal_dist = d;
@@ -216,7 +229,7 @@ bool Agent::Impl::search_detour(double now, const State& s, StepResult& r) {
   for (std::size_t k = 0; k + 1 < detour.size(); ++k) detour_chord_free[k] = chord_free(detour[k], detour[k + 1]);
   detour_until = now + 2.0 * cfg.progress_timeout;
   replan_requested = true;
-  replan_reason = "detour after no progress";
+  replan_reason = "detour to the goal";
   if (log_enabled(LogLevel::kInfo)) {
     double len = 0.0;
     for (std::size_t k = 1; k < detour.size(); ++k) len += (detour[k] - detour[k - 1]).norm();

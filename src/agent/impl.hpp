@@ -135,10 +135,11 @@ struct Agent::Impl {
   // Progress toward the goal and the detour that restores it.
   double best_goal_dist = std::numeric_limits<double>::infinity();
   double best_goal_time = 0.0;
-  opt::AStar detour_astar{detour_astar_config(6.0)};
+  double last_failure_detour = -std::numeric_limits<double>::infinity();  // AgentPolicy::detour_after_failures
+  opt::AStar detour_astar{detour_astar_config(6.0, cfg.policy.detour_clearance)};
   // The same search over the whole map, when the box around the drone and
   // its goal holds no way (a forest's pocket can open only far to the side).
-  opt::AStar detour_astar_wide{detour_astar_config(1e4)};
+  opt::AStar detour_astar_wide{detour_astar_config(1e4, cfg.policy.detour_clearance)};
   // And without the clearance: the drone may have come in through a gap
   // the clearance closes (seen better once passed).
   opt::AStar detour_astar_narrow{detour_astar_config(1e4, 0.0)};
@@ -150,7 +151,7 @@ struct Agent::Impl {
   std::vector<opt::AStar::Avoid> detour_avoid;
   std::vector<double> detour_avoid_until;
 
-  static opt::AStarConfig detour_astar_config(double margin, double clearance = 0.15);
+  static opt::AStarConfig detour_astar_config(double margin, double clearance);
 
   Impl(const AgentConfig& c, DroneId i, const map::OccupancyMap& m);
 

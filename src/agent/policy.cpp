@@ -27,6 +27,9 @@ const std::vector<PolicyField>& policy_fields() {
       {"escape_after", nullptr, &P::escape_after, 1.0, false, "plans"},
       {"progress_distance", &P::progress_distance, nullptr, 0.0, true, "m"},
       {"detour_check_period", &P::detour_check_period, nullptr, 0.0, true, "s"},
+      {"detour_after_failures", nullptr, &P::detour_after_failures, 1.0, false, "plans"},
+      {"detour_search_period", &P::detour_search_period, nullptr, 0.0, true, "s"},
+      {"detour_clearance", &P::detour_clearance, nullptr, 0.0, false, "m"},
       {"core_wait_stagger", &P::core_wait_stagger, nullptr, 0.0, false, "s"},
   };
   return f;

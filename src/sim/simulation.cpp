@@ -52,6 +52,7 @@ Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) 
     sum.neighbours_lost += s.neighbours_lost;
     sum.stamps_ahead += s.stamps_ahead;
     sum.detours += s.detours;
+    sum.failure_detours += s.failure_detours;
     sum.detour_avoids += s.detour_avoids;
     sum.sightings += s.sightings;
     sum.sighted_tracks += s.sighted_tracks;
@@ -86,6 +87,7 @@ Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) 
   c.emplace_back("sighted_tracks", sum.sighted_tracks);
   // Our additions to the paper's method: how often each fired (AgentStats).
   c.emplace_back("detours", sum.detours);
+  c.emplace_back("failure_detours", sum.failure_detours);
   c.emplace_back("detour_avoids", sum.detour_avoids);
   c.emplace_back("escapes", sum.escapes);
   c.emplace_back("creeps", sum.creeps);

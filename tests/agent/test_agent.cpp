@@ -257,12 +257,13 @@ map::VoxelGrid cup_map() {
 
 /// One drone flies from (0, 0, 1) to (12, 0, 1), perfect tracking; returns
 /// whether it arrived within `limit` s, and the agent's stats.
-std::pair<bool, agent::AgentStats> fly_cup(double progress_timeout, double limit) {
+std::pair<bool, agent::AgentStats> fly_cup(double progress_timeout, double limit, int detour_after_failures = 2) {
   const auto m = cup_map();
   AgentConfig c = line_config(1, FormationMode::kNone);
   c.starts = {Vec3(0, 0, 1)};
   c.goals = {Vec3(12, 0, 1)};
   c.progress_timeout = progress_timeout;
+  c.policy.detour_after_failures = detour_after_failures;
   // The mechanism, not the speed: budgets a sanitizer build also meets
   // (its A* is several times slower; the 20 ms default ran out there).
   c.detour_budget_ms = 500.0;
@@ -297,10 +298,20 @@ TEST(AgentStall, ADeadEndIsLeftByADetour) {
   EXPECT_GE(stats.detours, 1u);
 }
 
-// The control: without the detour (a progress timeout longer than the
-// flight) the same drone stays in the cup.
-TEST(AgentStall, WithoutTheDetourTheCupHoldsTheDrone) {
+// Plans failing in a row in front of the cup's bottom: the detour comes
+// after detour_after_failures of them, not after the progress timeout
+// (here longer than the flight).
+TEST(AgentStall, FailedPlansBringTheDetourWithoutWaitingForTheTimeout) {
   const auto [arrived, stats] = fly_cup(1e6, 60.0);
+  EXPECT_TRUE(arrived) << "detours " << stats.detours << " failures " << stats.plan_failures;
+  EXPECT_GE(stats.failure_detours, 1u);
+  EXPECT_EQ(stats.failure_detours, stats.detours);  // the timeout never ran out
+}
+
+// The control: without either trigger (a progress timeout longer than the
+// flight, no detour after failed plans) the same drone stays in the cup.
+TEST(AgentStall, WithoutTheDetourTheCupHoldsTheDrone) {
+  const auto [arrived, stats] = fly_cup(1e6, 60.0, 1000000);
   EXPECT_FALSE(arrived);
   EXPECT_EQ(stats.detours, 0u);
 }

@@ -160,7 +160,7 @@ TEST(LocalPlanner, TimeReallocationStretchesAnInfeasibleResult) {
   // within a_max, so the first result is too aggressive.
   PlanRequest q = request(map, Vec3(0, 0, 1), Vec3(4, 0, 1));
   q.start.velocity = Vec3(-1.5, 0, 0);
-  const double dt0 = 1.5 * 0.4 / 2.0;
+  const double dt0 = 1.5 * PlannerConfig{}.control_point_spacing / 2.0;
   const PlanResult r = planner.plan(q);
   ASSERT_NE(r.status, PlanStatus::kFailed) << r.detail;
   EXPECT_TRUE(r.time_reallocated);
@@ -323,8 +323,9 @@ TEST(LocalPlanner, ABlockedFirstGuessIsSavedByAnotherTopology) {
 TEST(LocalPlanner, ANarrowGapIsCreptThroughWhenNoOptimizedCurveFits) {
   // A closed wall of trunks with one gap off the straight line that the
   // inflated map keeps open by 0.24 m (the trunks' surfaces 0.84 m apart,
-  // 0.3 m inflation): too narrow for the smooth optimized curve to bend
-  // into; the last resort follows the A* path through it slowly, at rest
+  // 0.3 m inflation): too narrow for a smooth optimized curve with control
+  // points 0.4 m apart (EGO-Swarm's d_cp) to bend into (the default 0.2 m
+  // flies it, and gaps down to 0.14 m); the last resort follows the A* path through it slowly, at rest
   // at its end, and every sample of it is free.
   std::vector<test::Cylinder> wall;
   for (double y = -6.0; y <= 6.01; y += 0.5)
@@ -333,6 +334,7 @@ TEST(LocalPlanner, ANarrowGapIsCreptThroughWhenNoOptimizedCurveFits) {
   wall.push_back({3.0, 1.5 + 0.72, 0.3});
   CylinderMap map(wall, kBounds, 0.3);
   PlannerConfig pc;
+  pc.control_point_spacing = 0.4;
   pc.max_vel = 1.5;
   pc.creep.enabled = true;
   LocalPlanner planner(pc);

@@ -109,7 +109,7 @@ TEST(Simulation, CountsTheAdditionsThatFired) {
       if (k == name) return static_cast<long long>(v);
     return -1;
   };
-  for (const char* k : {"detours", "detour_avoids", "escapes", "creeps", "emergency_stops", "core_term_dropped", "core_term_dropped_limits",
+  for (const char* k : {"detours", "failure_detours", "detour_avoids", "escapes", "creeps", "emergency_stops", "core_term_dropped", "core_term_dropped_limits",
                         "core_path_guides", "conflict_stops", "unresolved_searches"})
     EXPECT_GE(counter(k), 0) << k << " missing";
   EXPECT_EQ(counter("core_term_dropped"), static_cast<long long>(sum_dropped));
@@ -141,7 +141,7 @@ world:
     return c;
   };
   const char* additions[] = {"core_term_dropped", "core_term_dropped_limits", "core_path_guides", "conflict_stops",
-                             "varied_retries", "escapes", "detours", "grown_budgets", "other_topologies"};
+                             "varied_retries", "escapes", "detours", "failure_detours", "grown_budgets", "other_topologies"};
   auto ours = counters(parse_scenario(yaml, "p.yaml"));
   long long fired = 0;
   for (const char* k : additions) fired += ours.at(k);
@@ -364,21 +364,37 @@ planner:
 )";
   struct Flown {
     std::uint64_t unresolved = 0, restores = 0;
-    double core_speed = 0.0;  // the fastest the cores the drones hold go, from now on
+    double core_speed = 0.0;    // the fastest the cores the drones hold go, from 15 s on
+    double slowed_speed = 0.0;  // ... from 0.1 s after the first unresolved search on
   };
   auto fly = [](const Scenario& sc) {
     Simulation sim(sc, 0);
-    while (sim.time() < 15.0 && sim.step()) {
-    }
+    auto fastest_core = [&sim] {
+      double v = 0.0;
+      for (int i = 0; i < sim.size(); ++i) {
+        const spline::UniformBSpline* c = sim.agent(i).core();
+        if (!c) continue;
+        for (double t = std::max(sim.time(), c->start_time()); t <= c->end_time(); t += 0.1)
+          v = std::max(v, c->velocity(t).norm());
+      }
+      return v;
+    };
     Flown f;
+    double first_unresolved = -1.0;
+    while (sim.time() < 15.0 && sim.step()) {
+      std::uint64_t u = 0;
+      for (int i = 0; i < sim.size(); ++i) u += sim.agent(i).stats().unresolved_searches;
+      if (u > 0 && first_unresolved < 0.0) first_unresolved = sim.time();
+      // (a later search that finds the wall's end re-plans the core at full
+      // speed, restore or not: the slow-down is measured before that)
+      if (first_unresolved >= 0.0 && f.slowed_speed == 0.0 && sim.time() >= first_unresolved + 0.1)
+        f.slowed_speed = fastest_core();
+    }
     for (int i = 0; i < sim.size(); ++i) {
       f.unresolved += sim.agent(i).stats().unresolved_searches;
       f.restores += sim.agent(i).stats().core_speed_restores;
-      const spline::UniformBSpline* c = sim.agent(i).core();
-      if (!c) continue;
-      for (double t = std::max(sim.time(), c->start_time()); t <= c->end_time(); t += 0.1)
-        f.core_speed = std::max(f.core_speed, c->velocity(t).norm());
     }
+    f.core_speed = fastest_core();
     return f;
   };
   const Flown on = fly(parse_scenario(yaml, "r.yaml"));
@@ -387,8 +403,10 @@ planner:
   const Flown off80 = fly(parse_scenario(
       yaml + "  additions: {restore_core_speed: false}\n  policy: {unresolved_speed_factor: 0.8}\n", "r.yaml"));
   ASSERT_GT(off80.unresolved, 0u);
-  EXPECT_GT(off80.core_speed, off.core_speed + 0.1) << "slowed less";
-  EXPECT_LT(off80.core_speed, 0.9 * 1.5);
+  ASSERT_GT(off.unresolved, 0u);
+  EXPECT_GT(off80.slowed_speed, off.slowed_speed + 0.1) << "slowed less";
+  EXPECT_LT(off80.slowed_speed, 0.85 * 1.5);
+  EXPECT_LT(off.slowed_speed, 0.65 * 1.5);
   ASSERT_GT(off.unresolved, 0u) << "a drone saw the wall's end at once: this world tests nothing";
   EXPECT_EQ(off.restores, 0u);
   EXPECT_LT(off.core_speed, 0.7 * 1.5) << "slowed to 0.6 x 1.5 m/s";

@@ -287,7 +287,8 @@ struct AgentStats {
   std::uint64_t core_updates = 0, core_updates_refused = 0, core_replans = 0;
   std::uint64_t speed_allocations = 0;
   std::uint64_t large_obstacles = 0;
-  std::uint64_t detours = 0;        ///< detour paths adopted after progress stalled
+  std::uint64_t detours = 0;        ///< detour paths adopted (after progress stalled or plans failed)
+  std::uint64_t failure_detours = 0;  ///< of which after AgentPolicy::detour_after_failures failed plans
   std::uint64_t detour_avoids = 0;  ///< places later detours avoid (no progress on a detour there)
   std::uint64_t escapes = 0;        ///< escape-point plans of a hovering drone
   std::uint64_t creeps = 0;         ///< plans flown as a slow creep along the A* path (opt::PlannerConfig::Creep)

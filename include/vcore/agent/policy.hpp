@@ -79,6 +79,21 @@ struct AgentPolicy {
   double progress_distance = 0.5;
   /// A detour being followed is re-checked this often [s], > 0.
   double detour_check_period = 0.5;
+  /// Failed plans in a row after which the drone searches a detour to its
+  /// goal at once, not only after progress_timeout without progress
+  /// (Additions::detours), >= 1. Measured (docs/experiments.md, "Detours
+  /// after failed plans"): in the dense forest the slot or the straight line
+  /// leads into a pocket the local planner cannot leave, and waiting 6 s for
+  /// the no-progress detour lost most trials.
+  int detour_after_failures = 2;
+  /// ... and at most once per this long while the plans keep failing [s], > 0.
+  double detour_search_period = 1.0;
+  /// Distance the detour's A* keeps beyond the map's inflation [m], >= 0:
+  /// the optimizer (soft clearance 0.5 m) cannot fly gaps the inflated map
+  /// only just keeps open; 0.15 m left the dense forest (280 trunks) near
+  /// closed (paths of 45-55 m where 40 m exist), 0.05 m led drones into
+  /// gaps their plans then failed in, 0.1 m flew best (docs/experiments.md).
+  double detour_clearance = 0.1;
   /// A drone without a core plans its own core_wait_timeout plus this per
   /// id after the core planner [s], >= 0, so that one drone goes first.
   double core_wait_stagger = 0.25;

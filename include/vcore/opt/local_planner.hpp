@@ -27,7 +27,13 @@ struct PlannerConfig {
   double max_vel = 2.0;          ///< v_max per axis [m/s], > 0
   double max_acc = 3.0;          ///< a_max per axis [m/s^2], > 0
   double max_jerk = std::numeric_limits<double>::infinity();  ///< j_max per axis [m/s^3], > 0 (inf = off, as EGO-Swarm)
-  double control_point_spacing = 0.4;  ///< d_cp [m], > 0; knot span dt = 1.5 d_cp / v_max (section II-C)
+  /// d_cp [m], > 0; knot span dt = 1.5 d_cp / v_max (section II-C).
+  /// EGO-Swarm uses 0.4; 0.2 measured better in dense clutter, where
+  /// 0.6 m between control points at cruise cannot bend through gaps the
+  /// inflated map keeps 0.2-0.5 m wide (dense forest at 1.0 m/s: 40 -> 70 %
+  /// success, failed replans per trial 534 -> 156; docs/experiments.md,
+  /// "Detours after failed plans and finer control points").
+  double control_point_spacing = 0.2;
   double obstacle_clearance = 0.5;     ///< s_f of J_c [m], > 0
   double swarm_clearance = 1.0;        ///< C of J_w, centre to centre [m], > 0
   double swarm_z_scale = 2.0;          ///< ellipsoid ratio of J_w, > 0
