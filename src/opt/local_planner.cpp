@@ -56,6 +56,10 @@ void PlannerConfig::validate() const {
           "must be finite and > 0");
   require(finite_pos(obstacle_clearance), "PlannerConfig.obstacle_clearance", obstacle_clearance,
           "must be finite and > 0");
+  require(finite_nonneg(seen_prefix_reaction), "PlannerConfig.seen_prefix_reaction", seen_prefix_reaction,
+          "must be finite and >= 0");
+  require(finite_nonneg(seen_prefix_rest_speed), "PlannerConfig.seen_prefix_rest_speed", seen_prefix_rest_speed,
+          "must be finite and >= 0");
   require(finite_pos(swarm_clearance), "PlannerConfig.swarm_clearance", swarm_clearance, "must be finite and > 0");
   require(finite_pos(swarm_z_scale), "PlannerConfig.swarm_z_scale", swarm_z_scale, "must be finite and > 0");
   require(swarm_check_fraction > 0.0 && swarm_check_fraction <= 1.0, "PlannerConfig.swarm_check_fraction",
@@ -1110,16 +1114,33 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budg
         }
       return req.start_time;
     };
+    // Until t_seen the curve must stay in space the map has seen
+    // (PlannerConfig::seen_stopping_prefix), outside the start's own
+    // inflation radius (a sensor's near field may never be seen).
+    const double v_start = req.start.velocity.norm();
+    const double t_seen = c.seen_stopping_prefix
+                              ? req.start_time + c.seen_prefix_reaction + (v_start < c.seen_prefix_rest_speed ? v_start : vmax) / amax
+                              : -std::numeric_limits<double>::infinity();
+    const double near_start2 = map.inflation() * map.inflation();
+    bool unseen = false;  // the last first_blocked() stopped at an unknown cell
     // The final check: the first blocked sample time after free_from, or none.
     auto first_blocked = [&](const ControlPoints& q, double cur_dt) -> std::optional<double> {
       m.check_sampler.set(p, check_samples(cur_dt), 0.0);
       const CurveSampler& smp = m.check_sampler;
       const double t_free = free_from(q, cur_dt, smp);
       const int segs = static_cast<int>(q.cols()) - p;
+      unseen = false;
       for (int k = 0; k < segs; ++k)
         for (int a = 0; a < smp.samples(); ++a) {
           const double t = req.start_time + (k + smp.x(a)) * cur_dt;
-          if (t >= t_free && blocked(smp.at(q, k, a))) return t;
+          if (t < t_free) continue;
+          const Vec3 x = smp.at(q, k, a);
+          if (blocked(x)) return t;
+          if (t <= t_seen && (x - req.start.position).squaredNorm() > near_start2 &&
+              map.state(x) == map::CellState::kUnknown) {
+            unseen = true;
+            return t;
+          }
         }
       // The end point (x = 1 of the last segment).
       Vec3 e = Vec3::Zero();
@@ -1309,7 +1330,8 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budg
       charge(res.check_ms);
       if (res.budget_exhausted) break;
       if (coll) {
-        if (res.weight_raises < c.max_weight_raises) {
+        // Raising lambda_c pushes from obstacles, not out of unseen space.
+        if (!unseen && res.weight_raises < c.max_weight_raises) {
           ++res.weight_raises;
           lambda_c *= c.weight_raise_factor;
           if (mark(dt, true)) anchor_runs();
@@ -1368,14 +1390,17 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budg
     if (coll && ratio > c.approximate_limit_ratio) {
       res.status = PlanStatus::kFailed;
       res.reason = PlanFailure::kCollision;
-      res.detail = "final check: collision at t = " + std::to_string(*coll) +
-                   " s and control points exceed v_max / a_max by factor " + std::to_string(ratio);
+      res.detail = std::string(unseen ? "final check: unseen space within the stopping distance at t = "
+                                      : "final check: collision at t = ") +
+                   std::to_string(*coll) + " s and control points exceed v_max / a_max by factor " +
+                   std::to_string(ratio);
     } else if (coll) {
-      const bool early = *coll < req.start_time + c.safe_fraction * dur;
+      const bool early = unseen || *coll < req.start_time + c.safe_fraction * dur;
       res.status = early ? PlanStatus::kFailed : PlanStatus::kApproximate;
       res.reason = PlanFailure::kCollision;
-      res.detail = "final check: collision at t = " + std::to_string(*coll) + " s" +
-                   (early ? "" : " (beyond the safe fraction)");
+      res.detail = std::string(unseen ? "final check: unseen space within the stopping distance at t = "
+                                      : "final check: collision at t = ") +
+                   std::to_string(*coll) + " s" + (early ? "" : " (beyond the safe fraction)");
     } else if (ratio > 1.0 + c.reallocation_tolerance) {
       res.status = ratio <= c.approximate_limit_ratio ? PlanStatus::kApproximate : PlanStatus::kFailed;
       res.reason = PlanFailure::kLimitsExceeded;

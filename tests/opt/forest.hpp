@@ -4,6 +4,7 @@
 // generator (E3 in docs/scenarios.md), plus filling a VoxelGrid.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -46,10 +47,12 @@ class CylinderMap final : public map::OccupancyMap {
     return r;
   }
   const std::vector<Cylinder>& cylinders() const { return cyl_; }
+  /// Cells with x beyond this are unknown (not seen; +inf: every cell known).
+  double unknown_beyond_x = std::numeric_limits<double>::infinity();
 
  private:
   map::CellState eval(const Vec3& p, double infl) const {
-    if (!bounds_.contains(p)) return map::CellState::kUnknown;
+    if (!bounds_.contains(p) || p.x() > unknown_beyond_x) return map::CellState::kUnknown;
     for (const Cylinder& c : cyl_) {
       const double dx = p.x() - c.x, dy = p.y() - c.y, r = c.radius + infl;
       if (dx * dx + dy * dy <= r * r) return map::CellState::kOccupied;

@@ -153,6 +153,34 @@ TEST(LocalPlanner, ADroneTooCloseToANeighbourPlansItsWayOut) {
   EXPECT_GT((s.position(s.end_time()) - nb[0].trajectory.position(s.end_time())).norm(), 3.0);
 }
 
+// A drone at 1.5 m/s toward space its map has not seen: where the unseen
+// space begins within the stopping distance (0.2 s + v_max / a_max =
+// 0.87 s of the plan, more than 1 m here) the plan is refused; farther off,
+// or with the rule off, unknown space is free. A drone at rest may start
+// toward it (its own speed sets the stretch).
+TEST(LocalPlanner, UnseenSpaceWithinTheStoppingDistanceIsRefused) {
+  auto plan = [](double unknown_beyond, double speed, bool rule) {
+    CylinderMap map({}, kBounds, 0.3);
+    map.unknown_beyond_x = unknown_beyond;
+    PlannerConfig pc;
+    pc.seen_stopping_prefix = rule;
+    LocalPlanner planner(pc);
+    PlanRequest q = request(map, Vec3(0, 0, 1), Vec3(6, 0, 1));
+    q.start.velocity = Vec3(speed, 0, 0);
+    return planner.plan(q);
+  };
+  const PlanResult near = plan(0.8, 1.5, true);
+  EXPECT_EQ(near.status, PlanStatus::kFailed);
+  EXPECT_EQ(near.reason, PlanFailure::kCollision);
+  EXPECT_NE(near.detail.find("unseen space within the stopping distance"), std::string::npos) << near.detail;
+  const PlanResult far = plan(4.0, 1.5, true);
+  EXPECT_EQ(far.status, PlanStatus::kSafe) << far.detail;
+  EXPECT_GT(far.trajectory.position(far.trajectory.end_time()).x(), 4.0) << "on into the unknown beyond the stretch";
+  EXPECT_EQ(plan(0.8, 1.5, false).status, PlanStatus::kSafe);
+  const PlanResult rest = plan(0.8, 0.0, true);
+  EXPECT_EQ(rest.status, PlanStatus::kSafe) << rest.detail;
+}
+
 TEST(LocalPlanner, TimeReallocationStretchesAnInfeasibleResult) {
   CylinderMap map({}, kBounds, 0.3);
   LocalPlanner planner;
@@ -238,6 +266,12 @@ TEST(PlannerConfig, InvalidFieldsAreNamed) {
   c = {};
   c.check_speed_factor = std::nan("");
   EXPECT_EQ(field_of(c), "PlannerConfig.check_speed_factor");
+  c = {};
+  c.seen_prefix_reaction = -0.1;
+  EXPECT_EQ(field_of(c), "PlannerConfig.seen_prefix_reaction");
+  c = {};
+  c.seen_prefix_rest_speed = std::nan("");
+  EXPECT_EQ(field_of(c), "PlannerConfig.seen_prefix_rest_speed");
   c = {};
   c.time_budget_ms = -1.0;
   EXPECT_EQ(field_of(c), "PlannerConfig.time_budget_ms");

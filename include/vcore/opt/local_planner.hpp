@@ -59,6 +59,25 @@ struct PlannerConfig {
   /// The final check samples the curve as if it flew this many times
   /// v_max, >= 1: a curve a little over its limits still skips no cell.
   double check_speed_factor = 1.8;
+  /// The stretch of a plan the drone could no longer stop short of must
+  /// lie in space the map has seen: from the start (beyond the start's
+  /// own inflation radius) for seen_prefix_reaction + v / a_max seconds,
+  /// a sample in an unknown cell fails the final check like a collision
+  /// (detail "unseen space within the stopping distance"). v is v_max (a
+  /// plan may speed up into what it has not seen), or the start's own
+  /// speed when that is below seen_prefix_rest_speed: a hovering drone
+  /// whose camera looks elsewhere must still be able to start (with v_max
+  /// there a drone hovered for 100 s in E3 at 2 m/s). That is one sensing
+  /// and check period, then a stop along the path (opt::stop_along needs
+  /// 0.825 v^2 / a_max of it at speed v), with a margin. Beyond it unknown
+  /// space counts as free (EGO-Swarm's rule everywhere). In the dense
+  /// forest a trunk hidden behind another appeared within a stopping
+  /// distance when a drone rounded the first (docs/experiments.md,
+  /// "Unseen space within the stopping distance"). false: unknown is free
+  /// everywhere.
+  bool seen_stopping_prefix = true;
+  double seen_prefix_reaction = 0.2;    ///< [s], finite, >= 0
+  double seen_prefix_rest_speed = 0.5;  ///< [m/s], finite, >= 0
   int degree = 3;                      ///< spline degree p, >= 1 (cubic as [14])
   double check_step = 0.0;             ///< final-check sample spacing [m]; 0 = half the map resolution
   /// Part of the trajectory (from its start) that must be collision-free
