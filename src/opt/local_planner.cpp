@@ -1118,9 +1118,9 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budg
     // (PlannerConfig::seen_stopping_prefix), outside the start's own
     // inflation radius (a sensor's near field may never be seen).
     const double v_start = req.start.velocity.norm();
-    const double t_seen = c.seen_stopping_prefix
-                              ? req.start_time + c.seen_prefix_reaction + (v_start < c.seen_prefix_rest_speed ? v_start : vmax) / amax
-                              : -std::numeric_limits<double>::infinity();
+    const double v_stop = v_start < c.seen_prefix_rest_speed ? v_start : vmax;
+    const double t_seen = c.seen_stopping_prefix ? req.start_time + c.seen_prefix_reaction + v_stop / amax
+                                                 : -std::numeric_limits<double>::infinity();
     const double near_start2 = map.inflation() * map.inflation();
     bool unseen = false;  // the last first_blocked() stopped at an unknown cell
     // The final check: the first blocked sample time after free_from, or none.
@@ -1387,20 +1387,20 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budg
     }
     ratio = limit_ratio(m.q, p, dt, first_free, vmax, amax);
     const double dur = res.trajectory.duration();
+    const std::string found =
+        coll ? std::string(unseen ? "final check: unseen space within the stopping distance at t = "
+                                  : "final check: collision at t = ") +
+                   std::to_string(*coll) + " s"
+             : std::string();
     if (coll && ratio > c.approximate_limit_ratio) {
       res.status = PlanStatus::kFailed;
       res.reason = PlanFailure::kCollision;
-      res.detail = std::string(unseen ? "final check: unseen space within the stopping distance at t = "
-                                      : "final check: collision at t = ") +
-                   std::to_string(*coll) + " s and control points exceed v_max / a_max by factor " +
-                   std::to_string(ratio);
+      res.detail = found + " and control points exceed v_max / a_max by factor " + std::to_string(ratio);
     } else if (coll) {
       const bool early = unseen || *coll < req.start_time + c.safe_fraction * dur;
       res.status = early ? PlanStatus::kFailed : PlanStatus::kApproximate;
       res.reason = PlanFailure::kCollision;
-      res.detail = std::string(unseen ? "final check: unseen space within the stopping distance at t = "
-                                      : "final check: collision at t = ") +
-                   std::to_string(*coll) + " s" + (early ? "" : " (beyond the safe fraction)");
+      res.detail = found + (early ? "" : " (beyond the safe fraction)");
     } else if (ratio > 1.0 + c.reallocation_tolerance) {
       res.status = ratio <= c.approximate_limit_ratio ? PlanStatus::kApproximate : PlanStatus::kFailed;
       res.reason = PlanFailure::kLimitsExceeded;

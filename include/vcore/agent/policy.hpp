@@ -90,9 +90,9 @@ struct AgentPolicy {
   double detour_search_period = 1.0;
   /// Distance the detour's A* keeps beyond the map's inflation [m], >= 0:
   /// the optimizer (soft clearance 0.5 m) cannot fly gaps the inflated map
-  /// only just keeps open; 0.15 m left the dense forest (280 trunks) near
-  /// closed (paths of 45-55 m where 40 m exist), 0.05 m led drones into
-  /// gaps their plans then failed in, 0.1 m flew best (docs/experiments.md).
+  /// only just keeps open. In the dense forest (280 trunks) one drone alone
+  /// made 85 % of 20 trials with 0.15 m, 100 % with 0.1 m and 85 % with
+  /// 0.05 m (docs/experiments.md, "Detours after failed plans").
   double detour_clearance = 0.1;
   /// A drone without a core plans its own core_wait_timeout plus this per
   /// id after the core planner [s], >= 0, so that one drone goes first.
