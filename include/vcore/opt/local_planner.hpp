@@ -30,8 +30,9 @@ struct PlannerConfig {
   /// d_cp [m], > 0; knot span dt = 1.5 d_cp / v_max (section II-C).
   /// EGO-Swarm uses 0.4; 0.2 measured better in dense clutter, where
   /// 0.6 m between control points at cruise cannot bend through gaps the
-  /// inflated map keeps 0.2-0.5 m wide (dense forest at 1.0 m/s: 40 -> 70 %
-  /// success, failed replans per trial 534 -> 156; docs/experiments.md,
+  /// inflated map keeps 0.2-0.5 m wide (dense forest at 1.0 m/s with the
+  /// detours after failed plans: 25 -> 70 % success, failed replans per
+  /// trial 525 -> 156; docs/experiments.md,
   /// "Detours after failed plans and finer control points").
   double control_point_spacing = 0.2;
   double obstacle_clearance = 0.5;     ///< s_f of J_c [m], > 0
@@ -137,7 +138,9 @@ struct PlannerConfig {
   /// keeps open by only a cell or two (a forest's narrow passage, a way out
   /// of the inflation) can be flown where the smooth optimized curve
   /// cannot. The result ends at rest and must pass the same final checks
-  /// (map, altitude band, neighbours) as every plan; PlanResult::crept
+  /// (map, altitude band, neighbours) as every plan, except the seen
+  /// stretch (seen_stopping_prefix: a creep starts from a drone that brakes
+  /// or hovers, and stops within centimetres at its speed); PlanResult::crept
   /// says it was used. Cubic splines only (degree 3). The caller should
   /// replan soon after adopting one (the agent: AgentConfig::creep_replan_period).
   /// Off by default: with a time budget of a few ms it cost success in the
