@@ -4,10 +4,10 @@ variants missing a cell in OUT are taken from OUT_10 (a first 10-trial run: E3 a
 import json,os
 import sys
 R30=sys.argv[1]; R10=sys.argv[2] if len(sys.argv) > 2 else ''
-configs="paper paper+ego vcore -drop_core_term -drop_core_term_on_limits -core_path_guides -conflict_stops -slow_core_after_unresolved -restore_core_speed -varied_retries -escapes -detours -budget_growth -topologies -close_gap_sigma -alas_at_core".split()
+configs="paper paper+ego vcore -drop_core_term -drop_core_term_on_limits -core_path_guides -conflict_stops -slow_core_after_unresolved -restore_core_speed -varied_retries -escapes -detours -budget_growth -topologies -close_gap_sigma -alas_at_core -round_obstacle_ends".split()
 cells30=[('e3-forest-1.0','E3 1.0'),('e3-forest-1.5','E3 1.5'),('e3-forest-2.0','E3 2.0'),('e4-wall-8','E4 8 m'),('e4-wall-10','E4 10 m'),('e4-wall-12','E4 12 m'),('e5-wall-17','E5'),('e6-indoor-wall','E6')]
 map10={'e3-forest-1.5':'e3-forest'}
-keys=['core_term_dropped','core_term_dropped_limits','core_path_guides','conflict_stops','unresolved_searches','core_speed_restores','varied_retries','escapes','detours','grown_budgets','other_topologies']
+keys=['core_term_dropped','core_term_dropped_limits','core_path_guides','conflict_stops','unresolved_searches','core_speed_restores','core_roundings','varied_retries','escapes','detours','grown_budgets','other_topologies']
 def cell(p,f):
     s=json.load(open(p))['summary']
     c=f"{100*s['success_rate']:.0f}"

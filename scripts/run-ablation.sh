@@ -18,7 +18,7 @@ variants=("$@")
 if [ ${#variants[@]} -eq 0 ]; then
   variants=(paper paper+ego vcore)
   for a in drop_core_term drop_core_term_on_limits core_path_guides conflict_stops slow_core_after_unresolved restore_core_speed \
-           varied_retries escapes detours budget_growth topologies close_gap_sigma alas_at_core; do
+           varied_retries escapes detours budget_growth topologies close_gap_sigma alas_at_core round_obstacle_ends; do
     variants+=("-$a")
   done
 fi

@@ -63,7 +63,8 @@ std::vector<std::pair<const char*, bool Additions::*>> addition_switches() {
           {"budget_growth", &Additions::budget_growth},
           {"topologies", &Additions::topologies},
           {"close_gap_sigma", &Additions::close_gap_sigma},
-          {"alas_at_core", &Additions::alas_at_core}};
+          {"alas_at_core", &Additions::alas_at_core},
+          {"round_obstacle_ends", &Additions::round_obstacle_ends}};
 }
 
 const char* to_string(AgentStatus s) noexcept {

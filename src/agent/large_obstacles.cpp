@@ -75,11 +75,13 @@ bool Agent::Impl::replan_core_through(const Vec3& g_c, const Vec3& collision_poi
   // (section III-C) the core passes a point level with g_c on the
   // approach side and one on the far side, up to R away along the
   // direction of travel n (perpendicular to v_d). Our addition to the
-  // paper, which gives g_c alone: a straight run from the core to g_c
-  // passes the end of the obstacle within a body length.
+  // paper (Additions::round_obstacle_ends), which gives g_c alone: a
+  // straight run from the core to g_c passes the end of the obstacle
+  // within a body length.
   const Vec3 n = travel_past(g_c, collision_point);
   Vec3List via;
-  if (n.norm() > 0.5) {
+  const bool rounding = cfg.additions.round_obstacle_ends && n.norm() > 0.5;
+  if (rounding) {
     const double back = std::clamp((g_c - req.start).dot(n) * 0.7, 0.0, tmpl.radius());
     if (back > 0.2) via.push_back(g_c - back * n);
     via.push_back(g_c);
@@ -108,6 +110,7 @@ bool Agent::Impl::replan_core_through(const Vec3& g_c, const Vec3& collision_poi
   r.outbox.emplace_back(comm::CoreTrajectoryMsg{id, v, to_data(*core)});
   r.core_replanned = true;
   ++stats.core_replans;
+  if (rounding) ++stats.core_roundings;
   return true;
 }
 

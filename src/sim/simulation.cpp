@@ -69,6 +69,7 @@ Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) 
     sum.conflict_stops += s.conflict_stops;
     sum.unresolved_searches += s.unresolved_searches;
     sum.core_speed_restores += s.core_speed_restores;
+    sum.core_roundings += s.core_roundings;
   }
   c.emplace_back("accepted", ms.total_accepted());
   c.emplace_back("refused", ms.total_refused());
@@ -102,6 +103,7 @@ Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) 
   c.emplace_back("conflict_stops", sum.conflict_stops);
   c.emplace_back("unresolved_searches", sum.unresolved_searches);
   c.emplace_back("core_speed_restores", sum.core_speed_restores);
+  c.emplace_back("core_roundings", sum.core_roundings);
   return c;
 }
 

@@ -414,3 +414,61 @@ planner:
   EXPECT_GT(on.restores, 0u);
   EXPECT_GT(on.core_speed, 0.9 * 1.5) << "restored to 1.5 m/s";
 }
+
+// Additions::round_obstacle_ends: a resolved search re-plans the core
+// through g_c and, with the addition, through a point level with g_c on the
+// approach side and one R past it (core_roundings counts those re-plans).
+// Off (section III-C as written), the core passes g_c alone: a shorter
+// core, and no rounding counted. Two drones before an 8 m wall whose end
+// the first search finds; both flights stop at the first core re-plan.
+TEST(Simulation, RoundingTheObstaclesEndLengthensTheCoreAndIsCounted) {
+  const std::string yaml = R"(name: rounding
+seed: 2
+time_limit: 60
+world:
+  bounds: {min: [-5, -15, 0], max: [30, 15, 3]}
+  obstacles:
+    - {type: box, center: [10, 0, 1.5], size: [0.5, 8, 3]}
+swarm:
+  start: [[0, -1, 1], [0, 1, 1]]
+  goal_offset: [22, 0, 0]
+  max_speed: 1.5
+core: {speed: 1.5}
+sensor: {ray_spacing_cells: 1}
+planner:
+  time_budget_ms: 1000
+)";
+  struct Flown {
+    std::uint64_t replans = 0, roundings = 0;
+    double length = 0.0;  // of the first re-planned core, from its start to the goal
+  };
+  auto fly = [](const Scenario& sc) {
+    Simulation sim(sc, 0);
+    Flown f;
+    while (sim.time() < 20.0 && sim.step()) {
+      for (int i = 0; i < sim.size(); ++i) {
+        f.replans += sim.agent(i).stats().core_replans;
+        f.roundings += sim.agent(i).stats().core_roundings;
+      }
+      if (f.replans > 0) {
+        for (int i = 0; i < sim.size(); ++i)
+          if (sim.agent(i).stats().core_replans > 0) {
+            const spline::UniformBSpline* c = sim.agent(i).core();
+            for (double t = c->start_time(); t + 0.05 <= c->end_time(); t += 0.05)
+              f.length += (c->position(t + 0.05) - c->position(t)).norm();
+            break;
+          }
+        break;
+      }
+      f = Flown{};
+    }
+    return f;
+  };
+  const Flown on = fly(parse_scenario(yaml, "r.yaml"));
+  const Flown off = fly(parse_scenario(yaml + "  additions: {round_obstacle_ends: false}\n", "r.yaml"));
+  ASSERT_EQ(on.replans, 1u) << "no core re-plan at the wall: this world tests nothing";
+  ASSERT_EQ(off.replans, 1u);
+  EXPECT_EQ(on.roundings, 1u);
+  EXPECT_EQ(off.roundings, 0u);
+  EXPECT_GT(on.length, off.length + 1.0) << "the rounding points lengthen the core";
+}

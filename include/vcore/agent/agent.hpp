@@ -87,6 +87,10 @@ struct Additions {
   /// its own translation d, s unbounded above, positions p_i(t_c) on the
   /// drones' trajectories). guides counts the guide points either way.
   bool alas_at_core = true;
+  /// A re-planned core rounds the obstacle's end: besides g_c it passes a
+  /// point level with g_c on the approach side and one R beyond it on the
+  /// far side (core_roundings); off: g_c alone, as section III-C.
+  bool round_obstacle_ends = true;
 };
 
 /// Which method: ours (every addition on) or the paper's as written.
@@ -304,6 +308,7 @@ struct AgentStats {
   std::uint64_t conflict_stops = 0;            ///< stops because the kept trajectory came too close to a neighbour
   std::uint64_t unresolved_searches = 0;       ///< searches nobody resolved: core through the farthest endpoint, slowed
   std::uint64_t core_speed_restores = 0;       ///< slowed cores re-planned at full speed past the obstacle
+  std::uint64_t core_roundings = 0;            ///< core re-plans with the rounding points beside g_c
   // Delivery (docs/integration.md, "Delivery").
   std::uint64_t messages_stale = 0;      ///< refused as older than held (part of messages_refused)
   std::uint64_t trajectory_resends = 0;  ///< own trajectory re-sent unchanged (or hold announcements)
