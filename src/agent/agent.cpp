@@ -64,7 +64,8 @@ std::vector<std::pair<const char*, bool Additions::*>> addition_switches() {
           {"topologies", &Additions::topologies},
           {"close_gap_sigma", &Additions::close_gap_sigma},
           {"alas_at_core", &Additions::alas_at_core},
-          {"round_obstacle_ends", &Additions::round_obstacle_ends}};
+          {"round_obstacle_ends", &Additions::round_obstacle_ends},
+          {"lost_link_layer", &Additions::lost_link_layer}};
 }
 
 const char* to_string(AgentStatus s) noexcept {

@@ -104,6 +104,26 @@ void Agent::Impl::update_peers(double now) {
     p.lost = lost;
     p.margin = margin;
   }
+  // Nobody heard for neighbour_lost_age: this drone's own radio is the
+  // likely fault (Additions::lost_link_layer).
+  bool nobody = cfg.num_drones > 1;
+  for (int j = 0; j < cfg.num_drones && nobody; ++j) {
+    if (j == id) continue;
+    nobody = others[j] ? heard[j].lost : (!std::isnan(first_step) && now - first_step > cfg.neighbour_lost_age);
+  }
+  if (nobody != hears_nobody) {
+    hears_nobody = nobody;
+    if (cfg.additions.lost_link_layer) {
+      replan_requested = true;
+      replan_reason = nobody ? "hears nobody: separation layer" : "heard again: back to the formation's altitude";
+      if (nobody) ++stats.lost_link_layers;
+      if (log_enabled(LogLevel::kWarn)) {
+        std::ostringstream os;
+        os << "t=" << now << " drone " << id << ": " << replan_reason;
+        log(LogLevel::kWarn, os.str());
+      }
+    }
+  }
   // Sightings: a neighbour switches to (or back from) its sighting line.
   for (int j = 0; j < cfg.num_drones; ++j) {
     if (j == id) continue;

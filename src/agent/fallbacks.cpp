@@ -112,6 +112,22 @@ bool Agent::Impl::drone_conflict(double now) {
       .has_value();
 }
 
+bool Agent::Impl::kept_stretch_seen(double now) const {
+  const opt::PlannerConfig& pc = planner.config();
+  if (!pc.seen_stopping_prefix || !traj) return true;
+  const double v0 = traj->velocity(now).norm();
+  const double v_stop = v0 < pc.seen_prefix_rest_speed ? v0 : cfg.max_speed;
+  const double t1 = std::min(traj->end_time(), now + pc.seen_prefix_reaction + v_stop / cfg.max_acc);
+  const Vec3 p0 = traj->position(now);
+  const double near2 = map->inflation() * map->inflation();
+  const double dt = std::min(0.05, 0.5 * map->resolution() / std::max(cfg.max_speed, 0.1));
+  for (double t = now; t <= t1 + 1e-9; t += dt) {
+    const Vec3 x = traj->position(std::min(t, t1));
+    if ((x - p0).squaredNorm() > near2 && map->state(x) == map::CellState::kUnknown) return false;
+  }
+  return true;
+}
+
 bool Agent::Impl::chord_free(const Vec3& a, const Vec3& b) const {
   const double l = (b - a).norm();
   const double step = 0.5 * map->resolution();

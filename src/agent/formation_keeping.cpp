@@ -152,6 +152,22 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
       replan_reason = "escape from a stall";
     }
   }
+  if (cfg.additions.lost_link_layer && hears_nobody && !escaping && (goal() - s.position).norm() > horizon) {
+    // The separation layer: the same way, at goal z +- the offset (above
+    // when the altitude band leaves room, else below, else none).
+    double z_lo, z_hi;
+    opt::altitude_band(*map, planner.config(), z_lo, z_hi);
+    z_lo += planner.config().altitude_margin;
+    z_hi -= planner.config().altitude_margin;
+    const double off = cfg.policy.lost_link_altitude_offset;
+    const double up = goal().z() + off, down = goal().z() - off;
+    const double layer = up <= z_hi ? up : (down >= z_lo ? down : std::numeric_limits<double>::quiet_NaN());
+    if (std::isfinite(layer)) {
+      req.local_goal.z() = layer;
+      for (Vec3& v : req.via_points) v.z() = layer;
+      req.goal_velocity.z() = 0.0;
+    }
+  }
   req.map = map;
   req.neighbours = &neighbours;
   // A lowered limit is reached by braking within a_max: a plan cannot start
@@ -242,8 +258,13 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
   ++consecutive_failures;
   r.detail = std::string("plan failed (") + opt::to_string(pr.reason) + "): " + pr.detail;
   // Keep the old trajectory while it is safe for a while; otherwise stop.
-  const bool old_free = traj && now < traj->end_time() &&
-                        !opt::first_collision(*traj, *map, now, std::min(traj->end_time(), now + 1.0), 0.05);
+  // Not into space the camera has not seen within the stopping distance
+  // either: a plan refused for that ("unseen space within the stopping
+  // distance") must not leave the drone flying its old trajectory there.
+  const bool old_clear = traj && now < traj->end_time() &&
+                         !opt::first_collision(*traj, *map, now, std::min(traj->end_time(), now + 1.0), 0.05);
+  const bool old_free = old_clear && kept_stretch_seen(now);
+  if (old_clear && !old_free) ++stats.unseen_stops;
   const bool old_ok = old_free && (!cfg.additions.conflict_stops || !drone_conflict(now));
   if (old_free && !old_ok) ++stats.conflict_stops;
   if (log_enabled(LogLevel::kDebug)) {

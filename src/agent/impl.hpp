@@ -84,6 +84,7 @@ struct Agent::Impl {
     bool on_sighting = false;      // avoided on it now
   };
   std::vector<Peer> heard;
+  bool hears_nobody = false;  // every other drone lost (or never heard): Additions::lost_link_layer
   std::vector<DroneId> relay_to;  // drones to send our core to this step
   double last_traj_sent = -std::numeric_limits<double>::infinity();
   double last_core_sent = -std::numeric_limits<double>::infinity();
@@ -233,6 +234,10 @@ struct Agent::Impl {
 
   /// Does the current trajectory come too close to a neighbour's soon?
   bool drone_conflict(double now);
+  /// The kept trajectory's stretch the drone could no longer stop short of
+  /// lies in seen space: the planner's rule for a new plan
+  /// (opt::PlannerConfig::seen_stopping_prefix) applied to the old one.
+  bool kept_stretch_seen(double now) const;
 
   // ---------------------------------------------------------------- section III
   search::PeerPositions peer_positions(double now) const;

@@ -31,6 +31,7 @@ const std::vector<PolicyField>& policy_fields() {
       {"detour_search_period", &P::detour_search_period, nullptr, 0.0, true, "s"},
       {"detour_clearance", &P::detour_clearance, nullptr, 0.0, false, "m"},
       {"core_wait_stagger", &P::core_wait_stagger, nullptr, 0.0, false, "s"},
+      {"lost_link_altitude_offset", &P::lost_link_altitude_offset, nullptr, 0.0, true, "m"},
   };
   return f;
 }

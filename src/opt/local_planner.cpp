@@ -1123,6 +1123,7 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budg
                                                  : -std::numeric_limits<double>::infinity();
     const double near_start2 = map.inflation() * map.inflation();
     bool unseen = false;  // the last first_blocked() stopped at an unknown cell
+    Vec3 unseen_at = Vec3::Zero();  // ... at this point
     // The final check: the first blocked sample time after free_from, or none.
     auto first_blocked = [&](const ControlPoints& q, double cur_dt) -> std::optional<double> {
       m.check_sampler.set(p, check_samples(cur_dt), 0.0);
@@ -1139,6 +1140,7 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budg
           if (t <= t_seen && (x - req.start.position).squaredNorm() > near_start2 &&
               map.state(x) == map::CellState::kUnknown) {
             unseen = true;
+            unseen_at = x;
             return t;
           }
         }
@@ -1390,7 +1392,10 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budg
     const std::string found =
         coll ? std::string(unseen ? "final check: unseen space within the stopping distance at t = "
                                   : "final check: collision at t = ") +
-                   std::to_string(*coll) + " s"
+                   std::to_string(*coll) + " s" +
+                   (unseen ? " (" + std::to_string(unseen_at.x()) + ", " + std::to_string(unseen_at.y()) + ", " +
+                                 std::to_string(unseen_at.z()) + ")"
+                           : std::string())
              : std::string();
     if (coll && ratio > c.approximate_limit_ratio) {
       res.status = PlanStatus::kFailed;

@@ -49,6 +49,9 @@ DepthCamera::DepthCamera(const DepthCameraConfig& config) : config_(config) {
   const double step = config_.angular_step > 0 ? config_.angular_step
                                                : config_.ray_spacing_cells * config_.resolution / config_.range;
   const double h = config_.fov_h_deg * kDeg, tv = std::tan(0.5 * config_.fov_v_deg * kDeg);
+  // Within this distance neighbouring rays are at most one map cell apart:
+  // every cell in view is crossed (range / ray_spacing_cells by default).
+  const double cover = config_.resolution / step;
   const int nc = std::max(2, static_cast<int>(std::ceil(h / step)) + 1);
   for (int j = 0; j < nc; ++j) {
     const double a = -0.5 * h + h * j / (nc - 1);
@@ -61,11 +64,16 @@ DepthCamera::DepthCamera(const DepthCameraConfig& config) : config_(config) {
       cos_el_.push_back(std::cos(e));
       // Near-field thinning: the ray's level is the number of times 2 divides
       // both its column and its row index (capped); a level-l ray starts at
-      // range / 2^(l+1), the coarsest level at the camera.
+      // cover / 2^(l+1), where the rays of the levels above it, 2^(l+1)
+      // steps apart, are one cell apart; the coarsest level at the camera.
+      // (Until 2026-12-24 it started at range / 2^(l+1), and without
+      // thinning every ray at range / 2: between the camera and range / 2 no
+      // stretch was cleared completely, and a cell straight ahead on a
+      // lattice hole stayed unknown all the way in.)
       int level = 0;
       if (config_.near_thinning)
         while (level < kLevels && ((j | i) & ((2 << level) - 1)) == 0) ++level;
-      start_.push_back(level == kLevels ? 0.0 : config_.range / double(2 << level));
+      start_.push_back(!config_.near_thinning || level == kLevels ? 0.0 : cover / double(2 << level));
     }
   }
   ray_count_ = static_cast<int>(sin_el_.size());

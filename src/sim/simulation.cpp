@@ -57,6 +57,7 @@ Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) 
     sum.sightings += s.sightings;
     sum.sighted_tracks += s.sighted_tracks;
     sum.escapes += s.escapes;
+    sum.unseen_stops += s.unseen_stops;
     sum.creeps += s.creeps;
     sum.varied_retries += s.varied_retries;
     sum.grown_budgets += s.grown_budgets;
@@ -70,6 +71,7 @@ Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) 
     sum.unresolved_searches += s.unresolved_searches;
     sum.core_speed_restores += s.core_speed_restores;
     sum.core_roundings += s.core_roundings;
+    sum.lost_link_layers += s.lost_link_layers;
   }
   c.emplace_back("accepted", ms.total_accepted());
   c.emplace_back("refused", ms.total_refused());
@@ -91,6 +93,7 @@ Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) 
   c.emplace_back("failure_detours", sum.failure_detours);
   c.emplace_back("detour_avoids", sum.detour_avoids);
   c.emplace_back("escapes", sum.escapes);
+  c.emplace_back("unseen_stops", sum.unseen_stops);
   c.emplace_back("creeps", sum.creeps);
   c.emplace_back("varied_retries", sum.varied_retries);
   c.emplace_back("grown_budgets", sum.grown_budgets);
@@ -104,6 +107,7 @@ Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) 
   c.emplace_back("unresolved_searches", sum.unresolved_searches);
   c.emplace_back("core_speed_restores", sum.core_speed_restores);
   c.emplace_back("core_roundings", sum.core_roundings);
+  c.emplace_back("lost_link_layers", sum.lost_link_layers);
   return c;
 }
 

@@ -113,3 +113,51 @@ TEST(RunnerFaults, ClockSkewIsDrawnPerDroneAndTolerated) {
   EXPECT_NE(other.clock_offsets, a.clock_offsets) << "offsets do not depend on the trial seed";
   EXPECT_TRUE(fly(open_flight("")).clock_offsets == std::vector<double>(4, 0.0));
 }
+
+// Additions::lost_link_layer: drone 1 falls silent at t = 1 s on a 30 m
+// flight. Hearing nobody after neighbour_lost_age (4 s), it climbs to its
+// goal's altitude + lost_link_altitude_offset (0.8 m) and comes down only
+// for the final approach; the three others, which still hear each other,
+// keep the formation's altitude. Switched off, the silent drone stays at
+// the formation's altitude too. Both flights arrive.
+TEST(RunnerFaults, ADroneThatHearsNobodyFliesOnTheSeparationLayer) {
+  const std::string base = R"(name: lost-link
+seed: 7
+time_limit: 80
+world:
+  bounds: {min: [-3, -8, 0], max: [36, 8, 3]}
+swarm:
+  start: [[0, -3, 1], [0, -1, 1], [0, 1, 1], [0, 3, 1]]
+  goal_offset: [30, 0, 0]
+  max_speed: 1.5
+faults:
+  - {drone: 1, at: 1.0, kind: silent}
+)";
+  auto peak = [](const TrialRecord& r, int i) {
+    double z = -1e9;
+    for (const Vec3& p : r.drones[static_cast<std::size_t>(i)].position) z = std::max(z, p.z());
+    return z;
+  };
+  auto counter = [](const TrialMetrics& m, const std::string& name) {
+    for (const auto& [k, v] : m.counters)
+      if (k == name) return static_cast<long long>(v);
+    return -1LL;
+  };
+  Scenario on_sc = parse_scenario(base, "faults.yaml");
+  const TrialRecord on = run_trial(on_sc, 0);
+  const TrialMetrics mon = compute_metrics(on);
+  ASSERT_TRUE(mon.success) << mon.failure_detail;
+  EXPECT_EQ(mon.outcome[1], "arrived");
+  EXPECT_EQ(counter(mon, "lost_link_layers"), 1) << "only the silent drone hears nobody";
+  EXPECT_GT(peak(on, 1), 1.0 + 0.6) << "the silent drone did not take the layer";
+  for (int i : {0, 2, 3}) EXPECT_LT(peak(on, i), 1.0 + 0.3) << "drone " << i << " left the formation's altitude";
+  const Vec3& end = on.drones[1].position.back();
+  EXPECT_NEAR(end.z(), 1.0, 0.15) << "it comes down to its goal";
+
+  Scenario off_sc = parse_scenario(base + "planner:\n  additions: {lost_link_layer: false}\n", "faults.yaml");
+  const TrialRecord off = run_trial(off_sc, 0);
+  const TrialMetrics moff = compute_metrics(off);
+  ASSERT_TRUE(moff.success) << moff.failure_detail;
+  EXPECT_EQ(counter(moff, "lost_link_layers"), 0);
+  EXPECT_LT(peak(off, 1), 1.0 + 0.3);
+}

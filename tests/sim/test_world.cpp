@@ -301,6 +301,43 @@ TEST(Sensing, NearThinningMarksTheSameObstacleCells) {
   EXPECT_GT(a.count(map::CellState::kFree), 0.9 * b.count(map::CellState::kFree));
 }
 
+// Within resolution / step of the camera neighbouring rays are at most one
+// cell apart: every cell in view there is cleared in one frame, with or
+// without near-field thinning. Before 2026-12-24 the thinning started the
+// odd rays at range / 2: a cell straight ahead, 0.46 m from a drone in open
+// air, stayed unknown and its plans failed "unseen space within the
+// stopping distance".
+TEST(Sensing, EveryCellInViewIsClearedWithinTheCoverDistance) {
+  World w(Box3(Vec3(-2, -8, 0), Vec3(12, 8, 3)));
+  DepthCameraConfig thin, full;
+  full.near_thinning = false;
+  const double cover = thin.resolution / (thin.ray_spacing_cells * thin.resolution / thin.range);
+  const double h = 0.5 * thin.fov_h_deg * M_PI / 180.0 - 0.05, tv = std::tan(0.5 * thin.fov_v_deg * M_PI / 180.0);
+  for (const Vec3& cam : {Vec3(0.807157, -3, 1), Vec3(0.5, 0.25, 1.05), Vec3(3.456, -0.95, 0.95)}) {
+    map::VoxelGrid a = make_grid(w.bounds()), b = make_grid(w.bounds());
+    DepthCamera(thin).sense(w, cam, 0.0, a);
+    DepthCamera(full).sense(w, cam, 0.0, b);
+    int checked = 0;
+    for (std::int64_t id = 0; id < a.cell_count(); ++id) {
+      const Vec3 c = a.center_of(id);
+      const Vec3 d = c - cam;
+      const double r = d.norm();
+      if (r < 0.3 || r > cover - 0.15 || d.x() <= 0) continue;
+      // Well inside the frustum (a cell's centre one cell in from its edge).
+      const double az = std::atan2(d.y(), d.x());
+      if (std::abs(az) > h - 0.1 / r) continue;
+      const double el = std::abs(d.z()) / std::hypot(d.x(), d.y());
+      if (el > tv * std::cos(az) - 0.15 / r) continue;
+      ++checked;
+      ASSERT_EQ(b.raw_state_of(id), map::CellState::kFree) << "without thinning: " << c.transpose() << " from " << cam.transpose();
+      ASSERT_EQ(a.raw_state_of(id), map::CellState::kFree) << "with thinning: " << c.transpose() << " from " << cam.transpose();
+    }
+    EXPECT_GT(checked, 500);
+    // The cell of the failed plan of 2026-12-24, straight ahead.
+    EXPECT_EQ(a.raw_state(cam + Vec3(0.46, 0, 0)), map::CellState::kFree);
+  }
+}
+
 // --- truth ----------------------------------------------------------------------
 
 TEST(Truth, ClippingATrunkFailsAndAClearPathPasses) {

@@ -91,6 +91,14 @@ struct Additions {
   /// point level with g_c on the approach side and one R beyond it on the
   /// far side (core_roundings); off: g_c alone, as section III-C.
   bool round_obstacle_ends = true;
+  /// A drone that hears none of the others for neighbour_lost_age (its own
+  /// radio is the likely fault: the others still hear each other) flies
+  /// the rest of its way, until the final approach, on a separation layer
+  /// AgentPolicy::lost_link_altitude_offset above its goal's altitude
+  /// (below when the altitude band has no room above) and comes back down
+  /// when it hears them again (lost_link_layers); off: it flies at the
+  /// formation's altitude, seen only by their cameras.
+  bool lost_link_layer = true;
 };
 
 /// Which method: ours (every addition on) or the paper's as written.
@@ -295,6 +303,7 @@ struct AgentStats {
   std::uint64_t failure_detours = 0;  ///< of which after AgentPolicy::detour_after_failures failed plans
   std::uint64_t detour_avoids = 0;  ///< places later detours avoid (no progress on a detour there)
   std::uint64_t escapes = 0;        ///< escape-point plans of a hovering drone
+  std::uint64_t unseen_stops = 0;   ///< stops after a failed plan: the kept trajectory ran into unseen space within the stopping distance
   std::uint64_t creeps = 0;         ///< plans flown as a slow creep along the A* path (opt::PlannerConfig::Creep)
   std::uint64_t varied_retries = 0;    ///< retries planned with a changed problem (Additions::varied_retries)
   std::uint64_t grown_budgets = 0;     ///< replans with a budget grown after failures (Additions::budget_growth)
@@ -309,6 +318,7 @@ struct AgentStats {
   std::uint64_t unresolved_searches = 0;       ///< searches nobody resolved: core through the farthest endpoint, slowed
   std::uint64_t core_speed_restores = 0;       ///< slowed cores re-planned at full speed past the obstacle
   std::uint64_t core_roundings = 0;            ///< core re-plans with the rounding points beside g_c
+  std::uint64_t lost_link_layers = 0;          ///< times this drone, hearing nobody, took the separation layer
   // Delivery (docs/integration.md, "Delivery").
   std::uint64_t messages_stale = 0;      ///< refused as older than held (part of messages_refused)
   std::uint64_t trajectory_resends = 0;  ///< own trajectory re-sent unchanged (or hold announcements)

@@ -97,6 +97,15 @@ struct AgentPolicy {
   /// A drone without a core plans its own core_wait_timeout plus this per
   /// id after the core planner [s], >= 0, so that one drone goes first.
   double core_wait_stagger = 0.25;
+  /// A drone that hears nobody flies this far above (or below) its goal's
+  /// altitude [m], > 0 (Additions::lost_link_layer): the lost-link rule of
+  /// crewed aviation, vertical separation where the radio gives none. Two
+  /// body diameters at the default 0.2 m radius; the others, which keep
+  /// avoiding it at its slot (AgentConfig::lost_margin), stay at theirs.
+  /// In the silent-drone runs (docs/experiments.md, "Links and faults")
+  /// every collision was between the silent drone and one beside or behind
+  /// it, outside both cameras' fields of view.
+  double lost_link_altitude_offset = 0.8;
 
   /// Throws ConfigError naming the field (AgentPolicy.NAME).
   void validate() const;

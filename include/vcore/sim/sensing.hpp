@@ -47,10 +47,11 @@ struct DepthCameraConfig {
   double resolution = 0.1;         ///< map cell size the automatic step refers to [m], > 0
   /// Near-field thinning: near the camera neighbouring rays cross the same
   /// cells, so only every 2^l-th ray (in both directions) clears free space
-  /// in [range / 2^(l+1), range / 2^l] (l = 1, 2, 3; every 8th ray from the
-  /// camera out). Every ray still marks its hit cell. The ray spacing then
-  /// stays <= the far-range spacing everywhere while about 43 % fewer cells
-  /// are written.
+  /// in [c / 2^(l+1), c / 2^l] (l = 1, 2, 3; every 8th ray from the camera
+  /// out), c = resolution / step the distance within which neighbouring
+  /// rays are one cell apart. Every ray still marks its hit cell. The rays
+  /// that clear then stay at most one cell apart everywhere within c: the
+  /// same cells are cleared as without thinning, with fewer writes.
   bool near_thinning = true;
   /// From the scenario's `sensor` block and the map resolution.
   static DepthCameraConfig from(const SensorSpec& s, double map_resolution);
