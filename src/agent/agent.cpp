@@ -65,7 +65,8 @@ std::vector<std::pair<const char*, bool Additions::*>> addition_switches() {
           {"close_gap_sigma", &Additions::close_gap_sigma},
           {"alas_at_core", &Additions::alas_at_core},
           {"round_obstacle_ends", &Additions::round_obstacle_ends},
-          {"lost_link_layer", &Additions::lost_link_layer}};
+          {"lost_link_layer", &Additions::lost_link_layer},
+          {"quiet_paths", &Additions::quiet_paths}};
 }
 
 const char* to_string(AgentStatus s) noexcept {

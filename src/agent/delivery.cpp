@@ -57,6 +57,7 @@ void Agent::Impl::rebuild_neighbours() {
     if (!heard[j].lost) {
       neighbour_slot[static_cast<std::size_t>(j)] = static_cast<int>(neighbours.size());
       neighbours.push_back(opt::Neighbour{j, *others[j], heard[j].margin});
+      if (heard[j].quiet) add_quiet_path(j);
     } else if (cfg.mode == FormationMode::kVirtualCore && core) {
       // Lost, but it may still fly (a silent radio): it keeps to its slot
       // on the core it last reported (it has heard of no later one), so
@@ -71,6 +72,27 @@ void Agent::Impl::rebuild_neighbours() {
     }
   }
   neighbours_dirty = false;
+}
+
+void Agent::Impl::add_quiet_path(int j) {
+  // Static points along its trajectory from when it was last heard until
+  // it counts as lost: wherever on it the quiet drone may have stopped.
+  const spline::UniformBSpline& tr = *others[j];
+  const double t0 = std::max(tr.start_time(), heard[j].stamp);
+  const double t1 = std::min(tr.end_time(), heard[j].stamp + cfg.neighbour_lost_age);
+  const double spacing = cfg.policy.quiet_path_spacing;
+  constexpr int kMaxPoints = 32;
+  int added = 0;
+  Vec3 last = Vec3::Constant(std::numeric_limits<double>::infinity());
+  for (double t = t0; t <= t1 + 1e-9 && added < kMaxPoints; t += 0.02) {
+    const Vec3 x = tr.position(std::min(t, t1));
+    if ((x - last).norm() < spacing && t + 0.02 <= t1) continue;
+    ControlPoints q(3, 4);
+    q.colwise() = x;
+    neighbours.push_back(opt::Neighbour{j, spline::UniformBSpline(q, 3, 1.0, t0), 0.0});
+    last = x;
+    ++added;
+  }
 }
 
 void Agent::Impl::update_peers(double now) {
@@ -99,17 +121,21 @@ void Agent::Impl::update_peers(double now) {
         log(LogLevel::kWarn, os.str());
       }
     }
-    if (lost != p.lost || margin != p.margin) neighbours_dirty = true;
+    const bool quiet = cfg.additions.quiet_paths && age > cfg.policy.lost_link_age && !lost;
+    if (quiet && !p.quiet) ++stats.quiet_paths;
+    if (lost != p.lost || margin != p.margin || quiet != p.quiet) neighbours_dirty = true;
+    p.quiet = quiet;
     p.stale = stale;
     p.lost = lost;
     p.margin = margin;
   }
-  // Nobody heard for neighbour_lost_age: this drone's own radio is the
-  // likely fault (Additions::lost_link_layer).
+  // Nobody heard for lost_link_age: this drone's own radio is the likely
+  // fault (Additions::lost_link_layer).
   bool nobody = cfg.num_drones > 1;
+  const double quiet = cfg.policy.lost_link_age;
   for (int j = 0; j < cfg.num_drones && nobody; ++j) {
     if (j == id) continue;
-    nobody = others[j] ? heard[j].lost : (!std::isnan(first_step) && now - first_step > cfg.neighbour_lost_age);
+    nobody = others[j] ? now - heard[j].stamp > quiet : (!std::isnan(first_step) && now - first_step > quiet);
   }
   if (nobody != hears_nobody) {
     hears_nobody = nobody;

@@ -105,7 +105,7 @@ void Agent::Impl::safety_check(double now) {
 }
 
 bool Agent::Impl::drone_conflict(double now) {
-  if (!traj) return false;
+  if (!traj || on_layer) return false;
   rebuild_neighbours();
   return opt::first_conflict(*traj, neighbours, now, now + cfg.conflict_horizon, 0.05, cfg.conflict_distance,
                              opt::ConflictRule::kNoCloserThanAtStart)

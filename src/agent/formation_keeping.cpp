@@ -141,7 +141,10 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
   const double horizon = cfg.planner.planning_horizon * kHorizonScale[vary ? consecutive_failures % 3 : 0];
   local_goal(s, now, req.local_goal, req.goal_velocity, req.via_points, horizon);
   bool escaping = false;
-  if (cfg.additions.escapes && consecutive_failures >= cfg.policy.escape_after && s.velocity.norm() < 0.1 &&
+  // A drone that hears nobody climbs to its layer (below) rather than
+  // escaping at the formation's altitude among drones it cannot hear.
+  const bool lonely = hears_nobody && cfg.additions.lost_link_layer && cfg.additions.quiet_paths;
+  if (cfg.additions.escapes && !lonely && consecutive_failures >= cfg.policy.escape_after && s.velocity.norm() < 0.1 &&
       (goal() - s.position).norm() > horizon) {
     if (const auto e = escape_point(s, consecutive_failures - cfg.policy.escape_after)) {
       req.local_goal = *e;
@@ -152,6 +155,7 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
       replan_reason = "escape from a stall";
     }
   }
+  bool layer_now = false;
   if (cfg.additions.lost_link_layer && hears_nobody && !escaping && (goal() - s.position).norm() > horizon) {
     // The separation layer: the same way, at goal z +- the offset (above
     // when the altitude band leaves room, else below, else none).
@@ -163,13 +167,15 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
     const double up = goal().z() + off, down = goal().z() - off;
     const double layer = up <= z_hi ? up : (down >= z_lo ? down : std::numeric_limits<double>::quiet_NaN());
     if (std::isfinite(layer)) {
+      layer_now = true;
       req.local_goal.z() = layer;
       for (Vec3& v : req.via_points) v.z() = layer;
       req.goal_velocity.z() = 0.0;
     }
   }
   req.map = map;
-  req.neighbours = &neighbours;
+  on_layer = layer_now && cfg.additions.quiet_paths;
+  req.neighbours = on_layer ? &no_neighbours : &neighbours;
   // A lowered limit is reached by braking within a_max: a plan cannot start
   // above its own v_max (per axis), so step down by what one knot span of
   // braking allows and let the next replan continue.

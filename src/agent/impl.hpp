@@ -80,11 +80,14 @@ struct Agent::Impl {
     double last_relay = -std::numeric_limits<double>::infinity();
     double margin = 0.0;          // stale allowance [m]
     bool stale = false, lost = false;
+    bool quiet = false;           // avoided along its path (Additions::quiet_paths)
     std::optional<Sighting> seen;  // the latest sighting (Agent::on_sighting)
     bool on_sighting = false;      // avoided on it now
   };
   std::vector<Peer> heard;
   bool hears_nobody = false;  // every other drone lost (or never heard): Additions::lost_link_layer
+  bool on_layer = false;      // the last plan went to the separation layer (Additions::quiet_paths: no neighbours)
+  const std::vector<opt::Neighbour> no_neighbours;
   std::vector<DroneId> relay_to;  // drones to send our core to this step
   double last_traj_sent = -std::numeric_limits<double>::infinity();
   double last_core_sent = -std::numeric_limits<double>::infinity();
@@ -238,6 +241,8 @@ struct Agent::Impl {
   /// lies in seen space: the planner's rule for a new plan
   /// (opt::PlannerConfig::seen_stopping_prefix) applied to the old one.
   bool kept_stretch_seen(double now) const;
+  /// Additions::quiet_paths: neighbour j avoided along its last trajectory.
+  void add_quiet_path(int j);
 
   // ---------------------------------------------------------------- section III
   search::PeerPositions peer_positions(double now) const;

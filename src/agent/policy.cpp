@@ -32,6 +32,8 @@ const std::vector<PolicyField>& policy_fields() {
       {"detour_clearance", &P::detour_clearance, nullptr, 0.0, false, "m"},
       {"core_wait_stagger", &P::core_wait_stagger, nullptr, 0.0, false, "s"},
       {"lost_link_altitude_offset", &P::lost_link_altitude_offset, nullptr, 0.0, true, "m"},
+      {"lost_link_age", &P::lost_link_age, nullptr, 0.0, true, "s"},
+      {"quiet_path_spacing", &P::quiet_path_spacing, nullptr, 0.0, true, "m"},
   };
   return f;
 }

@@ -72,6 +72,7 @@ Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) 
     sum.core_speed_restores += s.core_speed_restores;
     sum.core_roundings += s.core_roundings;
     sum.lost_link_layers += s.lost_link_layers;
+    sum.quiet_paths += s.quiet_paths;
   }
   c.emplace_back("accepted", ms.total_accepted());
   c.emplace_back("refused", ms.total_refused());
@@ -108,6 +109,7 @@ Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) 
   c.emplace_back("core_speed_restores", sum.core_speed_restores);
   c.emplace_back("core_roundings", sum.core_roundings);
   c.emplace_back("lost_link_layers", sum.lost_link_layers);
+  c.emplace_back("quiet_paths", sum.quiet_paths);
   return c;
 }
 

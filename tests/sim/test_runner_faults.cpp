@@ -149,6 +149,9 @@ faults:
   ASSERT_TRUE(mon.success) << mon.failure_detail;
   EXPECT_EQ(mon.outcome[1], "arrived");
   EXPECT_EQ(counter(mon, "lost_link_layers"), 1) << "only the silent drone hears nobody";
+  // Additions::quiet_paths: each of the three lays the silent drone's path
+  // out once, and the silent drone each of theirs.
+  EXPECT_EQ(counter(mon, "quiet_paths"), 6);
   EXPECT_GT(peak(on, 1), 1.0 + 0.6) << "the silent drone did not take the layer";
   for (int i : {0, 2, 3}) EXPECT_LT(peak(on, i), 1.0 + 0.3) << "drone " << i << " left the formation's altitude";
   const Vec3& end = on.drones[1].position.back();

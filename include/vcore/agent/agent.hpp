@@ -91,7 +91,7 @@ struct Additions {
   /// point level with g_c on the approach side and one R beyond it on the
   /// far side (core_roundings); off: g_c alone, as section III-C.
   bool round_obstacle_ends = true;
-  /// A drone that hears none of the others for neighbour_lost_age (its own
+  /// A drone that hears none of the others for AgentPolicy::lost_link_age (its own
   /// radio is the likely fault: the others still hear each other) flies
   /// the rest of its way, until the final approach, on a separation layer
   /// AgentPolicy::lost_link_altitude_offset above its goal's altitude
@@ -99,6 +99,16 @@ struct Additions {
   /// when it hears them again (lost_link_layers); off: it flies at the
   /// formation's altitude, seen only by their cameras.
   bool lost_link_layer = true;
+  /// While the drone flies on the layer it plans without the others'
+  /// trajectories, which it no longer hears (their stale allowances froze
+  /// a silent drone where the others, not hearing it, flew into it), and a
+  /// drone not heard for AgentPolicy::lost_link_age, until
+  /// neighbour_lost_age, is avoided along its whole last trajectory from
+  /// when it was last heard (static points AgentPolicy::quiet_path_spacing
+  /// apart, conflict distance without margin): it may have stopped
+  /// anywhere on it (quiet_paths); off: avoided where its trajectory says
+  /// it is now.
+  bool quiet_paths = true;
 };
 
 /// Which method: ours (every addition on) or the paper's as written.
@@ -319,6 +329,7 @@ struct AgentStats {
   std::uint64_t core_speed_restores = 0;       ///< slowed cores re-planned at full speed past the obstacle
   std::uint64_t core_roundings = 0;            ///< core re-plans with the rounding points beside g_c
   std::uint64_t lost_link_layers = 0;          ///< times this drone, hearing nobody, took the separation layer
+  std::uint64_t quiet_paths = 0;               ///< times a quiet neighbour's path was laid out to avoid (Additions::quiet_paths)
   // Delivery (docs/integration.md, "Delivery").
   std::uint64_t messages_stale = 0;      ///< refused as older than held (part of messages_refused)
   std::uint64_t trajectory_resends = 0;  ///< own trajectory re-sent unchanged (or hold announcements)

@@ -106,6 +106,17 @@ struct AgentPolicy {
   /// every collision was between the silent drone and one beside or behind
   /// it, outside both cameras' fields of view.
   double lost_link_altitude_offset = 0.8;
+  /// ... once it has heard none of the others for this long [s], > 0: three
+  /// re-broadcast periods (AgentConfig::rebroadcast_period 0.5 s), so that
+  /// at 30 % loss all three of E3's others fall quiet together about once
+  /// in 10^4 windows. Until 2026-12-24 it waited for neighbour_lost_age
+  /// (4 s), and most collisions of the silent-drone runs came 1.3-3.3 s
+  /// after the drone fell silent (docs/experiments.md, "Links and faults").
+  double lost_link_age = 1.5;
+  /// Spacing of the points a quiet neighbour is avoided at along its last
+  /// trajectory [m], > 0 (Additions::quiet_paths): below the 0.5 m
+  /// conflict distance, so that no stretch of it is left out.
+  double quiet_path_spacing = 0.4;
 
   /// Throws ConfigError naming the field (AgentPolicy.NAME).
   void validate() const;
