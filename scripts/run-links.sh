@@ -2,6 +2,9 @@
 # "Links and faults" of docs/experiments.md: E3 and E4 over lossy, delayed
 # links, with clock skew, and with one drone silent or down at three times.
 # Usage: scripts/run-links.sh [OUT_DIR] [TRIALS]
+# VCORE_LINKS_ADDITIONS="{quiet_paths: false}" sets planner.additions in
+# every variant (the ablation of the lost-link additions, which act only
+# when messages stop).
 # The variants are the repository's scenario files with their `comms`
 # block replaced and a `faults` list added (written to OUT/scenarios/, so
 # every run can be repeated with its own file). About 5 min on 2 cores
@@ -16,10 +19,14 @@ mkdir -p "$out/scenarios"
 
 # variant NAME BASE LATENCY_MS DROP SKEW_MS [FAULT_YAML [DETECT_DRONES]]: writes OUT/scenarios/NAME.yaml
 variant() {
-  python3 - "$here/scenarios/$2" "$out/scenarios/$1.yaml" "$1" "$3" "$4" "$5" "${6:-}" "${7:-}" <<'EOF'
+  python3 - "$here/scenarios/$2" "$out/scenarios/$1.yaml" "$1" "$3" "$4" "$5" "${6:-}" "${7:-}" "${VCORE_LINKS_ADDITIONS:-}" <<'EOF'
 import re, sys
-src, dst, name, lat, drop, skew, fault, detect = sys.argv[1:9]
+src, dst, name, lat, drop, skew, fault, detect, additions = sys.argv[1:10]
 text = open(src).read()
+if additions:
+    text, n = re.subn(r"(?m)^planner:[ \t]*\n", f"planner:\n  additions: {additions}\n", text)
+    if n != 1:
+        sys.exit(f"{src}: expected one planner block")
 comms = f"comms:\n  latency_ms: {lat}\n  drop_rate: {drop}\n  clock_skew_ms: {skew}\n"
 text, n = re.subn(r"(?m)^comms:\n(?:  .*\n)*", comms, text)
 if n != 1:
