@@ -105,9 +105,9 @@ void Agent::Impl::safety_check(double now) {
 }
 
 bool Agent::Impl::drone_conflict(double now) {
-  if (!traj || on_layer) return false;
+  if (!traj) return false;
   rebuild_neighbours();
-  return opt::first_conflict(*traj, neighbours, now, now + cfg.conflict_horizon, 0.05, cfg.conflict_distance,
+  return opt::first_conflict(*traj, on_layer ? layer_neighbours : neighbours, now, now + cfg.conflict_horizon, 0.05, cfg.conflict_distance,
                              opt::ConflictRule::kNoCloserThanAtStart)
       .has_value();
 }

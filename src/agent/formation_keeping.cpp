@@ -156,7 +156,8 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
     }
   }
   bool layer_now = false;
-  if (cfg.additions.lost_link_layer && hears_nobody && !escaping && (goal() - s.position).norm() > horizon) {
+  if (cfg.additions.lost_link_layer && hears_nobody && !escaping &&
+      (goal() - s.position).head<2>().norm() > cfg.policy.lost_link_descent_radius) {
     // The separation layer: the same way, at goal z +- the offset (above
     // when the altitude band leaves room, else below, else none).
     double z_lo, z_hi;
@@ -175,7 +176,15 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
   }
   req.map = map;
   on_layer = layer_now && cfg.additions.quiet_paths;
-  req.neighbours = on_layer ? &no_neighbours : &neighbours;
+  if (on_layer) {
+    // What it last heard of the others, without the stale allowances
+    // (growing to stale_margin_max, they froze silent drones in place)
+    // and without their laid-out paths.
+    layer_neighbours.clear();
+    for (int j = 0; j < cfg.num_drones; ++j)
+      if (j != id && others[j]) layer_neighbours.push_back(opt::Neighbour{j, *others[j], 0.0});
+  }
+  req.neighbours = on_layer ? &layer_neighbours : &neighbours;
   // A lowered limit is reached by braking within a_max: a plan cannot start
   // above its own v_max (per axis), so step down by what one knot span of
   // braking allows and let the next replan continue.

@@ -86,8 +86,8 @@ struct Agent::Impl {
   };
   std::vector<Peer> heard;
   bool hears_nobody = false;  // every other drone lost (or never heard): Additions::lost_link_layer
-  bool on_layer = false;      // the last plan went to the separation layer (Additions::quiet_paths: no neighbours)
-  const std::vector<opt::Neighbour> no_neighbours;
+  bool on_layer = false;      // the last plan went to the separation layer (Additions::quiet_paths)
+  std::vector<opt::Neighbour> layer_neighbours;  // ... and whom it avoided there: last trajectories, no allowance
   std::vector<DroneId> relay_to;  // drones to send our core to this step
   double last_traj_sent = -std::numeric_limits<double>::infinity();
   double last_core_sent = -std::numeric_limits<double>::infinity();

@@ -115,9 +115,9 @@ TEST(RunnerFaults, ClockSkewIsDrawnPerDroneAndTolerated) {
 }
 
 // Additions::lost_link_layer: drone 1 falls silent at t = 1 s on a 30 m
-// flight. Hearing nobody after neighbour_lost_age (4 s), it climbs to its
+// flight. Hearing nobody after lost_link_age (1.5 s), it climbs to its
 // goal's altitude + lost_link_altitude_offset (0.8 m) and comes down only
-// for the final approach; the three others, which still hear each other,
+// above its goal; the three others, which still hear each other,
 // keep the formation's altitude. Switched off, the silent drone stays at
 // the formation's altitude too. Both flights arrive.
 TEST(RunnerFaults, ADroneThatHearsNobodyFliesOnTheSeparationLayer) {
@@ -154,8 +154,16 @@ faults:
   EXPECT_EQ(counter(mon, "quiet_paths"), 6);
   EXPECT_GT(peak(on, 1), 1.0 + 0.6) << "the silent drone did not take the layer";
   for (int i : {0, 2, 3}) EXPECT_LT(peak(on, i), 1.0 + 0.3) << "drone " << i << " left the formation's altitude";
-  const Vec3& end = on.drones[1].position.back();
-  EXPECT_NEAR(end.z(), 1.0, 0.15) << "it comes down to its goal";
+  // It leaves the layer only above its goal (lost_link_descent_radius,
+  // 1 m) and comes down onto it.
+  const Vec3 goal1(30, -1, 1);
+  const auto& p1 = on.drones[1].position;
+  std::size_t last_high = 0;
+  for (std::size_t k = 0; k < p1.size(); ++k)
+    if (p1[k].z() > 1.0 + 0.6) last_high = k;
+  ASSERT_GT(last_high, 0u);
+  EXPECT_LT((p1[last_high] - goal1).head<2>().norm(), 1.0 + 0.1) << "left the layer away from its goal";
+  EXPECT_LT((p1.back() - goal1).norm(), 0.5) << "it comes down to its goal";
 
   Scenario off_sc = parse_scenario(base + "planner:\n  additions: {lost_link_layer: false}\n", "faults.yaml");
   const TrialRecord off = run_trial(off_sc, 0);

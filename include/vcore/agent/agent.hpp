@@ -93,21 +93,23 @@ struct Additions {
   bool round_obstacle_ends = true;
   /// A drone that hears none of the others for AgentPolicy::lost_link_age (its own
   /// radio is the likely fault: the others still hear each other) flies
-  /// the rest of its way, until the final approach, on a separation layer
+  /// the rest of its way, until it is above its goal
+  /// (AgentPolicy::lost_link_descent_radius), on a separation layer
   /// AgentPolicy::lost_link_altitude_offset above its goal's altitude
   /// (below when the altitude band has no room above) and comes back down
   /// when it hears them again (lost_link_layers); off: it flies at the
   /// formation's altitude, seen only by their cameras.
   bool lost_link_layer = true;
-  /// While the drone flies on the layer it plans without the others'
-  /// trajectories, which it no longer hears (their stale allowances froze
-  /// a silent drone where the others, not hearing it, flew into it), and a
-  /// drone not heard for AgentPolicy::lost_link_age, until
-  /// neighbour_lost_age, is avoided along its whole last trajectory from
-  /// when it was last heard (static points AgentPolicy::quiet_path_spacing
-  /// apart, conflict distance without margin): it may have stopped
-  /// anywhere on it (quiet_paths); off: avoided where its trajectory says
-  /// it is now.
+  /// While the drone flies on the layer it avoids the others on their
+  /// last trajectories without the stale allowances or their laid-out
+  /// paths (the allowances, growing to stale_margin_max, froze a silent
+  /// drone where the others, not hearing it, flew into it), and climbs
+  /// rather than escaping; a drone not heard for AgentPolicy::lost_link_age,
+  /// until neighbour_lost_age, is avoided along its whole last trajectory
+  /// from when it was last heard (static points
+  /// AgentPolicy::quiet_path_spacing apart, conflict distance without
+  /// margin): it may have stopped anywhere on it (quiet_paths); off: avoided
+  /// where its trajectory says it is now, with the stale allowance.
   bool quiet_paths = true;
 };
 

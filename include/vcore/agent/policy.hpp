@@ -113,6 +113,11 @@ struct AgentPolicy {
   /// (4 s), and most collisions of the silent-drone runs came 1.3-3.3 s
   /// after the drone fell silent (docs/experiments.md, "Links and faults").
   double lost_link_age = 1.5;
+  /// ... and leaves the layer only within this horizontal distance of its
+  /// goal [m], > 0, to come down onto it: with the final approach begun a
+  /// planning horizon out, most of the remaining collisions of the
+  /// silent-drone runs were the descent onto a neighbour near the goals.
+  double lost_link_descent_radius = 1.0;
   /// Spacing of the points a quiet neighbour is avoided at along its last
   /// trajectory [m], > 0 (Additions::quiet_paths): below the 0.5 m
   /// conflict distance, so that no stretch of it is left out.
