@@ -101,6 +101,13 @@ void Agent::Impl::safety_check(double now) {
   } else if (drone_conflict(now)) {
     replan_requested = true;
     replan_reason = "drone conflict ahead";
+  } else if (!kept_stretch_seen(now)) {
+    // The stretch it could no longer stop short of reaches space the
+    // camera has not seen (a shadow behind a trunk): plan now, not at
+    // the next periodic replan; a failed plan then stops it short.
+    ++stats.unseen_replans;
+    replan_requested = true;
+    replan_reason = "unseen space ahead";
   }
 }
 

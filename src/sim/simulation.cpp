@@ -58,6 +58,7 @@ Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) 
     sum.sighted_tracks += s.sighted_tracks;
     sum.escapes += s.escapes;
     sum.unseen_stops += s.unseen_stops;
+    sum.unseen_replans += s.unseen_replans;
     sum.creeps += s.creeps;
     sum.varied_retries += s.varied_retries;
     sum.grown_budgets += s.grown_budgets;
@@ -95,6 +96,7 @@ Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) 
   c.emplace_back("detour_avoids", sum.detour_avoids);
   c.emplace_back("escapes", sum.escapes);
   c.emplace_back("unseen_stops", sum.unseen_stops);
+  c.emplace_back("unseen_replans", sum.unseen_replans);
   c.emplace_back("creeps", sum.creeps);
   c.emplace_back("varied_retries", sum.varied_retries);
   c.emplace_back("grown_budgets", sum.grown_budgets);

@@ -255,6 +255,28 @@ map::VoxelGrid cup_map() {
   return m;
 }
 
+/// Flies one agent with perfect tracking from `start` for up to `limit` s
+/// (steps of 20 ms); `done(t, state)` after every step ends the flight
+/// early by returning true. Returns whether it did.
+template <class Done>
+bool fly_one(Agent& a, const Vec3& start, double limit, Done&& done) {
+  State st;
+  st.position = start;
+  std::optional<spline::UniformBSpline> exec;
+  const double dt = 0.02;
+  for (double t = 0; t < limit; t += dt) {
+    a.on_odometry(st, t);
+    auto r = a.step(t);
+    if (r.trajectory) exec = *r.trajectory;
+    if (exec) {
+      const double te = std::min(t + dt, exec->end_time());
+      st = State{exec->position(te), t + dt < exec->end_time() ? exec->velocity(te) : Vec3::Zero(), Vec3::Zero()};
+    }
+    if (done(t, st)) return true;
+  }
+  return false;
+}
+
 /// One drone flies from (0, 0, 1) to (12, 0, 1), perfect tracking; returns
 /// whether it arrived within `limit` s, and the agent's stats.
 std::pair<bool, agent::AgentStats> fly_cup(double progress_timeout, double limit, int detour_after_failures = 2) {
@@ -269,22 +291,11 @@ std::pair<bool, agent::AgentStats> fly_cup(double progress_timeout, double limit
   c.detour_budget_ms = 500.0;
   c.planner.time_budget_ms = 50.0;
   Agent a(c, 0, m);
-  State st;
-  st.position = c.starts[0];
-  std::optional<spline::UniformBSpline> exec;
-  const double dt = 0.02;
-  for (double t = 0; t < limit; t += dt) {
-    a.on_odometry(st, t);
-    auto r = a.step(t);
-    if (r.trajectory) exec = *r.trajectory;
-    if (exec) {
-      const double te = std::min(t + dt, exec->end_time());
-      st = State{exec->position(te), t + dt < exec->end_time() ? exec->velocity(te) : Vec3::Zero(), Vec3::Zero()};
-    }
+  const bool arrived = fly_one(a, c.starts[0], limit, [&](double t, const State& st) {
     EXPECT_FALSE(m.raw_state(st.position) == map::CellState::kOccupied) << "t " << t << " in the wall";
-    if ((st.position - c.goals[0]).norm() < 0.5) return {true, a.stats()};
-  }
-  return {false, a.stats()};
+    return (st.position - c.goals[0]).norm() < 0.5;
+  });
+  return {arrived, a.stats()};
 }
 
 }  // namespace
@@ -314,4 +325,46 @@ TEST(AgentStall, WithoutTheDetourTheCupHoldsTheDrone) {
   const auto [arrived, stats] = fly_cup(1e6, 60.0, 1000000);
   EXPECT_FALSE(arrived);
   EXPECT_EQ(stats.detours, 0u);
+}
+
+// The seen stretch on a kept trajectory (opt::PlannerConfig::
+// seen_stopping_prefix): a slab across the way, x in [6, 7], that the map
+// has never seen. Once the stretch the drone could no longer stop short of
+// reaches it, the drone replans at once (unseen_replans); the plans into
+// it are refused and the drone brakes short of it (unseen_stops) instead
+// of flying on into it on its old plan. It may then creep in from rest (a
+// hovering drone must be able to start), never enter at speed (inside, it
+// may speed up once the stretch ahead is seen again: the slab's far side).
+TEST(AgentUnseen, AKeptTrajectoryDoesNotCarryTheDroneIntoUnseenSpaceAtSpeed) {
+  map::VoxelGridConfig g;
+  g.bounds = Box3(Vec3(-3, -4, 0), Vec3(16, 4, 3));
+  g.resolution = 0.1;
+  g.inflation = 0.3;
+  map::VoxelGrid m(g);
+  m.fill(map::CellState::kUnknown);
+  for (double x = -2.95; x < 16; x += 0.1)
+    for (double y = -3.95; y < 4; y += 0.1)
+      for (double z = 0.05; z < 3; z += 0.1)
+        if (x < 6.0 || x > 7.0) m.set_free(Vec3(x, y, z));
+  AgentConfig c = line_config(1, FormationMode::kNone);
+  c.starts = {Vec3(0, 0, 1)};
+  c.goals = {Vec3(12, 0, 1)};
+  c.planner.time_budget_ms = 50.0;  // the mechanism, not the speed (sanitizer builds)
+  Agent a(c, 0, m);
+  double entry_speed = 0.0, fastest = 0.0;
+  std::string entered;
+  fly_one(a, c.starts[0], 20.0, [&](double t, const State& st) {
+    fastest = std::max(fastest, st.velocity.norm());
+    if (entered.empty() && m.raw_state(st.position) == map::CellState::kUnknown) {
+      entry_speed = st.velocity.norm();
+      entered = "t " + std::to_string(t) + " x " + std::to_string(st.position.x());
+    }
+    return false;
+  });
+  EXPECT_GT(fastest, 1.0) << "the drone never got going";
+  EXPECT_GE(a.stats().unseen_replans, 1u);
+  EXPECT_GE(a.stats().unseen_stops, 1u);
+  EXPECT_LT(entry_speed, 0.6) << "entered the unseen slab at speed (" << entered << "); replans "
+                             << a.stats().unseen_replans << ", stops " << a.stats().unseen_stops << ", failures "
+                             << a.stats().plan_failures;
 }

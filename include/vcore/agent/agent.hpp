@@ -316,6 +316,7 @@ struct AgentStats {
   std::uint64_t detour_avoids = 0;  ///< places later detours avoid (no progress on a detour there)
   std::uint64_t escapes = 0;        ///< escape-point plans of a hovering drone
   std::uint64_t unseen_stops = 0;   ///< stops after a failed plan: the kept trajectory ran into unseen space within the stopping distance
+  std::uint64_t unseen_replans = 0; ///< replans requested because the trajectory's stopping stretch reached unseen space
   std::uint64_t creeps = 0;         ///< plans flown as a slow creep along the A* path (opt::PlannerConfig::Creep)
   std::uint64_t varied_retries = 0;    ///< retries planned with a changed problem (Additions::varied_retries)
   std::uint64_t grown_budgets = 0;     ///< replans with a budget grown after failures (Additions::budget_growth)
