@@ -132,10 +132,10 @@ void Agent::Impl::update_peers(double now) {
   // Nobody heard for lost_link_age: this drone's own radio is the likely
   // fault (Additions::lost_link_layer).
   bool nobody = cfg.num_drones > 1;
-  const double quiet = cfg.policy.lost_link_age;
+  const double quiet_age = cfg.policy.lost_link_age;
   for (int j = 0; j < cfg.num_drones && nobody; ++j) {
     if (j == id) continue;
-    nobody = others[j] ? now - heard[j].stamp > quiet : (!std::isnan(first_step) && now - first_step > quiet);
+    nobody = others[j] ? now - heard[j].stamp > quiet_age : (!std::isnan(first_step) && now - first_step > quiet_age);
   }
   if (nobody != hears_nobody) {
     hears_nobody = nobody;

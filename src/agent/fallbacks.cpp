@@ -114,17 +114,16 @@ void Agent::Impl::safety_check(double now) {
 bool Agent::Impl::drone_conflict(double now) {
   if (!traj) return false;
   rebuild_neighbours();
-  return opt::first_conflict(*traj, on_layer ? layer_neighbours : neighbours, now, now + cfg.conflict_horizon, 0.05, cfg.conflict_distance,
-                             opt::ConflictRule::kNoCloserThanAtStart)
+  return opt::first_conflict(*traj, on_layer ? layer_neighbours : neighbours, now, now + cfg.conflict_horizon, 0.05,
+                             cfg.conflict_distance, opt::ConflictRule::kNoCloserThanAtStart)
       .has_value();
 }
 
 bool Agent::Impl::kept_stretch_seen(double now) const {
   const opt::PlannerConfig& pc = planner.config();
   if (!pc.seen_stopping_prefix || !traj) return true;
-  const double v0 = traj->velocity(now).norm();
-  const double v_stop = v0 < pc.seen_prefix_rest_speed ? v0 : cfg.max_speed;
-  const double t1 = std::min(traj->end_time(), now + pc.seen_prefix_reaction + v_stop / cfg.max_acc);
+  const double t1 =
+      std::min(traj->end_time(), opt::seen_stretch_end(pc, now, traj->velocity(now).norm(), cfg.max_speed, cfg.max_acc));
   const Vec3 p0 = traj->position(now);
   const double near2 = map->inflation() * map->inflation();
   const double dt = std::min(0.05, 0.5 * map->resolution() / std::max(cfg.max_speed, 0.1));

@@ -354,6 +354,12 @@ spline::UniformBSpline braking_trajectory(const State& s, double t0, double max_
   return spline::UniformBSpline(q, 3, dt, t0);
 }
 
+double seen_stretch_end(const PlannerConfig& c, double t0, double v0, double v_max, double a_max) {
+  if (!c.seen_stopping_prefix) return -std::numeric_limits<double>::infinity();
+  const double v = v0 < c.seen_prefix_rest_speed ? v0 : v_max;
+  return t0 + c.seen_prefix_reaction + v / a_max;
+}
+
 double raw_clearance(const map::OccupancyMap& map, const Vec3& x, double r) {
   if (!(r > 0.0)) return 0.0;
   const double res = map.resolution();
@@ -1117,10 +1123,7 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budg
     // Until t_seen the curve must stay in space the map has seen
     // (PlannerConfig::seen_stopping_prefix), outside the start's own
     // inflation radius (a sensor's near field may never be seen).
-    const double v_start = req.start.velocity.norm();
-    const double v_stop = v_start < c.seen_prefix_rest_speed ? v_start : vmax;
-    const double t_seen = c.seen_stopping_prefix ? req.start_time + c.seen_prefix_reaction + v_stop / amax
-                                                 : -std::numeric_limits<double>::infinity();
+    const double t_seen = seen_stretch_end(c, req.start_time, req.start.velocity.norm(), vmax, amax);
     const double near_start2 = map.inflation() * map.inflation();
     bool unseen = false;  // the last first_blocked() stopped at an unknown cell
     Vec3 unseen_at = Vec3::Zero();  // ... at this point

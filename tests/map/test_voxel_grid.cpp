@@ -222,6 +222,15 @@ TEST(VoxelGrid, StorageIsReturnedWhenTheGridGoes) {
   c.bounds = Box3(Vec3(0, 0, 0), Vec3(20, 10, 3));  // 0.6 M cells: 0.6 MB codes + 1.2 MB counts
   c.resolution = 0.1;
   c.inflation = 0.3;
+  // One grid first, unmeasured: under AddressSanitizer its shadow memory
+  // (an eighth of the grid's storage, written when the grid is mapped and
+  // unmapped) stays resident after the first grid goes, 400-530 KB
+  // measured, and is reused by the next ones (every later round passed).
+  // In a plain build it is one more grid before the measured ones.
+  {
+    VoxelGrid warm(c);
+    warm.fill(CellState::kOccupied);
+  }
   for (int k = 0; k < 6; ++k) {
     const long long before = vcore_test::resident_bytes();
     {

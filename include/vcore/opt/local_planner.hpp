@@ -305,6 +305,14 @@ std::optional<double> first_collision(const spline::UniformBSpline& trajectory,
                                       const map::OccupancyMap& map, double t0, double t1, double step,
                                       bool outside_is_collision = true);
 
+/// The end of the stretch that PlannerConfig::seen_stopping_prefix keeps in
+/// seen space, for a trajectory from `t0` at speed `v0` under the limits
+/// v_max / a_max: t0 + seen_prefix_reaction + v / a_max (v = v0 below
+/// seen_prefix_rest_speed, else v_max); -infinity when the rule is off.
+/// The planner's final check and the agent's check of the trajectory it
+/// flies share it.
+double seen_stretch_end(const PlannerConfig& c, double t0, double v0, double v_max, double a_max);
+
 /// Detour guides past the first obstacle that blocks the segment
 /// start -> goal on `map` (inflated queries; `blocked` outside [z_lo, z_hi]
 /// too): for each side (left / right of the travel direction, and over /
