@@ -19,14 +19,18 @@ inline agent::AgentConfig line_config(int n, agent::FormationMode mode) {
   return c;
 }
 
-inline map::VoxelGrid free_map() {
+/// A grid over `bounds` at the tests' 0.1 m cells and 0.3 m inflation,
+/// every cell `fill`.
+inline map::VoxelGrid test_grid(const Box3& bounds, map::CellState fill) {
   map::VoxelGridConfig g;
-  g.bounds = Box3(Vec3(-3, -6, 0), Vec3(16, 6, 3));
+  g.bounds = bounds;
   g.resolution = 0.1;
   g.inflation = 0.3;
   map::VoxelGrid m(g);
-  m.fill(map::CellState::kFree);
+  m.fill(fill);
   return m;
 }
+
+inline map::VoxelGrid free_map() { return test_grid(Box3(Vec3(-3, -6, 0), Vec3(16, 6, 3)), map::CellState::kFree); }
 
 }  // namespace vcore::test

@@ -239,12 +239,7 @@ namespace {
 /// fully known. The straight line, the local horizon (7.5 m) and the local
 /// planner's A* box (3 m round start and local goal) all end inside it.
 map::VoxelGrid cup_map() {
-  map::VoxelGridConfig g;
-  g.bounds = Box3(Vec3(-3, -9, 0), Vec3(16, 9, 3));
-  g.resolution = 0.1;
-  g.inflation = 0.3;
-  map::VoxelGrid m(g);
-  m.fill(map::CellState::kFree);
+  map::VoxelGrid m = test::test_grid(Box3(Vec3(-3, -9, 0), Vec3(16, 9, 3)), map::CellState::kFree);
   for (double z = 0.05; z < 3.0; z += 0.1) {
     for (double y = -4.0; y <= 4.0; y += 0.05) m.set_occupied(Vec3(6.0, y, z));
     for (double x = 3.0; x <= 6.0; x += 0.05) {
@@ -336,12 +331,7 @@ TEST(AgentStall, WithoutTheDetourTheCupHoldsTheDrone) {
 // hovering drone must be able to start), never enter at speed (inside, it
 // may speed up once the stretch ahead is seen again: the slab's far side).
 TEST(AgentUnseen, AKeptTrajectoryDoesNotCarryTheDroneIntoUnseenSpaceAtSpeed) {
-  map::VoxelGridConfig g;
-  g.bounds = Box3(Vec3(-3, -4, 0), Vec3(16, 4, 3));
-  g.resolution = 0.1;
-  g.inflation = 0.3;
-  map::VoxelGrid m(g);
-  m.fill(map::CellState::kUnknown);
+  map::VoxelGrid m = test::test_grid(Box3(Vec3(-3, -4, 0), Vec3(16, 4, 3)), map::CellState::kUnknown);
   for (double x = -2.95; x < 16; x += 0.1)
     for (double y = -3.95; y < 4; y += 0.1)
       for (double z = 0.05; z < 3; z += 0.1)
