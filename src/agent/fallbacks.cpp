@@ -134,6 +134,12 @@ bool Agent::Impl::kept_stretch_seen(double now) const {
   return true;
 }
 
+void Agent::Impl::kept_band(double& z_lo, double& z_hi) const {
+  opt::altitude_band(*map, planner.config(), z_lo, z_hi);
+  z_lo += planner.config().altitude_margin;
+  z_hi -= planner.config().altitude_margin;
+}
+
 bool Agent::Impl::chord_free(const Vec3& a, const Vec3& b) const {
   const double l = (b - a).norm();
   const double step = 0.5 * map->resolution();
@@ -206,9 +212,7 @@ bool Agent::Impl::search_detour(double now, const State& s, StepResult& r) {
   // detour along the floor or the ceiling leads where the camera has not
   // looked (a trunk's foot) and where no plan may go.
   double z_lo, z_hi;
-  opt::altitude_band(*map, planner.config(), z_lo, z_hi);
-  z_lo += planner.config().altitude_margin;
-  z_hi -= planner.config().altitude_margin;
+  kept_band(z_lo, z_hi);
   if (z_lo > z_hi) z_lo = z_hi = 0.5 * (z_lo + z_hi);
   const double cell = detour_astar.config().resolution;  // start and goal inside
   z_lo = std::min({z_lo, s.position.z() - cell, goal().z() - cell});

@@ -161,9 +161,7 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
     // The separation layer: the same way, at goal z +- the offset (above
     // when the altitude band leaves room, else below, else none).
     double z_lo, z_hi;
-    opt::altitude_band(*map, planner.config(), z_lo, z_hi);
-    z_lo += planner.config().altitude_margin;
-    z_hi -= planner.config().altitude_margin;
+    kept_band(z_lo, z_hi);
     const double off = cfg.policy.lost_link_altitude_offset;
     const double up = goal().z() + off, down = goal().z() - off;
     const double layer = up <= z_hi ? up : (down >= z_lo ? down : std::numeric_limits<double>::quiet_NaN());

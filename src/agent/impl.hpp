@@ -85,7 +85,7 @@ struct Agent::Impl {
     bool on_sighting = false;      // avoided on it now
   };
   std::vector<Peer> heard;
-  bool hears_nobody = false;  // every other drone lost (or never heard): Additions::lost_link_layer
+  bool hears_nobody = false;  // no other drone heard for AgentPolicy::lost_link_age: Additions::lost_link_layer
   bool on_layer = false;      // the last plan went to the separation layer (Additions::quiet_paths)
   std::vector<opt::Neighbour> layer_neighbours;  // ... and whom it avoided there: last trajectories, no allowance
   std::vector<DroneId> relay_to;  // drones to send our core to this step
@@ -241,6 +241,9 @@ struct Agent::Impl {
   /// lies in seen space: the planner's rule for a new plan
   /// (opt::PlannerConfig::seen_stopping_prefix) applied to the old one.
   bool kept_stretch_seen(double now) const;
+  /// The altitudes plans keep: opt::altitude_band moved in by the planner's
+  /// soft altitude_margin (may cross when the band is thinner than that).
+  void kept_band(double& z_lo, double& z_hi) const;
   /// Additions::quiet_paths: neighbour j avoided along its last trajectory.
   void add_quiet_path(int j);
 

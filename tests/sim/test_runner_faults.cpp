@@ -15,18 +15,14 @@ using namespace vcore::sim;
 
 namespace {
 
-// Four drones 14 m across open space (no obstacles: the faults are the test).
-std::string open_flight(const std::string& extra) {
-  return R"(name: open-faults
-seed: 7
-time_limit: 60
-world:
-  bounds: {min: [-3, -8, 0], max: [20, 8, 3]}
-swarm:
-  start: [[0, -3, 1], [0, -1, 1], [0, 1, 1], [0, 3, 1]]
-  goal_offset: [14, 0, 0]
-  max_speed: 1.5
-)" + extra;
+// Four drones `length` m (14 by default) across open space (no obstacles:
+// the faults are the test).
+std::string open_flight(const std::string& extra, int length = 14, int time_limit = 60) {
+  const std::string l = std::to_string(length);
+  return "name: open-faults\nseed: 7\ntime_limit: " + std::to_string(time_limit) +
+         "\nworld:\n  bounds: {min: [-3, -8, 0], max: [" + std::to_string(length + 6) +
+         ", 8, 3]}\nswarm:\n  start: [[0, -3, 1], [0, -1, 1], [0, 1, 1], [0, 3, 1]]\n  goal_offset: [" + l +
+         ", 0, 0]\n  max_speed: 1.5\n" + extra;
 }
 
 TrialMetrics fly(const std::string& yaml, const std::string& method = "vcore") {
@@ -121,18 +117,7 @@ TEST(RunnerFaults, ClockSkewIsDrawnPerDroneAndTolerated) {
 // keep the formation's altitude. Switched off, the silent drone stays at
 // the formation's altitude too. Both flights arrive.
 TEST(RunnerFaults, ADroneThatHearsNobodyFliesOnTheSeparationLayer) {
-  const std::string base = R"(name: lost-link
-seed: 7
-time_limit: 80
-world:
-  bounds: {min: [-3, -8, 0], max: [36, 8, 3]}
-swarm:
-  start: [[0, -3, 1], [0, -1, 1], [0, 1, 1], [0, 3, 1]]
-  goal_offset: [30, 0, 0]
-  max_speed: 1.5
-faults:
-  - {drone: 1, at: 1.0, kind: silent}
-)";
+  const std::string base = open_flight("faults:\n  - {drone: 1, at: 1.0, kind: silent}\n", 30, 80);
   auto peak = [](const TrialRecord& r, int i) {
     double z = -1e9;
     for (const Vec3& p : r.drones[static_cast<std::size_t>(i)].position) z = std::max(z, p.z());
