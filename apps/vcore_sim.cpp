@@ -254,6 +254,7 @@ int main(int argc, char** argv) {
       info.seed = sc.seed;
       info.speed = sc.core.speed;
       info.profile = sc.planner.profile;
+      info.budget_clock = sc.planner.budget_clock;
       info.additions = sc.planner.additions;
       vcore::sim::write_results(out_dir, info, summary, results);
       if (!no_plots) {

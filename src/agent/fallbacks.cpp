@@ -206,7 +206,8 @@ bool Agent::Impl::search_detour(double now, const State& s, StepResult& r) {
       detour_avoid_until.erase(detour_avoid_until.begin() + static_cast<std::ptrdiff_t>(k));
     }
   const double t0 = now_ms();
-  const CpuBudget budget(cfg.detour_budget_ms);
+  WorkMeter meter;
+  const CpuBudget budget(cfg.detour_budget_ms, &meter, cfg.planner.budget_clock == opt::BudgetClock::kWork);
   Vec3List path;
   // Inside the altitude band the plans keep, and its soft margin: a
   // detour along the floor or the ceiling leads where the camera has not

@@ -228,6 +228,7 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
     req.time_budget_ms = budget_left;
     pr = planner.plan(req);
   }
+  if (pr.budget_exhausted) ++stats.budget_cuts;
   r.timings.plan_ms += sw.cpu_ms();
   r.timings.plan_wall_ms += sw.wall_ms();
   if (r.timings.plan_ms > budget + 1.0 && log_enabled(LogLevel::kWarn)) {

@@ -29,9 +29,19 @@ CpuBudget::CpuBudget(double budget_ms) noexcept
   }
 }
 
+CpuBudget::CpuBudget(double budget_ms, WorkMeter* meter, bool by_work) noexcept : CpuBudget(budget_ms) {
+  meter_ = meter;
+  by_work_ = meter != nullptr && by_work;
+  if (meter_) units0_ = meter_->units();
+}
+
 bool CpuBudget::expired() const noexcept {
   if (expired_) return true;
   if (!std::isfinite(budget_ms_)) return false;
+  if (by_work_) {
+    expired_ = meter_->units() - units0_ >= 1000.0 * budget_ms_;
+    return expired_;
+  }
   // A thread's CPU time cannot outrun the wall clock, but on a virtual
   // machine the two clocks come from different sources and the CPU clock
   // was measured to jump by up to 1 ms at once: read it (a system call)

@@ -8,6 +8,7 @@
 #include <ostream>
 
 #include "vcore/core/error.hpp"
+#include "work_units.hpp"
 #include "vcore/map/voxel_grid.hpp"
 
 namespace vcore::opt {
@@ -431,7 +432,10 @@ AStarStatus AStar::search_box(const map::OccupancyMap& map, const Vec3& start, c
     }
     if (++expansions_ > config_.max_expansions) return AStarStatus::kLimitReached;
     // Poll the budget every 32 expansions (~15 us).
-    if ((expansions_ & 31) == 0 && budget_ && budget_->expired()) return AStarStatus::kLimitReached;
+    if ((expansions_ & 31) == 0 && budget_) {
+      budget_->charge(32 * kExpansionUnits);
+      if (budget_->expired()) return AStarStatus::kLimitReached;
+    }
     const float gcur = nodes_[ucur].g;
     unsigned char dir = 0;  // the step's number in this loop's order (the parent's code)
     for (int dz = -1; dz <= 1; ++dz) {

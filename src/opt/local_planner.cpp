@@ -7,6 +7,7 @@
 #include <ostream>
 
 #include "vcore/spline/fit.hpp"
+#include "work_units.hpp"
 
 namespace vcore::opt {
 
@@ -19,6 +20,14 @@ const char* to_string(PlanStatus s) noexcept {
   return "?";
 }
 std::ostream& operator<<(std::ostream& os, PlanStatus s) { return os << to_string(s); }
+
+const char* to_string(BudgetClock c) noexcept {
+  switch (c) {
+    case BudgetClock::kCpuTime: return "cpu";
+    case BudgetClock::kWork: return "work";
+  }
+  return "?";
+}
 
 const char* to_string(PlanFailure f) noexcept {
   switch (f) {
@@ -658,10 +667,14 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
   impl_->astar.clear_memo();  // the map may have changed since the last plan
   // The budget starts after the one-off sizing.
   const double budget_ms = req.time_budget_ms > 0.0 ? req.time_budget_ms : config_.time_budget_ms;
-  const CpuBudget budget(budget_ms);
+  // Both budgets read one meter (kWork): the optimized guesses' work counts
+  // toward the whole plan's budget too.
+  WorkMeter meter;
+  const bool by_work = config_.budget_clock == BudgetClock::kWork;
+  const CpuBudget budget(budget_ms, &meter, by_work);
   // The optimized guesses get the budget less the creep's reserve.
   const bool creep_on = config_.creep.enabled && config_.degree == 3 && req.attempt >= config_.creep.min_attempt;
-  const CpuBudget opt_budget(creep_on ? (1.0 - config_.creep.budget_share) * budget_ms : budget_ms);
+  const CpuBudget opt_budget(creep_on ? (1.0 - config_.creep.budget_share) * budget_ms : budget_ms, &meter, by_work);
   auto out_of_time = [&] { return opt_budget.expired(); };
   auto wall_ms = [](Clock::time_point a) {
     return std::chrono::duration<double, std::milli>(Clock::now() - a).count();
@@ -791,6 +804,7 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
     best.reason = PlanFailure::kTimeBudget;
   }
   best.cpu_ms = budget.elapsed_cpu_ms();
+  best.work_ms = meter.units() / 1000.0;
   impl_->optimizer.set_budget(nullptr);  // the budget dies with this call
   impl_->astar.set_budget(nullptr);
   best.compute_ms = std::chrono::duration<double, std::milli>(Clock::now() - wall0).count();
@@ -1134,6 +1148,8 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budg
       const double t_free = free_from(q, cur_dt, smp);
       const int segs = static_cast<int>(q.cols()) - p;
       unseen = false;
+      // Work: the samples of the whole curve (most checks pass).
+      budget.charge(kCheckSampleUnits * segs * smp.samples());
       for (int k = 0; k < segs; ++k)
         for (int a = 0; a < smp.samples(); ++a) {
           const double t = req.start_time + (k + smp.x(a)) * cur_dt;

@@ -9,6 +9,7 @@
 #include <ostream>
 
 #include "vcore/core/error.hpp"
+#include "work_units.hpp"
 
 namespace vcore::opt {
 
@@ -74,6 +75,7 @@ struct Optimizer::Impl {
     const int nfree = last - first;
     // Out of time inside a line search: an infinite cost ends it at once
     // (the best point so far is what minimize() returns).
+    if (budget) budget->charge(nfree * (kEvalUnitsPerPoint + kEvalUnitsPerPointTerm * static_cast<double>(terms->size())));
     if (budget && (timed_out || ((evaluations & 3) == 3 && budget->expired()))) {
       timed_out = true;
       ++evaluations;

@@ -73,6 +73,7 @@ Json run_header(const RunInfo& run) {
   j["seed"] = run.seed;
   j["speed"] = num(run.speed);
   j["profile"] = run.profile;
+  j["budget_clock"] = run.budget_clock;
   Json ad = Json::object();
   for (const auto& [name, on] : run.additions) ad[name] = on;
   j["additions"] = ad;

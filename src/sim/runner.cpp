@@ -74,6 +74,7 @@ agent::AgentConfig agent_config(const Scenario& sc, int i) {
   ac.allocation.tau = sc.planner.deviation_tau;
   ac.allocation.check_horizon = sc.planner.check_horizon;
   ac.planner.time_budget_ms = sc.planner.time_budget_ms;
+  ac.planner.budget_clock = sc.planner.budget_clock == "cpu" ? opt::BudgetClock::kCpuTime : opt::BudgetClock::kWork;
   ac.additions = agent::additions_for(sc.planner.profile == "paper" ? agent::Profile::kPaper : agent::Profile::kVcore);
   for (const auto& [name, on] : sc.planner.additions)
     for (const auto& sw : agent::addition_switches())

@@ -193,6 +193,8 @@ struct Checker {
     non_negative(p.speed_allocation_start, "planner.speed_allocation_start", "speed_allocation_start");
     if (!(std::isfinite(p.time_budget_ms) && p.time_budget_ms > 0))
       s.fail("planner.time_budget_ms", "time_budget_ms " + num(p.time_budget_ms) + " must be finite and > 0");
+    if (p.budget_clock != "work" && p.budget_clock != "cpu")
+      s.fail("planner.budget_clock", "unknown budget clock '" + p.budget_clock + "' (allowed: work, cpu)");
     agent::AgentPolicy policy;
     for (const auto& [name, v] : p.policy) {
       for (const agent::PolicyField& f : agent::policy_fields()) {

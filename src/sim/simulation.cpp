@@ -62,6 +62,7 @@ Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) 
     sum.creeps += s.creeps;
     sum.varied_retries += s.varied_retries;
     sum.grown_budgets += s.grown_budgets;
+    sum.budget_cuts += s.budget_cuts;
     sum.other_topologies += s.other_topologies;
     sum.guides += s.guides;
     sum.emergency_stops += s.emergency_stops;
@@ -100,6 +101,7 @@ Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) 
   c.emplace_back("creeps", sum.creeps);
   c.emplace_back("varied_retries", sum.varied_retries);
   c.emplace_back("grown_budgets", sum.grown_budgets);
+  c.emplace_back("budget_cuts", sum.budget_cuts);
   c.emplace_back("other_topologies", sum.other_topologies);
   c.emplace_back("guides", sum.guides);
   c.emplace_back("emergency_stops", sum.emergency_stops);

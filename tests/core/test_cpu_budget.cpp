@@ -59,3 +59,36 @@ TEST(CpuBudget, TimeSpentWaitingIsNotCharged) {
   spin_until_expired(b);
   EXPECT_TRUE(b.expired());
 }
+
+TEST(CpuBudget, AWorkBudgetExpiresOnTheWorkChargedAndNotOnTime) {
+  WorkMeter meter;
+  meter.add(123.0);  // work before the budget starts is not its own
+  const CpuBudget b(0.5, &meter, true);  // 500 units
+  EXPECT_TRUE(b.counts_work());
+  // Time alone (CPU spent, nothing charged) does not spend it.
+  const double w0 = steady_ms();
+  volatile double x = 1.0;
+  while (steady_ms() - w0 < 5.0) x = std::sqrt(x + 1.0);
+  EXPECT_FALSE(b.expired());
+  b.charge(499.0);
+  EXPECT_FALSE(b.expired());
+  b.charge(1.0);
+  EXPECT_TRUE(b.expired());
+  EXPECT_DOUBLE_EQ(meter.units(), 623.0);
+  EXPECT_GT(b.elapsed_cpu_ms(), 0.0) << "still reports CPU time";
+}
+
+TEST(CpuBudget, ACpuBudgetWithAMeterCountsWorkButExpiresOnCpuTime) {
+  WorkMeter meter;
+  const CpuBudget b(5.0, &meter, false);
+  EXPECT_FALSE(b.counts_work());
+  b.charge(1e9);
+  EXPECT_FALSE(b.expired()) << "work does not spend a CPU-time budget";
+  EXPECT_DOUBLE_EQ(meter.units(), 1e9);
+  spin_until_expired(b);
+  EXPECT_TRUE(b.expired());
+  // Without a meter, charges go nowhere.
+  const CpuBudget none(5.0);
+  none.charge(1e9);
+  EXPECT_FALSE(none.counts_work());
+}

@@ -456,6 +456,54 @@ TEST(LocalPlanner, TheTimeBudgetBoundsEveryPlan) {
   EXPECT_GT(exhausted, 0);
 }
 
+TEST(LocalPlanner, AWorkBudgetMakesABudgetCutPlanRepeatable) {
+  // The same dense-forest requests planned again and again under a small
+  // budget: with BudgetClock::kWork every result is the same (the budget
+  // is cut at the same point of the same work), with plans the budget
+  // did cut among them, and the work counted stays near the budget.
+  test::FlightConfig fc;
+  const auto trunks = test::make_forest(3, {fc.start, fc.goal}, 200);
+  map::VoxelGrid grid(test::forest_grid_config());
+  test::fill_grid(grid, trunks);
+  PlannerConfig pc;
+  pc.time_budget_ms = 0.3;
+  pc.budget_clock = BudgetClock::kWork;
+  int cut = 0, compared = 0;
+  for (double x = 0.0; x < 30.0; x += 1.5) {
+    PlanRequest q;
+    q.start.position = Vec3(x, 0, 1);
+    if (grid.is_occupied(q.start.position)) continue;
+    q.local_goal = fc.goal;
+    q.map = &grid;
+    std::optional<PlanResult> first;
+    for (int rep = 0; rep < 3; ++rep) {
+      LocalPlanner planner(pc);  // a fresh planner: nothing carried over
+      const PlanResult r = planner.plan(q);
+      if (!first) {
+        first = r;
+        if (r.budget_exhausted) ++cut;
+        // One evaluation, expansion batch or check past the budget at most.
+        EXPECT_LT(r.work_ms, pc.time_budget_ms + 0.1) << "x " << x;
+        continue;
+      }
+      ++compared;
+      EXPECT_EQ(r.status, first->status) << "x " << x;
+      EXPECT_EQ(r.reason, first->reason) << "x " << x;
+      EXPECT_EQ(r.evaluations, first->evaluations) << "x " << x;
+      EXPECT_EQ(r.guesses, first->guesses) << "x " << x;
+      EXPECT_DOUBLE_EQ(r.work_ms, first->work_ms) << "x " << x;
+      ASSERT_EQ(r.trajectory.empty(), first->trajectory.empty()) << "x " << x;
+      if (!r.trajectory.empty()) {
+        EXPECT_EQ(r.trajectory.control_points(), first->trajectory.control_points()) << "x " << x;
+      }
+    }
+  }
+  EXPECT_GT(cut, 0) << "no plan was cut by the budget: the test shows nothing";
+  EXPECT_GT(compared, 10);
+  EXPECT_STREQ(to_string(BudgetClock::kWork), "work");
+  EXPECT_STREQ(to_string(BudgetClock::kCpuTime), "cpu");
+}
+
 TEST(LocalPlanner, FloorAndCeilingHoldThePlan) {
   // A goal just above the floor and one just under the ceiling: the plan
   // keeps between them (map z in [0, 3], inflation 0.3: hard band [0.3, 2.7]).

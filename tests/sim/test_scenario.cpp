@@ -313,6 +313,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"fault unknown key", WB SW "faults:\n  - {drone: 1, at: 2, kind: down, why: rain}\n", 7,
                 "faults[0].why", "unknown key"},
         BadCase{"unknown profile", WB SW "planner:\n  profile: ego\n", 7, "planner.profile", "unknown profile 'ego'"},
+        BadCase{"unknown budget clock", WB SW "planner:\n  budget_clock: wall\n", 7, "planner.budget_clock",
+                "unknown budget clock 'wall'"},
         BadCase{"unknown addition", WB SW "planner:\n  additions: {detours: false, teleport: true}\n", 7,
                 "planner.additions.teleport", "unknown key 'teleport'"},
         BadCase{"addition not a bool", WB SW "planner:\n  additions: {detours: sometimes}\n", 7,
@@ -343,6 +345,14 @@ TEST(Scenario, FaultsAndClockSkewParse) {
   EXPECT_EQ(s.faults[1].kind, FaultSpec::Kind::kDown);
   EXPECT_STREQ(to_string(FaultSpec::Kind::kDown), "down");
   EXPECT_TRUE(parse_scenario(kMinimal, "m.yaml").faults.empty());
+}
+
+TEST(Scenario, BudgetClockParsesAndDefaultsToWork) {
+  EXPECT_EQ(parse_scenario(kMinimal, "m.yaml").planner.budget_clock, "work");
+  EXPECT_EQ(parse_scenario(WB SW "planner:\n  budget_clock: cpu\n", "c.yaml").planner.budget_clock, "cpu");
+  EXPECT_EQ(agent_config(parse_scenario(kMinimal, "m.yaml"), 0).planner.budget_clock, opt::BudgetClock::kWork);
+  EXPECT_EQ(agent_config(parse_scenario(WB SW "planner:\n  budget_clock: cpu\n", "c.yaml"), 0).planner.budget_clock,
+            opt::BudgetClock::kCpuTime);
 }
 
 TEST(Scenario, ProfileAndAdditionsParse) {

@@ -204,7 +204,7 @@ namespace {
 // Six drones, a lossy bus with latency: the bus draws a loss per message and
 // receiver in publication order, so a publication order that depended on
 // the threads would change the trial.
-Scenario lossy_forest() {
+Scenario lossy_forest(const std::string& budget = "time_budget_ms: 1000") {
   return parse_scenario(R"(name: sim-threads
 seed: 5
 time_limit: 40
@@ -220,8 +220,7 @@ swarm:
   max_speed: 1.5
 comms: {latency_ms: 20, drop_rate: 0.2}
 planner:
-  time_budget_ms: 1000
-)",
+  )" + budget + "\n",
                         "sim-threads.yaml");
 }
 
@@ -279,6 +278,26 @@ TEST(Simulation, AnyThreadCountGivesTheSameRecord) {
     EXPECT_GT(steps, 500);
     expect_same_record(ra, many.finish(), threads);
   }
+}
+
+TEST(Simulation, ATrialCutByItsWorkBudgetRepeatsOnAnyThreadCount) {
+  // A replan budget small enough to cut plans (the default clock, work):
+  // the trial is the same on every run and thread count, although the CPU
+  // time each plan took is not.
+  const Scenario sc = lossy_forest("time_budget_ms: 0.15");
+  ASSERT_EQ(sc.planner.budget_clock, "work");
+  const TrialRecord ra = run_trial(sc, 0);
+  Simulation many(sc, 0, SimulationOptions{{}, 2});
+  while (many.step()) {
+  }
+  const TrialRecord rb = many.finish();
+  std::int64_t cuts = 0;
+  for (const auto& [name, value] : ra.counters)
+    if (name == "budget_cuts") cuts = value;
+  EXPECT_GT(cuts, 0) << "the budget cut no plan: the test shows nothing";
+  expect_same_record(ra, rb, 2);
+  EXPECT_EQ(ra.replan_ms.size(), rb.replan_ms.size());
+  EXPECT_NE(ra.replan_ms, rb.replan_ms) << "the CPU times themselves differ run to run";
 }
 
 TEST(Simulation, RefusesZeroThreads) {

@@ -320,6 +320,7 @@ struct AgentStats {
   std::uint64_t creeps = 0;         ///< plans flown as a slow creep along the A* path (opt::PlannerConfig::Creep)
   std::uint64_t varied_retries = 0;    ///< retries planned with a changed problem (Additions::varied_retries)
   std::uint64_t grown_budgets = 0;     ///< replans with a budget grown after failures (Additions::budget_growth)
+  std::uint64_t budget_cuts = 0;       ///< replans the time budget ended (opt::PlanResult::budget_exhausted)
   std::uint64_t other_topologies = 0;  ///< plans whose result came from a further initial guess (Additions::topologies)
   std::uint64_t guides = 0;            ///< ALAS guide points set (section III-D)
   // Our additions to the paper's method (docs/architecture.md, "The agent's

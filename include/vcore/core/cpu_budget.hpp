@@ -32,12 +32,41 @@ class Stopwatch {
   double cpu0_, wall0_;
 };
 
+/// Work a computation has done, counted by the computation itself (the
+/// optimizer's cost evaluations, A* expansions, final-check samples), in
+/// work units: one unit is about one microsecond of CPU time on the machine
+/// the charges were calibrated on (docs/performance.md, "Work budgets").
+/// A budget of work instead of CPU time makes a computation's result
+/// depend on its inputs alone, not on the machine's speed or load.
+class WorkMeter {
+ public:
+  void add(double units) noexcept { units_ += units; }
+  double units() const noexcept { return units_; }
+
+ private:
+  double units_ = 0.0;
+};
+
 class CpuBudget {
  public:
   /// No limit: never expires.
   CpuBudget() noexcept = default;
   /// `budget_ms` of the calling thread's CPU time, starting now; +inf = no limit.
   explicit CpuBudget(double budget_ms) noexcept;
+  /// With a meter, every charge() is counted on it; with `by_work` the
+  /// budget is `budget_ms` of work (1000 units per ms) counted from now on,
+  /// expired() once the computations polling it charged that much, else
+  /// CPU time as above. nullptr meter: the CPU-time budget above.
+  /// elapsed_cpu_ms() reports CPU time either way.
+  CpuBudget(double budget_ms, WorkMeter* meter, bool by_work) noexcept;
+
+  /// Count work done under this budget (onto its meter; nothing for a
+  /// CPU-time budget). Computations that poll a budget charge it.
+  void charge(double units) const noexcept {
+    if (meter_) meter_->add(units);
+  }
+  /// The budget is one of work, not of CPU time.
+  bool counts_work() const noexcept { return by_work_; }
 
   /// True once the calling thread spent the budget since construction.
   /// Must be polled from the thread that constructed it.
@@ -53,6 +82,9 @@ class CpuBudget {
   static constexpr double kReadEveryPollMs = 0.02;  ///< below this much left, every poll reads
   mutable double next_read_ms_ = 0.0;  ///< steady-clock time since construction of the next CPU read [ms]
   mutable bool expired_ = false;
+  WorkMeter* meter_ = nullptr;
+  double units0_ = 0.0;
+  bool by_work_ = false;
 };
 
 }  // namespace vcore

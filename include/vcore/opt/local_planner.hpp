@@ -18,6 +18,10 @@
 
 namespace vcore::opt {
 
+/// What a planning budget counts (PlannerConfig::budget_clock).
+enum class BudgetClock { kCpuTime, kWork };
+const char* to_string(BudgetClock c) noexcept;
+
 struct PlannerConfig {
   double lambda_s = paper::kLambdaSmooth;      ///< smoothness weight lambda_s (eq. 6; paper 1.0)
   double lambda_d = paper::kLambdaFeasibility;      ///< feasibility weight lambda_d (eq. 6; paper 0.1)
@@ -104,6 +108,15 @@ struct PlannerConfig {
   /// E4, E5 and E6; 2 ms bounds the tail (a failing plan retries soon with
   /// another problem instead of repairing one for 20 ms).
   double time_budget_ms = 2.0;
+  /// What time_budget_ms counts. kCpuTime (the default, for flight): the
+  /// thread's CPU time. kWork: the planner's own count of the work it did
+  /// (WorkMeter: cost evaluations by size, A* expansions, final-check
+  /// samples), calibrated to about 1 ms of CPU per ms of budget on the
+  /// reference machine, so that a plan depends on its request alone, not on
+  /// the computer's speed or load: what a simulator needs to make a
+  /// trial repeatable from its seed (vcore-sim's default). plan() still
+  /// reports the CPU time it took (PlanResult::cpu_ms).
+  BudgetClock budget_clock = BudgetClock::kCpuTime;
   /// A plan that comes closer than this to a neighbour's broadcast
   /// trajectory (centre to centre, same time, over the swarm_check_fraction
   /// part) is not usable (kDroneConflict; another topology is tried) [m],
@@ -261,7 +274,8 @@ struct PlanResult {
   /// with the anchors it had).
   bool rebound_without_path = false;
   bool crept = false;     ///< the result follows the A* path slowly (PlannerConfig::Creep)
-  double cpu_ms = 0.0;    ///< thread CPU time of all of plan() [ms] (what the budget counts)
+  double cpu_ms = 0.0;    ///< thread CPU time of all of plan() [ms] (what a kCpuTime budget counts)
+  double work_ms = 0.0;   ///< the work plan() counted [ms of work] (what a kWork budget counts; WorkMeter)
   // ---- where the time went [ms] (steady clock, this thread) ----
   double guess_ms = 0.0;  ///< building initial guesses (polylines, profile, fit, detours)
   double solve_ms = 0.0;  ///< the optimizer

@@ -28,6 +28,7 @@ struct RunInfo {
   std::string profile = "vcore";  ///< planner.profile of the run
   /// planner.additions switched over the profile (name, on), in file order.
   std::vector<std::pair<std::string, bool>> additions;
+  std::string budget_clock = "work";  ///< planner.budget_clock of the run
 };
 
 /// How much goes into series.json.

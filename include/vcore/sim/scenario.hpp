@@ -139,6 +139,12 @@ struct PlannerSpec {
   bool large_obstacle_handling = true;
   /// (extension) CPU-time budget of one local replan [ms], > 0 (opt::PlannerConfig::time_budget_ms).
   double time_budget_ms = 2.0;
+  /// (extension) What time_budget_ms counts: `work` (the default here) the
+  /// planner's own count of its work (opt::BudgetClock::kWork), so that a
+  /// trial is the same on every run and machine; `cpu` the replan's CPU
+  /// time, as on a flying drone (kCpuTime; a budget-limited trial then
+  /// depends on the machine's speed and load).
+  std::string budget_clock = "work";
   /// `vcore` (ours, every addition on) or `paper` (the method as the paper
   /// writes it: every addition off); agent::Profile.
   std::string profile = "vcore";
