@@ -5,7 +5,8 @@
 //    planner, so both solvers see identical requests). Counters: median,
 //    p90, p99, worst (wall and thread CPU time), the planner's CPU split
 //    (initial guess / optimizer / checks, median and p99), share of safe
-//    plans, median cost.
+//    plans, median cost, the work counted (median, p99) and CPU time per
+//    unit of work (p10, median, p90: the work budget's calibration).
 //  BM_Optimizer/<solver>/<N>: minimize() alone on a fixed problem with N
 //    control points (J_s + J_d + J_c anchors + terminal).
 //  BM_AStar: the front end's search around one trunk (an analytic map).
@@ -53,7 +54,7 @@ double percentile(std::vector<double> v, double q) {
 
 void BM_Replan(benchmark::State& state) {
   const SolverKind kind = static_cast<SolverKind>(state.range(0));
-  std::vector<double> wall, cpu, cost, guess, solve, check;
+  std::vector<double> wall, cpu, cost, guess, solve, check, work, cpu_per_work;
   int safe = 0, approx = 0, failed = 0;
   double total_s = 0.0;
   for (auto _ : state) {
@@ -88,6 +89,8 @@ void BM_Replan(benchmark::State& state) {
         guess.push_back(r.guess_ms);
         solve.push_back(r.solve_ms);
         check.push_back(r.check_ms);
+        work.push_back(r.work_ms);
+        if (r.work_ms > 0.0) cpu_per_work.push_back(cpu.back() / r.work_ms);
         if (r.status == PlanStatus::kSafe) ++safe;
         else if (r.status == PlanStatus::kApproximate) ++approx;
         else ++failed;
@@ -112,6 +115,14 @@ void BM_Replan(benchmark::State& state) {
   state.counters["solve_p99_ms"] = percentile(solve, 0.99);
   state.counters["check_p99_ms"] = percentile(check, 0.99);
   state.counters["cpu_worst_ms"] = percentile(cpu, 1.0);
+  // The work each plan counted (PlannerConfig::budget_clock = kWork counts
+  // this instead of CPU time; src/opt/work_units.hpp) and how CPU time
+  // compares with it plan by plan (1 on the calibration machine).
+  state.counters["work_median_ms"] = percentile(work, 0.5);
+  state.counters["work_p99_ms"] = percentile(work, 0.99);
+  state.counters["cpu_per_work_p10"] = percentile(cpu_per_work, 0.1);
+  state.counters["cpu_per_work_median"] = percentile(cpu_per_work, 0.5);
+  state.counters["cpu_per_work_p90"] = percentile(cpu_per_work, 0.9);
   state.counters["safe_pct"] = 100.0 * safe / n;
   state.counters["approx_pct"] = 100.0 * approx / n;
   state.counters["failed_pct"] = 100.0 * failed / n;

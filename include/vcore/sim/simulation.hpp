@@ -24,8 +24,9 @@
 /// it in phase 5; the results of phase 6 (outboxes onto the bus, events,
 /// trajectories) are then applied in drone order, exactly as with one
 /// thread. A trial's record is therefore the same for any thread count
-/// (for plans that the CPU budget does not cut: a budget-limited plan
-/// depends on the machine's timing, with any number of threads).
+/// (with the scenario's default `planner.budget_clock: work`; with `cpu`
+/// a budget-limited plan depends on the machine's timing, with any number
+/// of threads).
 ///   7. move     every drone along its trajectory over [t, t + dt]
 ///   8. check    truth on the executed segment: obstacles, bounds, bodies
 ///
