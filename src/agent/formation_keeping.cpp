@@ -141,6 +141,10 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
   const double horizon = cfg.planner.planning_horizon * kHorizonScale[vary ? consecutive_failures % 3 : 0];
   local_goal(s, now, req.local_goal, req.goal_velocity, req.via_points, horizon);
   bool escaping = false;
+  // A drone whose plans keep failing at rest may be on the inflation's
+  // edge, the map having closed in around it: its plans may cross the
+  // inflated band on the way out (opt::PlanRequest::leave_edge).
+  req.leave_edge = cfg.additions.escapes && consecutive_failures >= cfg.policy.escape_after && s.velocity.norm() < 0.1;
   // A drone that hears nobody climbs to its layer (below) rather than
   // escaping at the formation's altitude among drones it cannot hear.
   const bool lonely = hears_nobody && cfg.additions.lost_link_layer && cfg.additions.quiet_paths;
@@ -229,6 +233,7 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
     pr = planner.plan(req);
   }
   if (pr.budget_exhausted) ++stats.budget_cuts;
+  if (pr.left_edge && pr.status != opt::PlanStatus::kFailed) ++stats.edge_exits;
   r.timings.plan_ms += sw.cpu_ms();
   r.timings.plan_wall_ms += sw.wall_ms();
   if (r.timings.plan_ms > budget + 1.0 && log_enabled(LogLevel::kWarn)) {

@@ -388,6 +388,11 @@ AStarStatus AStar::search_box(const map::OccupancyMap& map, const Vec3& start, c
     leave_cells_ = (nearest - sc).cwiseAbs().maxCoeff() + 1;
   } else if (!free_near(sc, sc, reach_default)) {
     return AStarStatus::kStartBlocked;
+  } else if (edge_leave_ > 0.0) {
+    // A free start on the inflation's edge (set_edge_leave): inflated cells
+    // within the radius are passable (at kLeaveCost a step).
+    leave_from_ = sc;
+    leave_cells_ = std::max(1, static_cast<int>(std::ceil(edge_leave_ / res - 1e-9)));
   }
   const int s_idx = index(sc), g_idx = index(gc);
   // The open list orders equal keys by the cell's index in the box (not in

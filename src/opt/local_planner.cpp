@@ -807,6 +807,7 @@ PlanResult LocalPlanner::plan(const PlanRequest& req) {
   best.work_ms = meter.units() / 1000.0;
   impl_->optimizer.set_budget(nullptr);  // the budget dies with this call
   impl_->astar.set_budget(nullptr);
+  impl_->astar.set_edge_leave(0.0);
   best.compute_ms = std::chrono::duration<double, std::milli>(Clock::now() - wall0).count();
   return best;
 }
@@ -975,6 +976,15 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budg
     // checks skip the first blocked stretch, nothing after it).
     const bool start_blocked = blocked(req.start.position);
     res.started_blocked = start_blocked;
+    // A free start on the inflation's edge, with leave to cross it
+    // (PlanRequest::leave_edge): its clearance to sensed cells bounds how
+    // deep the curve may go on its way out.
+    const double edge_r = map.inflation() + map.resolution();
+    const double edge_clear =
+        req.leave_edge && !start_blocked ? raw_clearance(map, req.start.position, edge_r) : edge_r;
+    const bool on_edge = req.leave_edge && !start_blocked && edge_clear < edge_r;
+    res.left_edge = on_edge;
+    m.astar.set_edge_leave(on_edge ? map.inflation() + 2.0 * map.resolution() : 0.0);
     // A goal beyond the floor or the ceiling: the nearest reachable altitude.
     Vec3 goal = req.local_goal;
     goal.z() = std::clamp(goal.z(), z_lo, z_hi);
@@ -1122,6 +1132,29 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budg
     const double deep_r = std::max(0.0, map.inflation() - res_map);
     const double start_clear = start_blocked ? raw_clearance(map, req.start.position, deep_r) : deep_r;
     auto free_from = [&](const ControlPoints& q, double cur_dt, const CurveSampler& smp) {
+      if (on_edge) {
+        // From the edge: free, then across the inflated band (never closer
+        // to sensed cells than the start, up to the inflation, less half a
+        // cell), free from then on; within the second.
+        const double floor_clear = std::min(edge_clear, map.inflation()) - 0.5 * res_map;
+        bool crossed = false;
+        const int segs = static_cast<int>(q.cols()) - p;
+        for (int k = 0; k < segs; ++k)
+          for (int a = 0; a < smp.samples(); ++a) {
+            const double t = req.start_time + (k + smp.x(a)) * cur_dt;
+            if (t > req.start_time + 1.0) return req.start_time;
+            const Vec3 x = smp.at(q, k, a);
+            if (!blocked(x)) {
+              if (crossed) return t;
+              continue;
+            }
+            if (!bounds.contains(x) || x.z() < z_lo || x.z() > z_hi ||
+                map.raw_state(x) == map::CellState::kOccupied || raw_clearance(map, x, edge_r) < floor_clear)
+              return req.start_time;
+            crossed = true;
+          }
+        return req.start_time;
+      }
       if (!start_blocked) return req.start_time;
       const int segs = static_cast<int>(q.cols()) - p;
       for (int k = 0; k < segs; ++k)

@@ -57,6 +57,7 @@ Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) 
     sum.sightings += s.sightings;
     sum.sighted_tracks += s.sighted_tracks;
     sum.escapes += s.escapes;
+    sum.edge_exits += s.edge_exits;
     sum.unseen_stops += s.unseen_stops;
     sum.unseen_replans += s.unseen_replans;
     sum.creeps += s.creeps;
@@ -96,6 +97,7 @@ Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) 
   c.emplace_back("failure_detours", sum.failure_detours);
   c.emplace_back("detour_avoids", sum.detour_avoids);
   c.emplace_back("escapes", sum.escapes);
+  c.emplace_back("edge_exits", sum.edge_exits);
   c.emplace_back("unseen_stops", sum.unseen_stops);
   c.emplace_back("unseen_replans", sum.unseen_replans);
   c.emplace_back("creeps", sum.creeps);

@@ -504,6 +504,65 @@ TEST(LocalPlanner, AWorkBudgetMakesABudgetCutPlanRepeatable) {
   EXPECT_STREQ(to_string(BudgetClock::kCpuTime), "cpu");
 }
 
+namespace {
+
+// Three trunks round the start, 120 degrees apart, `d` from it: the start is
+// free, the inflated map closes every gap between the trunks.
+struct Pocket {
+  std::vector<test::Cylinder> trunks;
+  map::VoxelGrid grid{test::forest_grid_config()};
+  Vec3 start{10.0, 0.0, 1.5};
+  Pocket(double d, double r) {
+    for (int k = 0; k < 3; ++k) {
+      const double a = M_PI / 3.0 + 2.0 * M_PI * k / 3.0;  // one gap straight ahead (+x)
+      trunks.push_back({start.x() + d * std::cos(a), start.y() + d * std::sin(a), r});
+    }
+    test::fill_grid(grid, trunks);
+  }
+  double true_clearance(const spline::UniformBSpline& s) const {
+    double best = 1e9;
+    for (double t = s.start_time(); t <= s.end_time(); t += 0.002) {
+      const Vec3 x = s.position(t);
+      for (const auto& c : trunks) best = std::min(best, std::hypot(x.x() - c.x, x.y() - c.y) - c.radius);
+    }
+    return best;
+  }
+};
+
+}  // namespace
+
+TEST(LocalPlanner, ADroneTheMapClosedInAroundLeavesAcrossTheInflatedBandWhenAllowed) {
+  // The start sits in a free pocket: every way out crosses inflated cells,
+  // through gaps the inflation closed but a body passes. A free start is
+  // checked strictly (no plan); with leave_edge the plan crosses the band
+  // and keeps a body's clearance from the true trunks.
+  const Pocket pk(0.78, 0.35);  // gaps of 0.65 m between the trunks
+  ASSERT_EQ(pk.grid.state(pk.start), map::CellState::kFree);
+  PlanRequest q = request(pk.grid, pk.start, pk.start + Vec3(4, 0, 0));
+  LocalPlanner planner;
+  const PlanResult strict = planner.plan(q);
+  EXPECT_EQ(strict.status, PlanStatus::kFailed) << "the pocket is closed on the inflated map";
+  EXPECT_FALSE(strict.left_edge);
+  q.leave_edge = true;
+  const PlanResult out = planner.plan(q);
+  ASSERT_NE(out.status, PlanStatus::kFailed) << out.reason << ": " << out.detail;
+  EXPECT_TRUE(out.left_edge);
+  EXPECT_GT(pk.true_clearance(out.trajectory), 0.2) << "a 0.2 m body clears the trunks";
+  EXPECT_GT((out.trajectory.position(out.trajectory.end_time()) - pk.start).norm(), 1.0) << "it left the pocket";
+}
+
+TEST(LocalPlanner, LeavingTheEdgeNeverGoesDeeperThanTheStart) {
+  // Gaps too narrow to cross without coming closer to the trunks than the
+  // start is (less half a cell): no plan, with leave_edge or without.
+  const Pocket pk(0.80, 0.40);  // gaps of 0.59 m
+  ASSERT_EQ(pk.grid.state(pk.start), map::CellState::kFree);
+  PlanRequest q = request(pk.grid, pk.start, pk.start + Vec3(4, 0, 0));
+  q.leave_edge = true;
+  LocalPlanner planner;
+  const PlanResult r = planner.plan(q);
+  EXPECT_EQ(r.status, PlanStatus::kFailed) << r.detail << ", clearance " << pk.true_clearance(r.trajectory);
+}
+
 TEST(LocalPlanner, FloorAndCeilingHoldThePlan) {
   // A goal just above the floor and one just under the ceiling: the plan
   // keeps between them (map z in [0, 3], inflation 0.3: hard band [0.3, 2.7]).

@@ -66,7 +66,9 @@ struct Additions {
   /// Every retry changes the problem: another topology first, the horizon
   /// 1 / 0.6 / 0.35 of itself (varied_retries); off: the same request again.
   bool varied_retries = true;
-  /// A drone hovering after three failures plans to an escape point (escapes).
+  /// A drone hovering after three failures plans to an escape point
+  /// (escapes), and its plans may cross the inflation's edge it is caught
+  /// on (opt::PlanRequest::leave_edge; edge_exits).
   bool escapes = true;
   /// No progress for progress_timeout: a coarse A* detour to the goal
   /// (detours, detour_avoids).
@@ -315,6 +317,7 @@ struct AgentStats {
   std::uint64_t failure_detours = 0;  ///< of which after AgentPolicy::detour_after_failures failed plans
   std::uint64_t detour_avoids = 0;  ///< places later detours avoid (no progress on a detour there)
   std::uint64_t escapes = 0;        ///< escape-point plans of a hovering drone
+  std::uint64_t edge_exits = 0;     ///< plans of a hovering drone across the inflation's edge it was caught on (opt::PlanRequest::leave_edge)
   std::uint64_t unseen_stops = 0;   ///< stops after a failed plan: the kept trajectory ran into unseen space within the stopping distance
   std::uint64_t unseen_replans = 0; ///< replans requested because the trajectory's stopping stretch reached unseen space
   std::uint64_t creeps = 0;         ///< plans flown as a slow creep along the A* path (opt::PlannerConfig::Creep)

@@ -100,6 +100,15 @@ class AStar {
     z_lo_ = z_lo;
     z_hi_ = z_hi;
   }
+  /// A start in a free cell within `radius` [m] of inflated cells (a drone
+  /// on the inflation's edge, the map closed in around it) may leave
+  /// through inflated (not sensed) cells within `radius` of its cell, each
+  /// step there at the cost of a start inside the inflation; 0 (the
+  /// default): a free start searches free cells only.
+  void set_edge_leave(double radius) noexcept {
+    if (radius != edge_leave_) clear_memo();
+    edge_leave_ = radius;
+  }
   /// Remember results: a search whose start and goal lie in the same
   /// lattice cells as an earlier one (same map, avoid regions and band)
   /// returns that search's path at once, with this start and goal at its
@@ -214,6 +223,7 @@ class AStar {
   Vec3List memo_points_;
   Eigen::Vector3i leave_from_ = Eigen::Vector3i::Zero();  ///< start cell inside the inflation
   int leave_cells_ = 0;  ///< radius [cells] within which inflated cells are passable (0: none)
+  double edge_leave_ = 0.0;  ///< set_edge_leave()
 };
 
 }  // namespace vcore::opt

@@ -209,6 +209,16 @@ struct PlanRequest {
   /// (>= 0). The planner starts its topologies at a different one for every
   /// attempt, so a retry never repeats the failed problem exactly.
   int attempt = 0;
+  /// A start in free space within one map cell of the inflation (a drone
+  /// the map closed in around: every way out crosses inflated cells) is
+  /// planned as a start inside the inflation: the curve may cross inflated,
+  /// not sensed, cells until it is free again, within a second, never
+  /// closer to sensed cells than the start (up to the inflation) less half
+  /// a cell; the A* front end may leave through the inflated cells within
+  /// one inflation and two cells of the start. For
+  /// a caller whose plans keep failing at rest (the agent sets it with its
+  /// escapes); false: a free start is checked strictly.
+  bool leave_edge = false;
 };
 
 enum class PlanStatus {
@@ -274,6 +284,7 @@ struct PlanResult {
   /// with the anchors it had).
   bool rebound_without_path = false;
   bool crept = false;     ///< the result follows the A* path slowly (PlannerConfig::Creep)
+  bool left_edge = false; ///< planned with PlanRequest::leave_edge from a start on the inflation's edge
   double cpu_ms = 0.0;    ///< thread CPU time of all of plan() [ms] (what a kCpuTime budget counts)
   double work_ms = 0.0;   ///< the work plan() counted [ms of work] (what a kWork budget counts; WorkMeter)
   // ---- where the time went [ms] (steady clock, this thread) ----
