@@ -148,6 +148,9 @@ inline bool AStar::blocked(const map::OccupancyMap& map, int x, int y, int z, st
 bool AStar::blocked_slow(const map::OccupancyMap& map, int x, int y, int z, std::size_t idx) {
   touch_cache(idx);
   if (nodes_[idx].state == 0) {
+    // A cell's first reading in this search (the map, the clearance, the
+    // avoided regions): what a search's time goes into besides its heap.
+    if (budget_) budget_->charge(kCellReadUnits);
     const Vec3 c = centre(x, y, z);
     const unsigned char b0 = base_state(map, x, y, z);
     bool b = b0 >= 3 || (b0 == 2 && !config_.unknown_is_free);

@@ -75,7 +75,12 @@ struct Optimizer::Impl {
     const int nfree = last - first;
     // Out of time inside a line search: an infinite cost ends it at once
     // (the best point so far is what minimize() returns).
-    if (budget) budget->charge(nfree * (kEvalUnitsPerPoint + kEvalUnitsPerPointTerm * static_cast<double>(terms->size())));
+    if (budget) {
+      double per_point = kEvalUnitsPerPoint;
+      for (const WeightedTerm& t : *terms)
+        if (t.weight != 0.0 && t.term) per_point += kEvalUnitsPerPointTerm * t.term->work_per_point();
+      budget->charge(nfree * per_point);
+    }
     if (budget && (timed_out || ((evaluations & 3) == 3 && budget->expired()))) {
       timed_out = true;
       ++evaluations;

@@ -14,8 +14,12 @@ inline constexpr double kEvalUnitsPerPointTerm = 0.015;
 /// ... plus this much per free control point for the L-BFGS two-loop
 /// recursion (memory 16 pairs of vectors).
 inline constexpr double kEvalUnitsPerPoint = 0.045;
-/// One A* node expansion (26 neighbours, cached map states).
-inline constexpr double kExpansionUnits = 0.34;
+/// One A* node expansion (26 neighbours, their cached states, the heap) ...
+inline constexpr double kExpansionUnits = 0.2;
+/// ... and each cell's first reading in a search (map state, clearance
+/// points, avoided regions; also the searches for free cells near a
+/// blocked start or goal).
+inline constexpr double kCellReadUnits = 0.02;
 /// One final-check sample (a map look-up and a curve point).
 inline constexpr double kCheckSampleUnits = 0.04;
 

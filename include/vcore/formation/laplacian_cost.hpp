@@ -53,6 +53,10 @@ class LaplacianFormationCost final : public opt::CostTerm {
   /// Unweighted cost; adds the gradient for this drone's control points.
   /// No allocation (scratch sized at construction; not thread-safe), no throw.
   double evaluate(const opt::SplineView& s, ControlPoints& gradient) const override;
+  /// Per point: every other drone's trajectory evaluated and the N x N
+  /// normalised Laplacian formed (measured about 12x a simple term's cost
+  /// at N = 4; docs/performance.md, "Work budgets").
+  double work_per_point() const noexcept override { return 3.0 * size(); }
 
  private:
   ControlPoints desired_;

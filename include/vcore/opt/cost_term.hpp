@@ -28,6 +28,12 @@ class CostTerm {
   /// the control points into `gradient` (3 x N, same shape as s.q).
   /// Must not allocate in steady state, must not throw.
   virtual double evaluate(const SplineView& s, ControlPoints& gradient) const = 0;
+  /// What one evaluate() costs per control point, relative to a simple
+  /// term's (a few arithmetic operations on the point and its neighbours):
+  /// the optimizer charges a work budget by it (vcore::WorkMeter,
+  /// PlannerConfig::budget_clock = kWork). A term that evaluates other
+  /// trajectories or solves something per point returns more.
+  virtual double work_per_point() const noexcept { return 1.0; }
 };
 
 }  // namespace vcore::opt
