@@ -148,8 +148,12 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
   // A drone that hears nobody climbs to its layer (below) rather than
   // escaping at the formation's altitude among drones it cannot hear.
   const bool lonely = hears_nobody && cfg.additions.lost_link_layer && cfg.additions.quiet_paths;
-  if (cfg.additions.escapes && !lonely && consecutive_failures >= cfg.policy.escape_after && s.velocity.norm() < 0.1 &&
-      (goal() - s.position).norm() > horizon) {
+  // On the edge, every other retry plans to the local goal across the band
+  // before another escape point (one straight up from a pocket among
+  // trunks leads nowhere).
+  const bool edge_turn = req.leave_edge && (consecutive_failures - cfg.policy.escape_after) % 2 == 0;
+  if (cfg.additions.escapes && !lonely && !edge_turn && consecutive_failures >= cfg.policy.escape_after &&
+      s.velocity.norm() < 0.1 && (goal() - s.position).norm() > horizon) {
     if (const auto e = escape_point(s, consecutive_failures - cfg.policy.escape_after)) {
       req.local_goal = *e;
       req.goal_velocity.setZero();
@@ -233,7 +237,7 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
     pr = planner.plan(req);
   }
   if (pr.budget_exhausted) ++stats.budget_cuts;
-  if (pr.left_edge && pr.status != opt::PlanStatus::kFailed) ++stats.edge_exits;
+  if (pr.left_edge && !escaping && pr.status != opt::PlanStatus::kFailed) ++stats.edge_exits;
   r.timings.plan_ms += sw.cpu_ms();
   r.timings.plan_wall_ms += sw.wall_ms();
   if (r.timings.plan_ms > budget + 1.0 && log_enabled(LogLevel::kWarn)) {

@@ -6,6 +6,7 @@
 
 #include "vcore/agent/agent.hpp"
 #include "vcore/map/voxel_grid.hpp"
+#include "../opt/forest.hpp"
 #include "agent_fixtures.hpp"
 
 using namespace vcore;
@@ -320,6 +321,49 @@ TEST(AgentStall, WithoutTheDetourTheCupHoldsTheDrone) {
   const auto [arrived, stats] = fly_cup(1e6, 60.0, 1000000);
   EXPECT_FALSE(arrived);
   EXPECT_EQ(stats.detours, 0u);
+}
+
+// A drone the map has closed in around: three trunks round its start, the
+// inflation closing the 0.65 m gaps between them. Its plans from the free
+// pocket fail (a free start is checked strictly); after escape_after
+// failures at rest it plans across the inflated band (edge_exits; every
+// other retry, escape points straight up or down between them lead
+// nowhere) and flies out to its goal. With escapes off it stays.
+std::pair<bool, agent::AgentStats> fly_pocket(bool escapes) {
+  // The pocket of LocalPlanner.ADroneTheMapClosedInAroundLeavesAcrossTheInflatedBandWhenAllowed.
+  map::VoxelGrid m(opt::test::forest_grid_config());
+  const Vec3 start(10, 0, 1.5);
+  std::vector<opt::test::Cylinder> trunks;
+  for (int k = 0; k < 3; ++k) {
+    const double a = M_PI / 3.0 + 2.0 * M_PI * k / 3.0;
+    trunks.push_back({start.x() + 0.78 * std::cos(a), start.y() + 0.78 * std::sin(a), 0.35});
+  }
+  opt::test::fill_grid(m, trunks);
+  EXPECT_EQ(m.state(start), map::CellState::kFree);
+  AgentConfig c = line_config(1, FormationMode::kNone);
+  c.starts = {start};
+  c.goals = {Vec3(16, 0, 1.5)};
+  c.additions.escapes = escapes;
+  c.planner.time_budget_ms = 50.0;  // the mechanism, not the speed (sanitizer builds)
+  c.detour_budget_ms = 500.0;
+  Agent a(c, 0, m);
+  const bool arrived = fly_one(a, start, 30.0, [&](double t, const State& st) {
+    EXPECT_FALSE(m.raw_state(st.position) == map::CellState::kOccupied) << "t " << t << " in a trunk";
+    return (st.position - c.goals[0]).norm() < 0.5;
+  });
+  return {arrived, a.stats()};
+}
+
+TEST(AgentStall, ADroneTheMapClosedInAroundFliesOutAcrossTheInflatedBand) {
+  const auto [arrived, stats] = fly_pocket(true);
+  EXPECT_TRUE(arrived) << "failures " << stats.plan_failures << " edge exits " << stats.edge_exits;
+  EXPECT_GE(stats.edge_exits, 1u);
+}
+
+TEST(AgentStall, WithoutEscapesThePocketHoldsTheDrone) {
+  const auto [arrived, stats] = fly_pocket(false);
+  EXPECT_FALSE(arrived);
+  EXPECT_EQ(stats.edge_exits, 0u);
 }
 
 // The seen stretch on a kept trajectory (opt::PlannerConfig::
