@@ -1131,39 +1131,31 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budg
     // not fall below the start's; a curve that does is checked whole.
     const double deep_r = std::max(0.0, map.inflation() - res_map);
     const double start_clear = start_blocked ? raw_clearance(map, req.start.position, deep_r) : deep_r;
+    // From the inflation's edge (on_edge), the same with the crossing
+    // first: free, then across the inflated band (never closer to sensed
+    // cells than the start, up to the inflation, less half a cell, and not
+    // out of the altitude band), free from then on; within the second.
+    const double floor_clear = on_edge ? std::min(edge_clear, map.inflation()) - 0.5 * res_map
+                                       : std::min(deep_r, start_clear) - 0.5 * res_map;
+    const double clear_reach = on_edge ? edge_r : deep_r;
     auto free_from = [&](const ControlPoints& q, double cur_dt, const CurveSampler& smp) {
-      if (on_edge) {
-        // From the edge: free, then across the inflated band (never closer
-        // to sensed cells than the start, up to the inflation, less half a
-        // cell), free from then on; within the second.
-        const double floor_clear = std::min(edge_clear, map.inflation()) - 0.5 * res_map;
-        bool crossed = false;
-        const int segs = static_cast<int>(q.cols()) - p;
-        for (int k = 0; k < segs; ++k)
-          for (int a = 0; a < smp.samples(); ++a) {
-            const double t = req.start_time + (k + smp.x(a)) * cur_dt;
-            if (t > req.start_time + 1.0) return req.start_time;
-            const Vec3 x = smp.at(q, k, a);
-            if (!blocked(x)) {
-              if (crossed) return t;
-              continue;
-            }
-            if (!bounds.contains(x) || x.z() < z_lo || x.z() > z_hi ||
-                map.raw_state(x) == map::CellState::kOccupied || raw_clearance(map, x, edge_r) < floor_clear)
-              return req.start_time;
-            crossed = true;
-          }
-        return req.start_time;
-      }
-      if (!start_blocked) return req.start_time;
+      if (!start_blocked && !on_edge) return req.start_time;
+      bool crossed = !on_edge;  // a blocked start is inside the band already
       const int segs = static_cast<int>(q.cols()) - p;
       for (int k = 0; k < segs; ++k)
         for (int a = 0; a < smp.samples(); ++a) {
           const double t = req.start_time + (k + smp.x(a)) * cur_dt;
           if (t > req.start_time + 1.0) return req.start_time;
           const Vec3 x = smp.at(q, k, a);
-          if (!blocked(x)) return t;
-          if (raw_clearance(map, x, deep_r) < std::min(deep_r, start_clear) - 0.5 * res_map) return req.start_time;
+          if (!blocked(x)) {
+            if (crossed) return t;
+            continue;
+          }
+          if (on_edge && (!bounds.contains(x) || x.z() < z_lo || x.z() > z_hi ||
+                          map.raw_state(x) == map::CellState::kOccupied))
+            return req.start_time;
+          if (raw_clearance(map, x, clear_reach) < floor_clear) return req.start_time;
+          crossed = true;
         }
       return req.start_time;
     };

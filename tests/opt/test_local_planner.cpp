@@ -409,13 +409,33 @@ TEST(LocalPlanner, ANarrowGapIsCreptThroughWhenNoOptimizedCurveFits) {
   EXPECT_THROW(bad.validate(), ConfigError);
 }
 
+namespace {
+// A dense forest (200 trunks) of the forest flights, fully known.
+struct DenseForest {
+  test::FlightConfig fc;
+  map::VoxelGrid grid{test::forest_grid_config()};
+  DenseForest() { test::fill_grid(grid, test::make_forest(3, {fc.start, fc.goal}, 200)); }
+  // From every 1.5 m along the line (outside the trunks) to the goal.
+  std::vector<PlanRequest> requests() const {
+    std::vector<PlanRequest> out;
+    for (double x = 0.0; x < 30.0; x += 1.5) {
+      PlanRequest q;
+      q.start.position = Vec3(x, 0, 1);
+      if (grid.is_occupied(q.start.position)) continue;
+      q.local_goal = fc.goal;
+      q.map = &grid;
+      out.push_back(q);
+    }
+    return out;
+  }
+};
+}  // namespace
+
 TEST(LocalPlanner, TheTimeBudgetBoundsEveryPlan) {
   // Dense forest requests with a tiny budget: plan() returns within the
   // budget plus one solve's overrun, never unbounded, and says so.
-  test::FlightConfig fc;
-  const auto trunks = test::make_forest(3, {fc.start, fc.goal}, 200);
-  map::VoxelGrid grid(test::forest_grid_config());
-  test::fill_grid(grid, trunks);
+  const DenseForest forest;
+  const map::VoxelGrid& grid = forest.grid;
   PlannerConfig pc;
   pc.time_budget_ms = 0.2;
   LocalPlanner planner(pc);
@@ -430,12 +450,8 @@ TEST(LocalPlanner, TheTimeBudgetBoundsEveryPlan) {
     planner.plan(warm);
   }
   int exhausted = 0;
-  for (double x = 0.0; x < 30.0; x += 1.5) {
-    PlanRequest q;
-    q.start.position = Vec3(x, 0, 1);
-    if (grid.is_occupied(q.start.position)) continue;
-    q.local_goal = fc.goal;
-    q.map = &grid;
+  for (const PlanRequest& q : forest.requests()) {
+    const double x = q.start.position.x();
     const PlanResult r = planner.plan(q);
     EXPECT_LT(r.cpu_ms, pc.time_budget_ms + 2.0) << "x " << x << ": " << r.detail << " guess " << r.guess_ms
                                                  << " solve " << r.solve_ms << " check " << r.check_ms
@@ -461,20 +477,13 @@ TEST(LocalPlanner, AWorkBudgetMakesABudgetCutPlanRepeatable) {
   // budget: with BudgetClock::kWork every result is the same (the budget
   // is cut at the same point of the same work), with plans the budget
   // did cut among them, and the work counted stays near the budget.
-  test::FlightConfig fc;
-  const auto trunks = test::make_forest(3, {fc.start, fc.goal}, 200);
-  map::VoxelGrid grid(test::forest_grid_config());
-  test::fill_grid(grid, trunks);
+  const DenseForest forest;
   PlannerConfig pc;
   pc.time_budget_ms = 0.3;
   pc.budget_clock = BudgetClock::kWork;
   int cut = 0, compared = 0;
-  for (double x = 0.0; x < 30.0; x += 1.5) {
-    PlanRequest q;
-    q.start.position = Vec3(x, 0, 1);
-    if (grid.is_occupied(q.start.position)) continue;
-    q.local_goal = fc.goal;
-    q.map = &grid;
+  for (const PlanRequest& q : forest.requests()) {
+    const double x = q.start.position.x();
     std::optional<PlanResult> first;
     for (int rep = 0; rep < 3; ++rep) {
       LocalPlanner planner(pc);  // a fresh planner: nothing carried over
