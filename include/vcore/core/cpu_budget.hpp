@@ -8,7 +8,8 @@
 /// half leaves room for a virtual machine's clocks, which disagree by up to
 /// about 1 ms): about log2(budget / 0.02 ms) reads per budget. On a loaded
 /// computer a preempted computation is therefore not charged the other
-/// processes' time.
+/// processes' time. Or a budget of work (WorkMeter), counted by the
+/// computation polling it: its result then depends on its inputs alone.
 #include <chrono>
 #include <limits>
 
@@ -33,7 +34,8 @@ class Stopwatch {
 };
 
 /// Work a computation has done, counted by the computation itself (the
-/// optimizer's cost evaluations, A* expansions, final-check samples), in
+/// optimizer's cost evaluations, A* expansions and cell readings, the final
+/// check's samples), in
 /// work units: one unit is about one microsecond of CPU time on the machine
 /// the charges were calibrated on (docs/performance.md, "Work budgets").
 /// A budget of work instead of CPU time makes a computation's result
