@@ -148,12 +148,8 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
   // A drone that hears nobody climbs to its layer (below) rather than
   // escaping at the formation's altitude among drones it cannot hear.
   const bool lonely = hears_nobody && cfg.additions.lost_link_layer && cfg.additions.quiet_paths;
-  // On the edge, every other retry plans to the local goal across the band
-  // before another escape point (one straight up from a pocket among
-  // trunks leads nowhere).
-  const bool edge_turn = req.leave_edge && (consecutive_failures - cfg.policy.escape_after) % 2 == 0;
-  if (cfg.additions.escapes && !lonely && !edge_turn && consecutive_failures >= cfg.policy.escape_after &&
-      s.velocity.norm() < 0.1 && (goal() - s.position).norm() > horizon) {
+  if (cfg.additions.escapes && !lonely && consecutive_failures >= cfg.policy.escape_after && s.velocity.norm() < 0.1 &&
+      (goal() - s.position).norm() > horizon) {
     if (const auto e = escape_point(s, consecutive_failures - cfg.policy.escape_after)) {
       req.local_goal = *e;
       req.goal_velocity.setZero();

@@ -326,9 +326,8 @@ TEST(AgentStall, WithoutTheDetourTheCupHoldsTheDrone) {
 // A drone the map has closed in around: three trunks round its start, the
 // inflation closing the 0.65 m gaps between them. Its plans from the free
 // pocket fail (a free start is checked strictly); after escape_after
-// failures at rest it plans across the inflated band (edge_exits; every
-// other retry, escape points straight up or down between them lead
-// nowhere) and flies out to its goal. With escapes off it stays.
+// failures at rest it plans across the inflated band (edge_exits) and
+// flies out to its goal. With escapes off it stays.
 std::pair<bool, agent::AgentStats> fly_pocket(bool escapes) {
   // The pocket of LocalPlanner.ADroneTheMapClosedInAroundLeavesAcrossTheInflatedBandWhenAllowed.
   map::VoxelGrid m(opt::test::forest_grid_config());
