@@ -134,16 +134,6 @@ bool Agent::Impl::kept_stretch_seen(double now) const {
   return true;
 }
 
-double Agent::Impl::layer_altitude(const Vec3& goal_of) const {
-  // Above the goal when the band the plans keep leaves room, else below,
-  // else none (NaN): the same for every drone of the swarm.
-  double z_lo, z_hi;
-  kept_band(z_lo, z_hi);
-  const double off = cfg.policy.lost_link_altitude_offset;
-  const double up = goal_of.z() + off, down = goal_of.z() - off;
-  return up <= z_hi ? up : (down >= z_lo ? down : std::numeric_limits<double>::quiet_NaN());
-}
-
 void Agent::Impl::kept_band(double& z_lo, double& z_hi) const {
   opt::altitude_band(*map, planner.config(), z_lo, z_hi);
   z_lo += planner.config().altitude_margin;

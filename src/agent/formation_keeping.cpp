@@ -162,41 +162,19 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
   bool layer_now = false;
   if (cfg.additions.lost_link_layer && hears_nobody && !escaping &&
       (goal() - s.position).head<2>().norm() > cfg.policy.lost_link_descent_radius) {
-    // The separation layer: the same way, at goal z +- the offset.
-    const double layer = layer_altitude(goal());
+    // The separation layer: the same way, at goal z +- the offset (above
+    // when the altitude band leaves room, else below, else none).
+    double z_lo, z_hi;
+    kept_band(z_lo, z_hi);
+    const double off = cfg.policy.lost_link_altitude_offset;
+    const double up = goal().z() + off, down = goal().z() - off;
+    const double layer = up <= z_hi ? up : (down >= z_lo ? down : std::numeric_limits<double>::quiet_NaN());
     if (std::isfinite(layer)) {
       layer_now = true;
       req.local_goal.z() = layer;
       for (Vec3& v : req.via_points) v.z() = layer;
       req.goal_velocity.z() = 0.0;
-      // Once on it, it keeps to it (its centre within lost_link_layer_band;
-      // a request's limits are surfaces, like the map's floor and ceiling).
-      const double band = cfg.policy.lost_link_layer_band, infl = map->inflation();
-      if (layer > goal().z() && s.position.z() >= layer - band) req.min_altitude = layer - band - infl;
-      if (layer < goal().z() && s.position.z() <= layer + band) req.max_altitude = layer + band + infl;
     }
-  } else if (cfg.additions.quiet_paths) {
-    // The others keep out of the layers of the neighbours they have not
-    // heard for lost_link_age (they fly there by the same rule), by
-    // lost_link_layer_clearance, never forced away from where they are.
-    const double clear = cfg.policy.lost_link_layer_clearance, infl = map->inflation();
-    for (int j = 0; j < cfg.num_drones; ++j) {
-      if (j == id || !(heard[j].quiet || heard[j].lost)) continue;
-      const double layer = layer_altitude(cfg.goals[static_cast<std::size_t>(j)]);
-      if (!std::isfinite(layer)) continue;
-      if (layer > cfg.goals[static_cast<std::size_t>(j)].z()) {
-        const double cap = std::max(layer - clear, s.position.z()) + infl;
-        req.max_altitude = req.max_altitude ? std::min(*req.max_altitude, cap) : cap;
-      } else {
-        const double floor = std::min(layer + clear, s.position.z()) - infl;
-        req.min_altitude = req.min_altitude ? std::max(*req.min_altitude, floor) : floor;
-      }
-    }
-    if (req.min_altitude && req.max_altitude && !(*req.max_altitude > *req.min_altitude)) {
-      req.min_altitude.reset();  // layers above and below: keep to neither
-      req.max_altitude.reset();
-    }
-    if (req.min_altitude || req.max_altitude) ++stats.layer_keepouts;
   }
   req.map = map;
   on_layer = layer_now && cfg.additions.quiet_paths;

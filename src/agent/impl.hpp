@@ -244,8 +244,6 @@ struct Agent::Impl {
   /// The altitudes plans keep: opt::altitude_band moved in by the planner's
   /// soft altitude_margin (may cross when the band is thinner than that).
   void kept_band(double& z_lo, double& z_hi) const;
-  /// The separation layer of a drone with this goal (Additions::lost_link_layer), NaN: none.
-  double layer_altitude(const Vec3& goal_of) const;
   /// Additions::quiet_paths: neighbour j avoided along its last trajectory.
   void add_quiet_path(int j);
 

@@ -663,20 +663,6 @@ void LocalPlanner::reserve(const map::OccupancyMap& map) {
 
 PlanResult LocalPlanner::plan(const PlanRequest& req) {
   const auto wall0 = Clock::now();
-  // The request's altitude limits tighten the configuration's for this call
-  // (every part reads them from config_); restored on the way out.
-  struct BandGuard {
-    PlannerConfig& c;
-    std::optional<double> lo, hi;
-    ~BandGuard() {
-      c.min_altitude = lo;
-      c.max_altitude = hi;
-    }
-  } band_guard{config_, config_.min_altitude, config_.max_altitude};
-  if (req.min_altitude && std::isfinite(*req.min_altitude))
-    config_.min_altitude = config_.min_altitude ? std::max(*config_.min_altitude, *req.min_altitude) : *req.min_altitude;
-  if (req.max_altitude && std::isfinite(*req.max_altitude))
-    config_.max_altitude = config_.max_altitude ? std::min(*config_.max_altitude, *req.max_altitude) : *req.max_altitude;
   if (!impl_->reserved && req.map) reserve(*req.map);
   impl_->astar.clear_memo();  // the map may have changed since the last plan
   // The budget starts after the one-off sizing.
@@ -966,13 +952,6 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budg
       return fail(PlanFailure::kInvalidRequest, "PlanRequest.time_budget_ms: must be finite and >= 0 (0 = config)");
     if (!finite_nonneg(req.knot_span))
       return fail(PlanFailure::kInvalidRequest, "PlanRequest.knot_span: must be finite and >= 0 (0 = auto)");
-    if (req.min_altitude && !std::isfinite(*req.min_altitude))
-      return fail(PlanFailure::kInvalidRequest, "PlanRequest.min_altitude: not finite");
-    if (req.max_altitude && !std::isfinite(*req.max_altitude))
-      return fail(PlanFailure::kInvalidRequest, "PlanRequest.max_altitude: not finite");
-    if ((req.min_altitude || req.max_altitude) && c.min_altitude && c.max_altitude && !(*c.max_altitude > *c.min_altitude))
-      return fail(PlanFailure::kInvalidRequest, std::string(req.max_altitude ? "PlanRequest.max_altitude" : "PlanRequest.min_altitude") +
-                                                    ": leaves no altitude band with the limits in force");
     for (std::size_t i = 0; i < req.via_points.size(); ++i)
       if (!req.via_points[i].allFinite())
         return fail(PlanFailure::kInvalidRequest, "PlanRequest.via_points[" + std::to_string(i) + "]: not finite");

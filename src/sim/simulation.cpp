@@ -76,7 +76,6 @@ Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) 
     sum.core_roundings += s.core_roundings;
     sum.lost_link_layers += s.lost_link_layers;
     sum.quiet_paths += s.quiet_paths;
-    sum.layer_keepouts += s.layer_keepouts;
   }
   c.emplace_back("accepted", ms.total_accepted());
   c.emplace_back("refused", ms.total_refused());
@@ -117,7 +116,6 @@ Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) 
   c.emplace_back("core_roundings", sum.core_roundings);
   c.emplace_back("lost_link_layers", sum.lost_link_layers);
   c.emplace_back("quiet_paths", sum.quiet_paths);
-  c.emplace_back("layer_keepouts", sum.layer_keepouts);
   return c;
 }
 

@@ -572,34 +572,6 @@ TEST(LocalPlanner, LeavingTheEdgeNeverGoesDeeperThanTheStart) {
   EXPECT_EQ(r.status, PlanStatus::kFailed) << r.detail << ", clearance " << pk.true_clearance(r.trajectory);
 }
 
-TEST(LocalPlanner, ARequestsAltitudeLimitsTightenTheConfigsForThatPlanOnly) {
-  // A ceiling of 1.6 m for one plan (a surface, like the map's: the centre
-  // keeps the inflation below it) toward a goal at 2.5 m: the plan stays
-  // under 1.3 m; the next plan, without it, climbs. Bad limits are refused
-  // by name.
-  CylinderMap map({}, kBounds, 0.3);
-  LocalPlanner planner;
-  PlanRequest q = request(map, Vec3(0, 0, 1.0), Vec3(6, 0, 2.5));
-  q.max_altitude = 1.6;
-  const PlanResult low = planner.plan(q);
-  ASSERT_NE(low.status, PlanStatus::kFailed) << low.detail;
-  for (double t = low.trajectory.start_time(); t <= low.trajectory.end_time(); t += 0.01)
-    EXPECT_LE(low.trajectory.position(t).z(), 1.3 + 1e-6);
-  q.max_altitude.reset();
-  const PlanResult high = planner.plan(q);
-  ASSERT_NE(high.status, PlanStatus::kFailed) << high.detail;
-  EXPECT_GT(high.trajectory.position(high.trajectory.end_time()).z(), 2.2) << "the limit was for one plan";
-  q.min_altitude = std::numeric_limits<double>::quiet_NaN();
-  PlanResult bad = planner.plan(q);
-  EXPECT_EQ(bad.reason, PlanFailure::kInvalidRequest);
-  EXPECT_NE(bad.detail.find("PlanRequest.min_altitude"), std::string::npos) << bad.detail;
-  q.min_altitude = 2.0;
-  q.max_altitude = 1.5;
-  bad = planner.plan(q);
-  EXPECT_EQ(bad.reason, PlanFailure::kInvalidRequest);
-  EXPECT_NE(bad.detail.find("PlanRequest.max_altitude"), std::string::npos) << bad.detail;
-}
-
 TEST(LocalPlanner, FloorAndCeilingHoldThePlan) {
   // A goal just above the floor and one just under the ceiling: the plan
   // keeps between them (map z in [0, 3], inflation 0.3: hard band [0.3, 2.7]).

@@ -137,7 +137,6 @@ TEST(RunnerFaults, ADroneThatHearsNobodyFliesOnTheSeparationLayer) {
   // Additions::quiet_paths: each of the three lays the silent drone's path
   // out once, and the silent drone each of theirs.
   EXPECT_EQ(counter(mon, "quiet_paths"), 6);
-  EXPECT_GT(counter(mon, "layer_keepouts"), 0) << "the others keep out of its layer";
   EXPECT_GT(peak(on, 1), 1.0 + 0.6) << "the silent drone did not take the layer";
   for (int i : {0, 2, 3}) EXPECT_LT(peak(on, i), 1.0 + 0.3) << "drone " << i << " left the formation's altitude";
   // It leaves the layer only above its goal (lost_link_descent_radius,
@@ -149,11 +148,6 @@ TEST(RunnerFaults, ADroneThatHearsNobodyFliesOnTheSeparationLayer) {
     if (p1[k].z() > 1.0 + 0.6) last_high = k;
   ASSERT_GT(last_high, 0u);
   EXPECT_LT((p1[last_high] - goal1).head<2>().norm(), 1.0 + 0.1) << "left the layer away from its goal";
-  // Once on it, it keeps to it (lost_link_layer_band, 0.2 m) until above its goal.
-  std::size_t first_on = 0;
-  while (first_on < p1.size() && p1[first_on].z() < 1.8 - 0.2) ++first_on;
-  for (std::size_t k = first_on; k < last_high && k < p1.size(); ++k)
-    ASSERT_GE(p1[k].z(), 1.8 - 0.2 - 0.02) << "sample " << k << " below its layer";
   EXPECT_LT((p1.back() - goal1).norm(), 0.5) << "it comes down to its goal";
 
   Scenario off_sc = parse_scenario(base + "planner:\n  additions: {lost_link_layer: false}\n", "faults.yaml");

@@ -118,19 +118,6 @@ struct AgentPolicy {
   /// planning horizon out, most of the remaining collisions of the
   /// silent-drone runs were the descent onto a neighbour near the goals.
   double lost_link_descent_radius = 1.0;
-  /// On its layer the drone's centre keeps within this of it [m], > 0 (a
-  /// hard altitude limit of its plans once it is there; the soft floor
-  /// term pushes a further altitude_margin inside): a layer it leaves to
-  /// round a trunk separates nothing (docs/experiments.md, "Links and faults").
-  double lost_link_layer_band = 0.2;
-  /// The others' centres keep this far short of the layer of a neighbour
-  /// they have not heard for lost_link_age [m], >= 0 (Additions::quiet_paths;
-  /// a hard limit of their plans, never one that forces a drone from where
-  /// it is): with lost_link_layer_band, 0.5 m of vertical room between the
-  /// two hard limits at the defaults, more than a body diameter. In the
-  /// silent-drone runs the others climbed into the layer round trunks and
-  /// flew into the silent drone there.
-  double lost_link_layer_clearance = 0.7;
   /// Spacing of the points a quiet neighbour is avoided at along its last
   /// trajectory [m], > 0 (Additions::quiet_paths): below the 0.5 m
   /// conflict distance, so that no stretch of it is left out.

@@ -219,14 +219,6 @@ struct PlanRequest {
   /// a caller whose plans keep failing at rest (the agent sets it with its
   /// escapes); false: a free start is checked strictly.
   bool leave_edge = false;
-  /// Altitude limits of this call [m] (unset: PlannerConfig's alone): they
-  /// tighten PlannerConfig::min_altitude / max_altitude for this plan, as
-  /// hard limits of every check, the soft AltitudeCost inside them (an
-  /// agent keeping to, or out of, a separation layer). Finite when set, and
-  /// the band in force must not be empty (else kInvalidRequest, the field
-  /// named). A start outside them is planned as a start in the floor or
-  /// ceiling margin: the curve must come into the band within a second.
-  std::optional<double> min_altitude, max_altitude;
 };
 
 enum class PlanStatus {
