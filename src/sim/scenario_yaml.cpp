@@ -441,12 +441,8 @@ Scenario parse_root(const YAML::Node& root, const std::string& file_name) {
     P.opt_double(*pl, "planner", "speed_allocation_start", p.speed_allocation_start);
     P.opt_bool(*pl, "planner", "large_obstacle_handling", p.large_obstacle_handling);
     P.opt_double(*pl, "planner", "time_budget_ms", p.time_budget_ms);
-    if (auto bc = Parser::child(*pl, "budget_clock")) {
+    if (auto bc = Parser::child(*pl, "budget_clock"))  // the value is checked by validate()
       p.budget_clock = P.to_string(*bc, P.key_line("planner.budget_clock"), "planner.budget_clock");
-      if (p.budget_clock != "work" && p.budget_clock != "cpu")
-        P.fail(P.key_line("planner.budget_clock"), "planner.budget_clock",
-               "unknown budget clock '" + p.budget_clock + "' (allowed: work, cpu)");
-    }
     if (auto pr = Parser::child(*pl, "profile")) {
       p.profile = P.to_string(*pr, P.key_line("planner.profile"), "planner.profile");
       if (p.profile != "vcore" && p.profile != "paper")

@@ -110,8 +110,8 @@ struct PlannerConfig {
   double time_budget_ms = 2.0;
   /// What time_budget_ms counts. kCpuTime (the default, for flight): the
   /// thread's CPU time. kWork: the planner's own count of the work it did
-  /// (WorkMeter: cost evaluations by size, A* expansions, final-check
-  /// samples), calibrated to about 1 ms of CPU per ms of budget on the
+  /// (WorkMeter: cost evaluations by size, A* expansions and cell
+  /// readings, final-check samples), calibrated to about 1 ms of CPU per ms of budget on the
   /// reference machine, so that a plan depends on its request alone, not on
   /// the computer's speed or load: what a simulator needs to make a
   /// trial repeatable from its seed (vcore-sim's default). plan() still
