@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -32,6 +33,7 @@ struct SwarmRun {
   double wall_s = 0.0;    // wall time of the run
   json results, nodes;
   std::string command, output;
+  std::string out;  // the run's output directory
 };
 
 /// vcore-sim run SCENARIO --transport dds --domain D --out DIR EXTRA, at most budget_s wall seconds.
@@ -40,6 +42,7 @@ SwarmRun run_dds(const std::string& scenario, int domain, double time_scale, con
   const std::string out = (fs::temp_directory_path() / ("vcore-dds-test-" + std::to_string(domain))).string();
   fs::remove_all(out);
   SwarmRun r;
+  r.out = out;
   std::ostringstream cmd;
   cmd << "timeout -s KILL " << budget_s << " '" << VCORE_SIM_BINARY << "' run '" << VCORE_SOURCE_DIR
       << "/tests/dds/scenarios/" << scenario << "' --transport dds --domain " << domain << " --time-scale "
@@ -62,6 +65,18 @@ std::string describe(const SwarmRun& r) {
   s << "command: " << r.command << "\nexit " << r.status << ", wall " << r.wall_s << " s\noutput:\n"
     << r.output << "\nruns[0]: " << (r.results.contains("runs") ? r.results["runs"][0].dump() : "none")
     << "\nnodes: " << r.nodes.dump();
+  // The end of each node's own log (its planner's messages at the run's
+  // --log-level): what a failure in CI leaves to diagnose it with.
+  for (int i = 0; fs::exists(r.out + "/nodes/trial0-drone" + std::to_string(i) + ".log"); ++i) {
+    std::ifstream f(r.out + "/nodes/trial0-drone" + std::to_string(i) + ".log");
+    std::deque<std::string> tail;
+    for (std::string line; std::getline(f, line);) {
+      tail.push_back(line);
+      if (tail.size() > 25) tail.pop_front();
+    }
+    s << "\nnode " << i << " log, last " << tail.size() << " lines:";
+    for (const auto& l : tail) s << "\n  " << l;
+  }
   return s.str();
 }
 
@@ -92,7 +107,7 @@ TEST(DdsSwarm, FourNodesFlyE1ToSuccess) {
 // Four processes fly E4 with the 8 m wall (seed 1) over DDS to success,
 // and the large-obstacle solution is measured from the nodes' step logs.
 TEST(DdsSwarm, FourNodesFlyE4Wall8ToSuccess) {
-  const SwarmRun r = run_dds("e4-wall-8.yaml", 211, 1.0, "", 150);
+  const SwarmRun r = run_dds("e4-wall-8.yaml", 211, 1.0, "--log-level info", 150);
   ASSERT_EQ(r.status, 0) << describe(r);
   ASSERT_TRUE(r.results.contains("runs")) << describe(r);
   const json& t = r.results["runs"][0];
@@ -118,7 +133,7 @@ TEST(DdsSwarm, E4Wall8FliesWithACpuHogSharingTheMachine) {
       volatile double x = 1.0;
       while (!stop.load(std::memory_order_relaxed)) x = x * 1.0000001 + 1e-9;
     });
-  const SwarmRun r = run_dds("e4-wall-8.yaml", 214, 1.0, "", 150);
+  const SwarmRun r = run_dds("e4-wall-8.yaml", 214, 1.0, "--log-level info", 150);
   stop = true;
   for (auto& h : hogs) h.join();
   ASSERT_EQ(r.status, 0) << describe(r);
