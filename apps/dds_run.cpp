@@ -228,6 +228,19 @@ std::vector<vcore::sim::TrialMetrics> run_trials_dds(const vcore::sim::Scenario&
 
     std::vector<double> replan_ms;
     int core_replans = 0;
+    long failed_replans = 0;
+    // The nodes' agent counters summed by name, in the in-process order
+    // (messages the agents accepted and refused, then AgentStats).
+    vcore::sim::Counters counters;
+    auto add_counter = [&counters](const std::string& name, std::uint64_t v) {
+      auto it = std::find_if(counters.begin(), counters.end(), [&](const auto& c) { return c.first == name; });
+      if (it == counters.end())
+        counters.emplace_back(name, v);
+      else
+        it->second += v;
+    };
+    add_counter("accepted", 0);
+    add_counter("refused", 0);
     std::vector<vcore::sim::SolutionStep> steps;  // every node's, merged below
     for (int i = 0; i < n; ++i) {
       NodeOutcome& o = outcome[i];
@@ -245,7 +258,16 @@ std::vector<vcore::sim::TrialMetrics> run_trials_dds(const vcore::sim::Scenario&
           o.trajectories_from = j.value("trajectories_from", std::vector<unsigned long long>{});
           o.max_step_latency_s = j.value("max_step_latency_s", 0.0);
           o.late_steps = j.value("late_steps", 0ull);
-          if (j.contains("messages")) o.messages_json = j["messages"].dump();
+          if (j.contains("messages")) {
+            o.messages_json = j["messages"].dump();
+            if (j["messages"].contains("agent"))
+              for (const auto& [name, v] : j["messages"]["agent"].items())
+                if (v.is_number_unsigned()) add_counter(name, v.get<std::uint64_t>());
+          }
+          for (const auto& c : vcore::agent::reported_agent_counters())
+            if (j.contains("counters") && j["counters"].contains(c.name))
+              add_counter(c.name, j["counters"][c.name].get<std::uint64_t>());
+          failed_replans += j.value("plan_failures", 0L);
           for (const auto& e : j.value("solution_steps", nlohmann::json::array())) {
             vcore::sim::SolutionStep ss;
             ss.drone = i;
@@ -278,6 +300,8 @@ std::vector<vcore::sim::TrialMetrics> run_trials_dds(const vcore::sim::Scenario&
     vcore::sim::SolutionTracker solutions(n);
     for (const auto& ss : steps) solutions.add(ss);
     vcore::sim::TrialRecord rec = recorder.finish(std::move(replan_ms), core_replans);
+    rec.counters = std::move(counters);
+    rec.failed_replans = static_cast<int>(failed_replans);
     for (const auto& [d, tk] : opt.kills)
       if (d >= 0 && d < n) rec.faults.push_back(vcore::sim::TrialFault{d, tk, "down"});
     rec.solution_ms = solutions.solution_ms();

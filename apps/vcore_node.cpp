@@ -168,6 +168,8 @@ int main(int argc, char** argv) {
   std::vector<std::uint64_t> trajectories_from(sc.swarm.size(), 0);
   std::uint64_t states_published = 0, messages_published = 0, late_steps_total = 0;
   nlohmann::json received = nlohmann::json::object();  // refusals by layer and reason
+  nlohmann::json counters = nlohmann::json::object();  // AgentStats by results.json name
+  std::uint64_t plan_failures = 0;
   double max_step_latency = 0.0;
   double end_time = vcore::sim::kNaN, join_time = vcore::sim::kNaN;
   vcore::Vec3 final_position = sc.swarm.start[id];
@@ -352,6 +354,9 @@ int main(int argc, char** argv) {
                             {"core_relays", as.core_relays},           {"core_timeouts", as.core_timeouts},
                             {"neighbours_stale", as.neighbours_stale}, {"neighbours_lost", as.neighbours_lost},
                             {"stamps_ahead", as.stamps_ahead}};
+    // Every AgentStats counter results.json reports, and the failed replans.
+    for (const auto& c : vcore::agent::reported_agent_counters()) counters[c.name] = as.*c.field;
+    plan_failures = as.plan_failures;
     final_position = state.position;
   } catch (const std::exception& e) {
     error_text = e.what();
@@ -386,6 +391,8 @@ int main(int argc, char** argv) {
     j["max_step_latency_s"] = max_step_latency;
     j["late_steps"] = late_steps_total;
     j["messages"] = received;
+    j["counters"] = counters;
+    j["plan_failures"] = plan_failures;
     if (!error_text.empty()) j["error"] = error_text;
     std::ofstream f(report_path + ".tmp");
     f << j.dump(1) << "\n";

@@ -40,42 +40,11 @@ Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) 
   Counters c{{"sent", bus.sent()}, {"delivered", bus.delivered()}, {"dropped", bus.dropped()},
              {"muted", bus.muted_messages()}};
   comm::MessageStats ms;
-  agent::AgentStats sum;
+  const auto& fields = agent::reported_agent_counters();
+  std::vector<std::uint64_t> sum(fields.size(), 0);
   for (const agent::Agent& a : agents) {
     ms.merge(a.message_stats());
-    const agent::AgentStats& s = a.stats();
-    sum.trajectory_resends += s.trajectory_resends;
-    sum.core_resends += s.core_resends;
-    sum.core_relays += s.core_relays;
-    sum.core_timeouts += s.core_timeouts;
-    sum.neighbours_stale += s.neighbours_stale;
-    sum.neighbours_lost += s.neighbours_lost;
-    sum.stamps_ahead += s.stamps_ahead;
-    sum.detours += s.detours;
-    sum.failure_detours += s.failure_detours;
-    sum.detour_avoids += s.detour_avoids;
-    sum.sightings += s.sightings;
-    sum.sighted_tracks += s.sighted_tracks;
-    sum.escapes += s.escapes;
-    sum.edge_exits += s.edge_exits;
-    sum.unseen_stops += s.unseen_stops;
-    sum.unseen_replans += s.unseen_replans;
-    sum.creeps += s.creeps;
-    sum.varied_retries += s.varied_retries;
-    sum.grown_budgets += s.grown_budgets;
-    sum.budget_cuts += s.budget_cuts;
-    sum.other_topologies += s.other_topologies;
-    sum.guides += s.guides;
-    sum.emergency_stops += s.emergency_stops;
-    sum.core_term_dropped += s.core_term_dropped;
-    sum.core_term_dropped_limits += s.core_term_dropped_limits;
-    sum.core_path_guides += s.core_path_guides;
-    sum.conflict_stops += s.conflict_stops;
-    sum.unresolved_searches += s.unresolved_searches;
-    sum.core_speed_restores += s.core_speed_restores;
-    sum.core_roundings += s.core_roundings;
-    sum.lost_link_layers += s.lost_link_layers;
-    sum.quiet_paths += s.quiet_paths;
+    for (std::size_t k = 0; k < fields.size(); ++k) sum[k] += a.stats().*fields[k].field;
   }
   c.emplace_back("accepted", ms.total_accepted());
   c.emplace_back("refused", ms.total_refused());
@@ -83,39 +52,8 @@ Counters link_counters(const Bus& bus, const std::vector<agent::Agent>& agents) 
     const auto why = static_cast<comm::Rejection>(r);
     if (ms.refused(why) > 0) c.emplace_back(std::string("refused.") + comm::to_string(why), ms.refused(why));
   }
-  c.emplace_back("trajectory_resends", sum.trajectory_resends);
-  c.emplace_back("core_resends", sum.core_resends);
-  c.emplace_back("core_relays", sum.core_relays);
-  c.emplace_back("core_timeouts", sum.core_timeouts);
-  c.emplace_back("neighbours_stale", sum.neighbours_stale);
-  c.emplace_back("neighbours_lost", sum.neighbours_lost);
-  c.emplace_back("stamps_ahead", sum.stamps_ahead);
-  c.emplace_back("sightings", sum.sightings);
-  c.emplace_back("sighted_tracks", sum.sighted_tracks);
-  // Our additions to the paper's method: how often each fired (AgentStats).
-  c.emplace_back("detours", sum.detours);
-  c.emplace_back("failure_detours", sum.failure_detours);
-  c.emplace_back("detour_avoids", sum.detour_avoids);
-  c.emplace_back("escapes", sum.escapes);
-  c.emplace_back("edge_exits", sum.edge_exits);
-  c.emplace_back("unseen_stops", sum.unseen_stops);
-  c.emplace_back("unseen_replans", sum.unseen_replans);
-  c.emplace_back("creeps", sum.creeps);
-  c.emplace_back("varied_retries", sum.varied_retries);
-  c.emplace_back("grown_budgets", sum.grown_budgets);
-  c.emplace_back("budget_cuts", sum.budget_cuts);
-  c.emplace_back("other_topologies", sum.other_topologies);
-  c.emplace_back("guides", sum.guides);
-  c.emplace_back("emergency_stops", sum.emergency_stops);
-  c.emplace_back("core_term_dropped", sum.core_term_dropped);
-  c.emplace_back("core_term_dropped_limits", sum.core_term_dropped_limits);
-  c.emplace_back("core_path_guides", sum.core_path_guides);
-  c.emplace_back("conflict_stops", sum.conflict_stops);
-  c.emplace_back("unresolved_searches", sum.unresolved_searches);
-  c.emplace_back("core_speed_restores", sum.core_speed_restores);
-  c.emplace_back("core_roundings", sum.core_roundings);
-  c.emplace_back("lost_link_layers", sum.lost_link_layers);
-  c.emplace_back("quiet_paths", sum.quiet_paths);
+  // Delivery, then our additions to the paper's method: how often each fired.
+  for (std::size_t k = 0; k < fields.size(); ++k) c.emplace_back(fields[k].name, sum[k]);
   return c;
 }
 

@@ -114,6 +114,12 @@ TEST(DdsSwarm, FourNodesFlyE4Wall8ToSuccess) {
   EXPECT_TRUE(t["success"].get<bool>()) << describe(r);
   EXPECT_GE(t["core_replans"].get<int>(), 1) << describe(r);
   EXPECT_GE(t["solution_ms"].size(), 1u) << "no large-obstacle solution measured\n" << describe(r);
+  // The nodes' agent counters reach results.json as in-process runs give them.
+  ASSERT_TRUE(t.contains("counters")) << describe(r);
+  EXPECT_GT(t["counters"].value("accepted", 0L), 0) << describe(r);
+  for (const char* name : {"trajectory_resends", "detours", "edge_exits", "guides", "budget_cuts"})
+    EXPECT_TRUE(t["counters"].contains(name)) << name << "\n" << describe(r);
+  EXPECT_GE(t["counters"].value("guides", 0L), 1) << "ALAS guide points were set\n" << describe(r);
   for (const auto& n : r.nodes) {
     EXPECT_EQ(n["outcome"], "arrived") << describe(r);
     EXPECT_EQ(n["exit_code"], 0) << describe(r);

@@ -351,6 +351,55 @@ struct AgentStats {
   std::uint64_t sighted_tracks = 0;      ///< times a neighbour came to be avoided on its sighting
 };
 
+/// One AgentStats counter by the name results.json and the vcore-node report
+/// give it.
+struct AgentStatsCounter {
+  const char* name;
+  std::uint64_t AgentStats::*field;
+};
+
+/// The AgentStats counters a run reports per trial (results.json "counters",
+/// after the link's and the messages' own), in that order: delivery, then
+/// our additions to the paper's method. One list, so the in-process
+/// simulator and the DDS nodes report the same names.
+inline const std::vector<AgentStatsCounter>& reported_agent_counters() {
+  static const std::vector<AgentStatsCounter> kList = {
+      {"trajectory_resends", &AgentStats::trajectory_resends},
+      {"core_resends", &AgentStats::core_resends},
+      {"core_relays", &AgentStats::core_relays},
+      {"core_timeouts", &AgentStats::core_timeouts},
+      {"neighbours_stale", &AgentStats::neighbours_stale},
+      {"neighbours_lost", &AgentStats::neighbours_lost},
+      {"stamps_ahead", &AgentStats::stamps_ahead},
+      {"sightings", &AgentStats::sightings},
+      {"sighted_tracks", &AgentStats::sighted_tracks},
+      {"detours", &AgentStats::detours},
+      {"failure_detours", &AgentStats::failure_detours},
+      {"detour_avoids", &AgentStats::detour_avoids},
+      {"escapes", &AgentStats::escapes},
+      {"edge_exits", &AgentStats::edge_exits},
+      {"unseen_stops", &AgentStats::unseen_stops},
+      {"unseen_replans", &AgentStats::unseen_replans},
+      {"creeps", &AgentStats::creeps},
+      {"varied_retries", &AgentStats::varied_retries},
+      {"grown_budgets", &AgentStats::grown_budgets},
+      {"budget_cuts", &AgentStats::budget_cuts},
+      {"other_topologies", &AgentStats::other_topologies},
+      {"guides", &AgentStats::guides},
+      {"emergency_stops", &AgentStats::emergency_stops},
+      {"core_term_dropped", &AgentStats::core_term_dropped},
+      {"core_term_dropped_limits", &AgentStats::core_term_dropped_limits},
+      {"core_path_guides", &AgentStats::core_path_guides},
+      {"conflict_stops", &AgentStats::conflict_stops},
+      {"unresolved_searches", &AgentStats::unresolved_searches},
+      {"core_speed_restores", &AgentStats::core_speed_restores},
+      {"core_roundings", &AgentStats::core_roundings},
+      {"lost_link_layers", &AgentStats::lost_link_layers},
+      {"quiet_paths", &AgentStats::quiet_paths},
+  };
+  return kList;
+}
+
 /// Another drone seen by this drone's own sensors (a detector on its depth
 /// image, a tracker, ...) rather than heard on the radio: where it was and
 /// its velocity at `stamp`, on this drone's clock [m, m/s, s].
