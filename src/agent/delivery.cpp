@@ -69,6 +69,18 @@ void Agent::Impl::rebuild_neighbours() {
       q.colwise() += tmpl.offset(j);
       neighbours.push_back(opt::Neighbour{
           j, spline::UniformBSpline(q, its->degree(), its->knot_span(), its->start_time()), cfg.lost_margin});
+      // A silent drone hears nobody either and flies its separation layer
+      // (Additions::lost_link_layer, the same rule here as there): it is
+      // avoided at its slot on the layer too, so that no drone climbs into
+      // it round an obstacle (docs/experiments.md, "Links and faults").
+      if (cfg.additions.lost_link_layer) {
+        const double layer = layer_altitude(q.col(q.cols() - 1).z());
+        if (std::isfinite(layer)) {
+          q.row(2).setConstant(layer);
+          neighbours.push_back(opt::Neighbour{
+              j, spline::UniformBSpline(q, its->degree(), its->knot_span(), its->start_time()), cfg.lost_margin});
+        }
+      }
     }
   }
   neighbours_dirty = false;
@@ -81,6 +93,9 @@ void Agent::Impl::add_quiet_path(int j) {
   const double t0 = std::max(tr.start_time(), heard[j].stamp);
   const double t1 = std::min(tr.end_time(), heard[j].stamp + cfg.neighbour_lost_age);
   const double spacing = cfg.policy.quiet_path_spacing;
+  const double layer = cfg.additions.lost_link_layer && cfg.mode == FormationMode::kVirtualCore && core
+                           ? layer_altitude(core->position(core->end_time()).z() + tmpl.offset(j).z())
+                           : std::numeric_limits<double>::quiet_NaN();
   constexpr int kMaxPoints = 32;
   int added = 0;
   Vec3 last = Vec3::Constant(std::numeric_limits<double>::infinity());
@@ -90,6 +105,12 @@ void Agent::Impl::add_quiet_path(int j) {
     ControlPoints q(3, 4);
     q.colwise() = x;
     neighbours.push_back(opt::Neighbour{j, spline::UniformBSpline(q, 3, 1.0, t0), 0.0});
+    // It climbs (or sinks) to its separation layer from where it stopped
+    // hearing us (Additions::lost_link_layer): avoided above it there too.
+    if (std::isfinite(layer) && std::abs(layer - x.z()) > 0.5 * cfg.policy.lost_link_altitude_offset) {
+      q.row(2).setConstant(layer);
+      neighbours.push_back(opt::Neighbour{j, spline::UniformBSpline(q, 3, 1.0, t0), 0.0});
+    }
     last = x;
     ++added;
   }

@@ -140,6 +140,14 @@ void Agent::Impl::kept_band(double& z_lo, double& z_hi) const {
   z_hi -= planner.config().altitude_margin;
 }
 
+double Agent::Impl::layer_altitude(double goal_z) const {
+  double z_lo, z_hi;
+  kept_band(z_lo, z_hi);
+  const double off = cfg.policy.lost_link_altitude_offset;
+  const double up = goal_z + off, down = goal_z - off;
+  return up <= z_hi ? up : (down >= z_lo ? down : std::numeric_limits<double>::quiet_NaN());
+}
+
 bool Agent::Impl::chord_free(const Vec3& a, const Vec3& b) const {
   const double l = (b - a).norm();
   const double step = 0.5 * map->resolution();

@@ -164,11 +164,7 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
       (goal() - s.position).head<2>().norm() > cfg.policy.lost_link_descent_radius) {
     // The separation layer: the same way, at goal z +- the offset (above
     // when the altitude band leaves room, else below, else none).
-    double z_lo, z_hi;
-    kept_band(z_lo, z_hi);
-    const double off = cfg.policy.lost_link_altitude_offset;
-    const double up = goal().z() + off, down = goal().z() - off;
-    const double layer = up <= z_hi ? up : (down >= z_lo ? down : std::numeric_limits<double>::quiet_NaN());
+    const double layer = layer_altitude(goal().z());
     if (std::isfinite(layer)) {
       layer_now = true;
       req.local_goal.z() = layer;
@@ -210,6 +206,40 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
   }
   if (cfg.mode == FormationMode::kLaplacian && laplacian && cfg.lambda_core > 0 && !escaping)
     req.extra_terms.push_back(opt::WeightedTerm{cfg.lambda_core, &*laplacian});
+  const bool formation_terms = !req.extra_terms.empty();
+  // A neighbour gone quiet flies its separation layer (it hears nobody
+  // either: the same rule, Additions::lost_link_layer). This drone keeps
+  // short of the middle between its own goal's altitude and that layer, a
+  // soft ceiling (a floor for a layer below), so that no obstacle round
+  // which it climbs takes it into the quiet drone's layer; never past
+  // where it starts (a bound beyond the start pulls the plan faster than
+  // a_max allows, and its plans fail on the limits). A bound on both sides
+  // (the drone between a layer above and below), or holding a drone above
+  // the layer from its goal, measured worse (docs/experiments.md).
+  std::optional<opt::WeightedTerm> ceiling;
+  if (cfg.additions.lost_link_layer && !on_layer && cfg.mode == FormationMode::kVirtualCore && core) {
+    opt::AltitudeCost::Limits lim;
+    lim.margin = 0.0;
+    bool any = false;
+    const double own_z = goal().z(), z = s.position.z();
+    for (int j = 0; j < cfg.num_drones; ++j) {
+      if (j == id || !(heard[j].quiet || heard[j].lost)) continue;
+      const double layer = layer_altitude(core->position(core->end_time()).z() + tmpl.offset(j).z());
+      if (!std::isfinite(layer)) continue;
+      const double mid = 0.5 * (layer + own_z);
+      if (layer > own_z)
+        lim.z_max = std::min(lim.z_max, std::max(mid, z));
+      else
+        lim.z_min = std::max(lim.z_min, std::min(mid, z));
+      any = true;
+    }
+    if (any && lim.z_max > lim.z_min) {
+      layer_ceiling.set_limits(lim);
+      ceiling = opt::WeightedTerm{planner.config().lambda_altitude, &layer_ceiling};
+      req.extra_terms.push_back(*ceiling);
+      ++stats.layer_ceilings;
+    }
+  }
   // A drone whose plans keep failing (braking or hovering) has time to
   // think: the budget doubles with every failure in a row, up to
   // plan_budget_growth_max times the nominal one.
@@ -223,11 +253,12 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
   opt::PlanResult pr = planner.plan(req);
   const double budget_left = budget - pr.cpu_ms;
   if (cfg.additions.drop_core_term_on_limits && pr.status == opt::PlanStatus::kFailed &&
-      pr.reason == opt::PlanFailure::kLimitsExceeded && !req.extra_terms.empty() && budget_left > 0.0) {
+      pr.reason == opt::PlanFailure::kLimitsExceeded && formation_terms && budget_left > 0.0) {
     // The formation term asks for more than this drone can fly (a slow
     // drone behind its slot): fly the feasible plan toward the slot and
     // let the speed allocation close the gap. One budget for both plans.
     req.extra_terms.clear();
+    if (ceiling) req.extra_terms.push_back(*ceiling);
     ++stats.core_term_dropped_limits;
     req.time_budget_ms = budget_left;
     pr = planner.plan(req);

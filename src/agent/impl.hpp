@@ -50,6 +50,8 @@ struct Agent::Impl {
   opt::LocalPlanner planner;
   formation::CorePenalty core_penalty;
   std::optional<formation::LaplacianFormationCost> laplacian;
+  /// Soft ceiling under a lost neighbour's separation layer (Additions::lost_link_layer).
+  opt::AltitudeCost layer_ceiling;
   formation::SpeedAllocationConfig alloc_cfg;
   formation::CoreConfig core_cfg;
   comm::ValidationLimits limits;
@@ -244,6 +246,10 @@ struct Agent::Impl {
   /// The altitudes plans keep: opt::altitude_band moved in by the planner's
   /// soft altitude_margin (may cross when the band is thinner than that).
   void kept_band(double& z_lo, double& z_hi) const;
+  /// The separation layer of a drone whose goal is at goal_z
+  /// (Additions::lost_link_layer): goal_z + lost_link_altitude_offset when
+  /// the kept band leaves room above, else below, else NaN (no layer).
+  double layer_altitude(double goal_z) const;
   /// Additions::quiet_paths: neighbour j avoided along its last trajectory.
   void add_quiet_path(int j);
 

@@ -281,16 +281,46 @@ TEST(AgentDelivery, LostNeighbourIsAvoidedOnItsCoreSlot) {
       EXPECT_TRUE(av.empty()) << "a baseline keeps avoiding a lost drone";
       continue;
     }
-    ASSERT_EQ(av.size(), 1u);
+    // At its slot, and at its slot on the separation layer it takes when it
+    // hears nobody (Additions::lost_link_layer, the rule it flies itself).
+    ASSERT_EQ(av.size(), 2u);
     EXPECT_EQ(av[0].id, 1);
     EXPECT_DOUBLE_EQ(av[0].margin, s.cfg.lost_margin);
     ASSERT_NE(s.agents[0].core(), nullptr);
     // Two drones: the core is the centroid, drone 1's offset is half their spacing.
     const Vec3 expect = s.agents[0].core()->position(s.t) + 0.5 * (s.cfg.starts[1] - s.cfg.starts[0]);
     EXPECT_LT((av[0].position - expect).norm(), 1e-9);
-    // Drone 1 really flies on its own plan toward that slot: the guess is close.
-    EXPECT_LT((av[0].position - s.st[1].position).norm(), 1.0);
+    EXPECT_EQ(av[1].id, 1);
+    EXPECT_DOUBLE_EQ(av[1].margin, s.cfg.lost_margin);
+    EXPECT_LT((av[1].position.head<2>() - expect.head<2>()).norm(), 1e-9);
+    EXPECT_NEAR(std::abs(av[1].position.z() - expect.z()), s.cfg.policy.lost_link_altitude_offset, 1e-9);
+    // Drone 1 really flies on its own plan toward that slot, on its layer:
+    // the guess is close.
+    EXPECT_LT((av[1].position - s.st[1].position).norm(), 1.0);
   }
+  // Without the layer rule: its slot only, and no ceiling.
+  AgentConfig c = line_config(2, FormationMode::kVirtualCore);
+  c.additions.lost_link_layer = false;
+  Swarm s(c);
+  s.drop = [](const comm::Message&, int from, int, double t) { return from == 1 && t > 0.5; };
+  s.run_until(0.5 + s.cfg.neighbour_lost_age + 1.0);
+  EXPECT_EQ(s.agents[0].avoided(s.t).size(), 1u);
+  EXPECT_EQ(s.agents[0].stats().layer_ceilings, 0u);
+}
+
+// Three drones, drone 1 silent: it takes its separation layer (it hears
+// nobody); drones 0 and 2 still hear each other, stay on the formation's
+// altitude and plan under a soft ceiling short of drone 1's layer.
+TEST(AgentDelivery, TheOthersKeepOffASilentDronesLayer) {
+  Swarm s(line_config(3, FormationMode::kVirtualCore));
+  s.drop = [](const comm::Message&, int from, int to, double t) { return (from == 1 || to == 1) && t > 0.5; };
+  s.run_until(0.5 + s.cfg.policy.lost_link_age + 2.0);
+  EXPECT_EQ(s.agents[1].stats().lost_link_layers, 1u);
+  EXPECT_EQ(s.agents[0].stats().lost_link_layers, 0u);
+  EXPECT_EQ(s.agents[2].stats().lost_link_layers, 0u);
+  EXPECT_GT(s.agents[0].stats().layer_ceilings, 0u);
+  EXPECT_GT(s.agents[2].stats().layer_ceilings, 0u);
+  EXPECT_EQ(s.agents[1].stats().layer_ceilings, 0u);  // on its layer it is the one avoided
 }
 
 // A silent neighbour that this drone sees (Agent::on_sighting) is avoided
@@ -328,8 +358,9 @@ TEST(AgentDelivery, SightedSilentNeighbourIsAvoidedWhereItWasSeen) {
   // Old: back to the guess on the core slot.
   s.run_until(t_seen + s.cfg.sighting_max_age + 0.1);
   av = a.avoided(s.t);
-  ASSERT_EQ(av.size(), 1u);
+  ASSERT_EQ(av.size(), 2u);  // its slot, and its slot on its separation layer
   EXPECT_DOUBLE_EQ(av[0].margin, s.cfg.lost_margin);
+  EXPECT_DOUBLE_EQ(av[1].margin, s.cfg.lost_margin);
   // A drone that is heard (fresh trajectory) is avoided on it, sighting or not.
   Swarm heard(line_config(2, FormationMode::kVirtualCore));
   heard.run_until(2.0);
