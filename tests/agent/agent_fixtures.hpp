@@ -16,6 +16,10 @@ inline agent::AgentConfig line_config(int n, agent::FormationMode mode) {
   }
   c.max_speed = 1.5;
   c.core.speed = 1.0;
+  // Budgets of work, not CPU time: every flight of the tests the same on
+  // any machine and under any load (a loaded CI machine cut plans the
+  // CPU clock let through).
+  c.planner.budget_clock = opt::BudgetClock::kWork;
   return c;
 }
 
