@@ -213,9 +213,12 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
   // soft ceiling (a floor for a layer below), so that no obstacle round
   // which it climbs takes it into the quiet drone's layer; never past
   // where it starts (a bound beyond the start pulls the plan faster than
-  // a_max allows, and its plans fail on the limits). A bound on both sides
-  // (the drone between a layer above and below), or holding a drone above
-  // the layer from its goal, measured worse (docs/experiments.md).
+  // a_max allows, and its plans fail on the limits). A drone already beyond
+  // the layer (by as much again) stays beyond it until it is over its goal
+  // (lost_link_descent_radius) rather than crossing it on the way. Taken
+  // from the moment a neighbour is stale, or a keep-out band either side
+  // of the layer that also holds drones from their goals, measured worse
+  // (docs/experiments.md, "Links and faults").
   std::optional<opt::WeightedTerm> ceiling;
   if (cfg.additions.lost_link_layer && !on_layer && cfg.mode == FormationMode::kVirtualCore && core) {
     opt::AltitudeCost::Limits lim;
