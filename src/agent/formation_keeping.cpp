@@ -219,7 +219,7 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
   // from the moment a neighbour is stale, or a keep-out band either side
   // of the layer that also holds drones from their goals, measured worse
   // (docs/experiments.md, "Links and faults").
-  std::optional<opt::WeightedTerm> ceiling;
+  std::optional<opt::WeightedTerm> layer_term;
   if (cfg.additions.lost_link_layer && !on_layer && cfg.mode == FormationMode::kVirtualCore && core) {
     opt::AltitudeCost::Limits lim;
     lim.margin = 0.0;
@@ -243,9 +243,9 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
       any = true;
     }
     if (any && lim.z_max > lim.z_min) {
-      layer_ceiling.set_limits(lim);
-      ceiling = opt::WeightedTerm{planner.config().lambda_altitude, &layer_ceiling};
-      req.extra_terms.push_back(*ceiling);
+      layer_bound.set_limits(lim);
+      layer_term = opt::WeightedTerm{planner.config().lambda_altitude, &layer_bound};
+      req.extra_terms.push_back(*layer_term);
       ++stats.layer_ceilings;
     }
   }
@@ -267,7 +267,7 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
     // drone behind its slot): fly the feasible plan toward the slot and
     // let the speed allocation close the gap. One budget for both plans.
     req.extra_terms.clear();
-    if (ceiling) req.extra_terms.push_back(*ceiling);
+    if (layer_term) req.extra_terms.push_back(*layer_term);
     ++stats.core_term_dropped_limits;
     req.time_budget_ms = budget_left;
     pr = planner.plan(req);

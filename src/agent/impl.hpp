@@ -50,8 +50,8 @@ struct Agent::Impl {
   opt::LocalPlanner planner;
   formation::CorePenalty core_penalty;
   std::optional<formation::LaplacianFormationCost> laplacian;
-  /// Soft ceiling under a lost neighbour's separation layer (Additions::lost_link_layer).
-  opt::AltitudeCost layer_ceiling;
+  /// Soft ceiling (or floor) off a quiet neighbour's separation layer (Additions::lost_link_layer).
+  opt::AltitudeCost layer_bound;
   formation::SpeedAllocationConfig alloc_cfg;
   formation::CoreConfig core_cfg;
   comm::ValidationLimits limits;
