@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "impl.hpp"
+#include "layer_rule.hpp"
 
 namespace vcore::agent {
 
@@ -225,21 +226,12 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
     lim.margin = 0.0;
     bool any = false;
     const double own_z = goal().z(), z = s.position.z();
+    const bool far_from_goal = (goal() - s.position).head<2>().norm() > cfg.policy.lost_link_descent_radius;
     for (int j = 0; j < cfg.num_drones; ++j) {
       if (j == id || !(heard[j].quiet || heard[j].lost)) continue;
       const double layer = layer_altitude(core->position(core->end_time()).z() + tmpl.offset(j).z());
       if (!std::isfinite(layer)) continue;
-      const double mid = 0.5 * (layer + own_z);
-      const double gap = std::abs(layer - mid);
-      const bool far_from_goal = (goal() - s.position).head<2>().norm() > cfg.policy.lost_link_descent_radius;
-      if (layer > own_z && z > layer + gap && far_from_goal)
-        lim.z_min = std::max(lim.z_min, layer + gap);  // above it already: stay above until over the goal
-      else if (layer < own_z && z < layer - gap && far_from_goal)
-        lim.z_max = std::min(lim.z_max, layer - gap);
-      else if (layer > own_z)
-        lim.z_max = std::min(lim.z_max, std::max(mid, z));
-      else
-        lim.z_min = std::max(lim.z_min, std::min(mid, z));
+      detail::tighten_layer_bound(lim, z, own_z, layer, far_from_goal);
       any = true;
     }
     if (any && lim.z_max > lim.z_min) {

@@ -5,12 +5,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <deque>
 #include <functional>
 
 #include "vcore/agent/agent.hpp"
 #include "vcore/map/voxel_grid.hpp"
 #include "agent_fixtures.hpp"
+#include "../../src/agent/layer_rule.hpp"
 #include "vcore/opt/cost_terms.hpp"
 #include "vcore/opt/local_planner.hpp"
 
@@ -321,6 +323,44 @@ TEST(AgentDelivery, TheOthersKeepOffASilentDronesLayer) {
   EXPECT_GT(s.agents[0].stats().layer_ceilings, 0u);
   EXPECT_GT(s.agents[2].stats().layer_ceilings, 0u);
   EXPECT_EQ(s.agents[1].stats().layer_ceilings, 0u);  // on its layer it is the one avoided
+}
+
+// Where a drone keeps off a quiet neighbour's layer (goal at 1.0 m, layer
+// at 1.8 m: middle 1.4 m, "beyond it" from 2.2 m), case by case.
+TEST(AgentDelivery, TheLayerBoundCases) {
+  using Limits = opt::AltitudeCost::Limits;
+  const double inf = std::numeric_limits<double>::infinity();
+  auto bound = [&](double z, double layer, bool far) {
+    Limits l;
+    agent::detail::tighten_layer_bound(l, z, 1.0, layer, far);
+    return l;
+  };
+  // Below the middle: a ceiling at the middle.
+  Limits l = bound(1.0, 1.8, true);
+  EXPECT_DOUBLE_EQ(l.z_max, 1.4);
+  EXPECT_EQ(l.z_min, -inf);
+  // Between the middle and the layer's far side: held where it is, never
+  // pulled down faster than it can fly.
+  l = bound(1.9, 1.8, true);
+  EXPECT_DOUBLE_EQ(l.z_max, 1.9);
+  // Beyond the layer by as much again, far from its goal: stays beyond it.
+  l = bound(2.3, 1.8, true);
+  EXPECT_DOUBLE_EQ(l.z_min, 2.2);
+  EXPECT_EQ(l.z_max, inf);
+  // ... and over its goal it may come down (held from climbing only).
+  l = bound(2.3, 1.8, false);
+  EXPECT_DOUBLE_EQ(l.z_max, 2.3);
+  EXPECT_EQ(l.z_min, -inf);
+  // A layer below the goal: the mirror image.
+  l = bound(1.0, 0.2, true);
+  EXPECT_DOUBLE_EQ(l.z_min, 0.6);
+  l = bound(-0.3, 0.2, true);
+  EXPECT_DOUBLE_EQ(l.z_max, -0.2);
+  // Two quiet neighbours tighten one bound.
+  l = Limits{};
+  agent::detail::tighten_layer_bound(l, 1.0, 1.0, 1.8, true);
+  agent::detail::tighten_layer_bound(l, 1.0, 1.0, 1.6, true);
+  EXPECT_DOUBLE_EQ(l.z_max, 1.3);
 }
 
 // A silent neighbour that this drone sees (Agent::on_sighting) is avoided

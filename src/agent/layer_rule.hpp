@@ -1,0 +1,34 @@
+#pragma once
+/// @file layer_rule.hpp
+/// Private: where a drone keeps, in altitude, off the separation layer of a
+/// quiet neighbour (Additions::lost_link_layer; docs/integration.md,
+/// "Delivery"). Pure, so that the tests take each case on its own.
+#include <algorithm>
+#include <cmath>
+
+#include "vcore/opt/cost_terms.hpp"
+
+namespace vcore::agent::detail {
+
+/// Tightens `lim` for one quiet neighbour whose layer is at `layer`, for a
+/// drone at altitude `z` whose goal is at `goal_z`. Below the layer's side
+/// of the middle between goal_z and the layer: a ceiling at that middle
+/// (at `z` when it is already above it: never a bound the plan starts
+/// beyond). Beyond the layer by as much again, while `far_from_goal`: stay
+/// beyond it (a floor, or a ceiling for a layer below the goal), instead
+/// of crossing it on the way.
+inline void tighten_layer_bound(opt::AltitudeCost::Limits& lim, double z, double goal_z, double layer,
+                                bool far_from_goal) {
+  const double mid = 0.5 * (layer + goal_z);
+  const double gap = std::abs(layer - mid);
+  if (layer > goal_z && z > layer + gap && far_from_goal)
+    lim.z_min = std::max(lim.z_min, layer + gap);
+  else if (layer < goal_z && z < layer - gap && far_from_goal)
+    lim.z_max = std::min(lim.z_max, layer - gap);
+  else if (layer > goal_z)
+    lim.z_max = std::min(lim.z_max, std::max(mid, z));
+  else
+    lim.z_min = std::max(lim.z_min, std::min(mid, z));
+}
+
+}  // namespace vcore::agent::detail
