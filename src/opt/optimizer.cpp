@@ -64,6 +64,7 @@ struct Optimizer::Impl {
   double max_seconds = 0.0;
   Clock::time_point start;
   bool timed_out = false;
+  double eval_units = 0.0;  // work charged per cost evaluation (work_units.hpp), set per solve
   double gtol = 0.0;
   bool grad_converged = false;
   // NLopt object kept between calls with the same size (its construction allocates).
@@ -75,12 +76,7 @@ struct Optimizer::Impl {
     const int nfree = last - first;
     // Out of time inside a line search: an infinite cost ends it at once
     // (the best point so far is what minimize() returns).
-    if (budget) {
-      double per_point = kEvalUnitsPerPoint;
-      for (const WeightedTerm& t : *terms)
-        if (t.weight != 0.0 && t.term) per_point += kEvalUnitsPerPointTerm * t.term->work_per_point();
-      budget->charge(nfree * per_point);
-    }
+    if (budget) budget->charge(eval_units);
     if (budget && (timed_out || ((evaluations & 3) == 3 && budget->expired()))) {
       timed_out = true;
       ++evaluations;
@@ -217,6 +213,10 @@ SolveResult Optimizer::minimize(ControlPoints& q, int degree, double knot_span, 
   m.first = std::min(first_free, n);
   m.last = std::max(m.first, n - fixed_tail);
   const int nfree = m.last - m.first;
+  double per_point = kEvalUnitsPerPoint;
+  for (const WeightedTerm& t : terms)
+    if (t.weight != 0.0 && t.term) per_point += kEvalUnitsPerPointTerm * t.term->work_per_point();
+  m.eval_units = nfree * per_point;
   m.work = q;  // reuses capacity when sizes match
   m.grad.resize(3, n);
   m.tmp.resize(3, n);
