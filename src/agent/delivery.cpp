@@ -93,9 +93,7 @@ void Agent::Impl::add_quiet_path(int j) {
   const double t0 = std::max(tr.start_time(), heard[j].stamp);
   const double t1 = std::min(tr.end_time(), heard[j].stamp + cfg.neighbour_lost_age);
   const double spacing = cfg.policy.quiet_path_spacing;
-  const double layer = cfg.additions.lost_link_layer && cfg.mode == FormationMode::kVirtualCore && core
-                           ? layer_altitude(core->position(core->end_time()).z() + tmpl.offset(j).z())
-                           : std::numeric_limits<double>::quiet_NaN();
+  const double layer = neighbour_layer(j);
   constexpr int kMaxPoints = 32;
   int added = 0;
   Vec3 last = Vec3::Constant(std::numeric_limits<double>::infinity());

@@ -148,6 +148,12 @@ double Agent::Impl::layer_altitude(double goal_z) const {
   return up <= z_hi ? up : (down >= z_lo ? down : std::numeric_limits<double>::quiet_NaN());
 }
 
+double Agent::Impl::neighbour_layer(int j) const {
+  if (!cfg.additions.lost_link_layer || cfg.mode != FormationMode::kVirtualCore || !core)
+    return std::numeric_limits<double>::quiet_NaN();
+  return layer_altitude(core->position(core->end_time()).z() + tmpl.offset(j).z());
+}
+
 bool Agent::Impl::chord_free(const Vec3& a, const Vec3& b) const {
   const double l = (b - a).norm();
   const double step = 0.5 * map->resolution();

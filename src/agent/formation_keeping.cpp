@@ -229,7 +229,7 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
     const bool far_from_goal = (goal() - s.position).head<2>().norm() > cfg.policy.lost_link_descent_radius;
     for (int j = 0; j < cfg.num_drones; ++j) {
       if (j == id || !(heard[j].quiet || heard[j].lost)) continue;
-      const double layer = layer_altitude(core->position(core->end_time()).z() + tmpl.offset(j).z());
+      const double layer = neighbour_layer(j);
       if (!std::isfinite(layer)) continue;
       detail::tighten_layer_bound(lim, z, own_z, layer, far_from_goal);
       any = true;

@@ -250,6 +250,9 @@ struct Agent::Impl {
   /// (Additions::lost_link_layer): goal_z + lost_link_altitude_offset when
   /// the kept band leaves room above, else below, else NaN (no layer).
   double layer_altitude(double goal_z) const;
+  /// Neighbour j's separation layer, from its slot's goal on the current
+  /// core; NaN without a layer, a core, or Additions::lost_link_layer.
+  double neighbour_layer(int j) const;
   /// Additions::quiet_paths: neighbour j avoided along its last trajectory.
   void add_quiet_path(int j);
 
