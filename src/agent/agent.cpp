@@ -66,7 +66,8 @@ std::vector<std::pair<const char*, bool Additions::*>> addition_switches() {
           {"alas_at_core", &Additions::alas_at_core},
           {"round_obstacle_ends", &Additions::round_obstacle_ends},
           {"lost_link_layer", &Additions::lost_link_layer},
-          {"quiet_paths", &Additions::quiet_paths}};
+          {"quiet_paths", &Additions::quiet_paths},
+          {"trails", &Additions::trails}};
 }
 
 const char* to_string(AgentStatus s) noexcept {
@@ -200,6 +201,8 @@ Agent::Impl::Impl(const AgentConfig& c, DroneId i, const map::OccupancyMap& m)
   limits.num_drones = c.num_drones;
   comm::check_limits(limits);
   others.resize(c.num_drones);
+  trail_last.assign(static_cast<std::size_t>(c.num_drones), Vec3::Zero());
+  trail_has_last.assign(static_cast<std::size_t>(c.num_drones), 0);
   heard.resize(c.num_drones);
   neighbour_slot.assign(static_cast<std::size_t>(c.num_drones), -1);
   trajectory_changed.assign(static_cast<std::size_t>(c.num_drones), 0);
@@ -287,6 +290,7 @@ StepResult Agent::Impl::step_planning(double now) {
     r.status = AgentStatus::kArrived;
     return r;
   }
+  record_trails(now);
   if (large_obstacles_on()) handle_large_obstacles(now, s, r);
   if (guide && (now > guide_until || (s.position - *guide).dot(guide_direction) > -cfg.policy.guide_pass_distance))
     guide.reset();

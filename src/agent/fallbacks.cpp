@@ -31,6 +31,13 @@ opt::AStarConfig Agent::Impl::detour_astar_config(double margin, double clearanc
   return a;
 }
 
+opt::AStarConfig Agent::Impl::detour_astar_fine_config(double resolution) {
+  opt::AStarConfig a = detour_astar_config(3.0, 0.0);
+  a.resolution = resolution;
+  a.max_expansions = 400000;
+  return a;
+}
+
 std::optional<spline::UniformBSpline> Agent::Impl::stop_trajectory(const State& s, double now) const {
   spline::UniformBSpline b = opt::braking_trajectory(s, now, cfg.max_acc);
   spline::UniformBSpline p;
@@ -162,6 +169,13 @@ bool Agent::Impl::chord_free(const Vec3& a, const Vec3& b) const {
   return true;
 }
 
+double Agent::Impl::detour_remaining(const Vec3& p) const {
+  const std::size_t k0 = nearest_detour_point(p);
+  double len = (detour[k0] - p).norm();
+  for (std::size_t k = k0; k + 1 < detour.size(); ++k) len += (detour[k + 1] - detour[k]).norm();
+  return len;
+}
+
 std::size_t Agent::Impl::nearest_detour_point(const Vec3& p) const {
   std::size_t k0 = 0;
   double best = std::numeric_limits<double>::infinity();
@@ -176,8 +190,22 @@ std::size_t Agent::Impl::nearest_detour_point(const Vec3& p) const {
 void Agent::Impl::track_progress(double now, const State& s, StepResult& r) {
   if (!cfg.additions.detours) return;
   const double d = (goal() - s.position).norm();
+  bool progress = false;
   if (!std::isfinite(best_goal_dist) || d < best_goal_dist - cfg.policy.progress_distance) {
     best_goal_dist = d;
+    progress = true;
+  }
+  // On a detour, progress is also the way left along it shrinking: a
+  // detour may lead away from the goal first (out of a pocket, round a
+  // thicket), and a drone flying it is not stuck.
+  if (!detour.empty() && now < detour_until) {
+    const double rem = detour_remaining(s.position);
+    if (rem < best_detour_remaining - cfg.policy.progress_distance) {
+      best_detour_remaining = rem;
+      progress = true;
+    }
+  }
+  if (progress) {
     best_goal_time = now;
     return;
   }
@@ -213,6 +241,49 @@ void Agent::Impl::track_progress(double now, const State& s, StepResult& r) {
   if (search_detour(now, s, r)) ++stats.detours;
 }
 
+void Agent::Impl::record_trails(double now) {
+  if (!cfg.additions.trails || !cfg.additions.detours || now - last_trail_sample < cfg.policy.trail_period) return;
+  last_trail_sample = now;
+  const double cell = trails.cell();
+  for (std::size_t j = 0; j < others.size(); ++j) {
+    // Only a fresh neighbour on its trajectory: a stale or lost one may
+    // not be where its last trajectory says.
+    if (static_cast<DroneId>(j) == id || !others[j] || heard[j].stale || heard[j].lost) {
+      trail_has_last[j] = 0;
+      continue;
+    }
+    const spline::UniformBSpline& t = *others[j];
+    if (now < t.start_time() || now > t.end_time()) {
+      trail_has_last[j] = 0;
+      continue;
+    }
+    const Vec3 q = t.position(now);
+    if (trail_has_last[j] && (q - trail_last[j]).norm() < cell) continue;
+    // The stretch since the last point, at half a cell (a short one: a
+    // jump means the neighbour was not followed in between).
+    const Vec3 from = trail_has_last[j] ? trail_last[j] : q;
+    const double len = (q - from).norm();
+    const int n = len <= 4.0 * cell ? static_cast<int>(std::ceil(len / (0.5 * cell))) : 0;
+    for (int k = 0; k < n; ++k) trails.add(from + (q - from) * (static_cast<double>(k) / n));
+    trails.add(q);
+    trail_last[j] = q;
+    trail_has_last[j] = 1;
+  }
+}
+
+bool Agent::Impl::near_trail(const Vec3& c, double radius) const {
+  if (trails.size() == 0) return false;
+  const double h = trails.cell();
+  const int n = static_cast<int>(std::ceil(radius / h));
+  for (int dz = -2; dz <= 2; ++dz)
+    for (int dy = -n; dy <= n; ++dy)
+      for (int dx = -n; dx <= n; ++dx) {
+        if (std::hypot(dx * h, dy * h) > radius) continue;
+        if (trails.contains(c + Vec3(dx * h, dy * h, dz * h))) return true;
+      }
+  return false;
+}
+
 bool Agent::Impl::search_detour(double now, const State& s, StepResult& r) {
   for (std::size_t k = detour_avoid.size(); k-- > 0;)
     if (detour_avoid_until[k] <= now) {
@@ -232,13 +303,20 @@ bool Agent::Impl::search_detour(double now, const State& s, StepResult& r) {
   const double cell = detour_astar.config().resolution;  // start and goal inside
   z_lo = std::min({z_lo, s.position.z() - cell, goal().z() - cell});
   z_hi = std::max({z_hi, s.position.z() + cell, goal().z() + cell});
+  const char* tier = "";
   auto search = [&] {
     opt::AStarStatus st = opt::AStarStatus::kNoPath;
-    for (opt::AStar* a : {&detour_astar, &detour_astar_wide, &detour_astar_narrow}) {
+    static const char* const kTiers[] = {"near the drone", "whole map", "whole map, no clearance",
+                                         "map resolution, near the drone"};
+    int k = 0;
+    for (opt::AStar* a : {&detour_astar, &detour_astar_wide, &detour_astar_narrow, &detour_astar_fine}) {
+      tier = kTiers[k++];
       a->set_budget(&budget);
       a->set_altitude_band(z_lo, z_hi);
       a->set_avoid(&detour_avoid);
+      a->set_free_hints(cfg.additions.trails ? &trails : nullptr);
       st = a->search(*map, s.position, goal(), path);
+      a->set_free_hints(nullptr);
       a->set_avoid(nullptr);
       a->set_budget(nullptr);
       if (st != opt::AStarStatus::kNoPath) break;
@@ -259,6 +337,12 @@ bool Agent::Impl::search_detour(double now, const State& s, StepResult& r) {
     if (log_enabled(LogLevel::kInfo)) log_event(now, std::string("no detour to the goal: ") + opt::to_string(st));
     return false;
   }
+  if (cfg.additions.trails && trails.size() > 0)
+    for (const Vec3& p : path)
+      if (map->state(p) == map::CellState::kUnknown && trails.contains(p)) {
+        ++stats.trail_detours;
+        break;
+      }
   detour.clear();
   detour.push_back(path.front());
   for (std::size_t k = 1; k + 1 < path.size(); ++k)
@@ -269,12 +353,20 @@ bool Agent::Impl::search_detour(double now, const State& s, StepResult& r) {
   detour_chord_free.assign(detour.size(), false);
   for (std::size_t k = 0; k + 1 < detour.size(); ++k) detour_chord_free[k] = chord_free(detour[k], detour[k + 1]);
   detour_until = now + 2.0 * cfg.progress_timeout;
+  best_detour_remaining = detour_remaining(s.position);
   replan_requested = true;
   replan_reason = "detour to the goal";
   if (log_enabled(LogLevel::kInfo)) {
     double len = 0.0;
     for (std::size_t k = 1; k < detour.size(); ++k) len += (detour[k] - detour[k - 1]).norm();
-    log_event(now, "detour of " + std::to_string(detour.size()) + " points, " + std::to_string(len) + " m to the goal");
+    log_event(now, "detour of " + std::to_string(detour.size()) + " points, " + std::to_string(len) + " m to the goal (" +
+                       tier + ")");
+  }
+  if (log_enabled(LogLevel::kDebug)) {
+    std::ostringstream os;
+    os << "t=" << now << " drone " << id << ": detour points:";
+    for (const Vec3& p : detour) os << ' ' << fmt(p);
+    log(LogLevel::kDebug, os.str());
   }
   return true;
 }
@@ -290,6 +382,13 @@ void Agent::Impl::avoid_stuck_passage(double now, const Vec3& p) {
   }
   const Vec3& c = detour[k];
   if ((c - p).head<2>().norm() < r + 0.3 || (c - goal()).head<2>().norm() < r + 0.5) return;
+  if (cfg.additions.trails && near_trail(c, r)) {
+    // A neighbour has flown through there: the way is open, what held
+    // this drone was most likely the traffic (the others passing first).
+    ++stats.trail_passages_kept;
+    if (log_enabled(LogLevel::kInfo)) log_event(now, "no progress on the detour, but a neighbour flew past " + fmt(c) + ": kept");
+    return;
+  }
   constexpr std::size_t kMaxAvoid = 16;
   if (detour_avoid.size() >= kMaxAvoid) {
     detour_avoid.erase(detour_avoid.begin());

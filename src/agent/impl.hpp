@@ -141,6 +141,9 @@ struct Agent::Impl {
   // Progress toward the goal and the detour that restores it.
   double best_goal_dist = std::numeric_limits<double>::infinity();
   double best_goal_time = 0.0;
+  double best_detour_remaining = std::numeric_limits<double>::infinity();  // along the detour held
+  /// Length left along the detour from its point nearest to p (plus the way there).
+  double detour_remaining(const Vec3& p) const;
   double last_failure_detour = -std::numeric_limits<double>::infinity();  // AgentPolicy::detour_after_failures
   opt::AStar detour_astar{detour_astar_config(6.0, cfg.policy.detour_clearance)};
   // The same search over the whole map, when the box around the drone and
@@ -149,6 +152,20 @@ struct Agent::Impl {
   // And without the clearance: the drone may have come in through a gap
   // the clearance closes (seen better once passed).
   opt::AStar detour_astar_narrow{detour_astar_config(1e4, 0.0)};
+  // And at the map's own resolution, in a box round the drone and its goal:
+  // a pocket the drone came into through a passage narrower than two
+  // coarse cells is closed on the coarse lattice (docs/experiments.md,
+  // "Pockets the coarse detour cannot leave").
+  opt::AStar detour_astar_fine{detour_astar_fine_config(map->resolution())};
+  // Where fresh neighbours have flown (Additions::trails), in cells of the
+  // detour lattice, and each one's last trail point.
+  opt::FreeHints trails{0.2};
+  Vec3List trail_last;
+  std::vector<char> trail_has_last;
+  double last_trail_sample = -std::numeric_limits<double>::infinity();
+  void record_trails(double now);
+  /// Some trail cell lies within `radius` (horizontally, 0.4 m vertically) of c.
+  bool near_trail(const Vec3& c, double radius) const;
   Vec3List detour;              // thinned path to the final goal
   std::vector<bool> detour_chord_free;  // chord k -> k+1 was free when searched
   double detour_until = -std::numeric_limits<double>::infinity();
@@ -158,6 +175,7 @@ struct Agent::Impl {
   std::vector<double> detour_avoid_until;
 
   static opt::AStarConfig detour_astar_config(double margin, double clearance);
+  static opt::AStarConfig detour_astar_fine_config(double resolution);
 
   Impl(const AgentConfig& c, DroneId i, const map::OccupancyMap& m);
 

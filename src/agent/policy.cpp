@@ -30,6 +30,7 @@ const std::vector<PolicyField>& policy_fields() {
       {"detour_after_failures", nullptr, &P::detour_after_failures, 1.0, false, "plans"},
       {"detour_search_period", &P::detour_search_period, nullptr, 0.0, true, "s"},
       {"detour_clearance", &P::detour_clearance, nullptr, 0.0, false, "m"},
+      {"trail_period", &P::trail_period, nullptr, 0.0, true, "s"},
       {"core_wait_stagger", &P::core_wait_stagger, nullptr, 0.0, false, "s"},
       {"lost_link_altitude_offset", &P::lost_link_altitude_offset, nullptr, 0.0, true, "m"},
       {"lost_link_age", &P::lost_link_age, nullptr, 0.0, true, "s"},

@@ -134,6 +134,38 @@ unsigned char AStar::base_state(const map::OccupancyMap& map, int x, int y, int 
   return nodes_[idx].base;
 }
 
+FreeHints::FreeHints(double cell, std::size_t capacity) : cell_(cell), capacity_(capacity) {
+  require(std::isfinite(cell) && cell > 0.0, "FreeHints.cell", cell, "must be finite and > 0");
+  require(capacity >= 1, "FreeHints.capacity", static_cast<double>(capacity), "must be >= 1");
+}
+
+bool FreeHints::key(const Vec3& p, std::uint64_t& k) const {
+  if (!p.allFinite()) return false;
+  // 21 bits an axis, offset so that +-2^20 cells fit (+-210 km at 0.2 m).
+  constexpr std::int64_t kOff = std::int64_t{1} << 20, kMask = (std::int64_t{1} << 21) - 1;
+  std::uint64_t out = 0;
+  for (int a = 0; a < 3; ++a) {
+    const double c = std::floor(p[a] / cell_);
+    if (std::abs(c) >= static_cast<double>(kOff)) return false;
+    out = (out << 21) | static_cast<std::uint64_t>((static_cast<std::int64_t>(c) + kOff) & kMask);
+  }
+  k = out;
+  return true;
+}
+
+bool FreeHints::add(const Vec3& p) {
+  std::uint64_t k;
+  if (!key(p, k)) return true;
+  if (keys_.size() >= capacity_ && !keys_.count(k)) return false;
+  keys_.insert(k);
+  return true;
+}
+
+bool FreeHints::contains(const Vec3& p) const {
+  std::uint64_t k;
+  return !keys_.empty() && key(p, k) && keys_.count(k) != 0;
+}
+
 inline bool AStar::blocked(const map::OccupancyMap& map, int x, int y, int z) {
   return blocked(map, x, y, z, static_cast<std::size_t>(x + dims_.x() * (y + dims_.y() * z)));
 }
@@ -157,7 +189,10 @@ bool AStar::blocked_slow(const map::OccupancyMap& map, int x, int y, int z, std:
     // Blocked by the inflation or the clearance only (no sensed obstacle in
     // the cell itself): a start there may leave through such cells.
     bool soft = b0 == 3;
-    if (!b && config_.clearance > 0.0) {
+    // A cell something has shown free (FreeHints: a neighbour flew there)
+    // needs no clearance: the gap it lies in has been flown.
+    const bool hinted = !b && hints_ && hints_->contains(c);
+    if (!b && !hinted && config_.clearance > 0.0) {
       // Keep the clearance: occupied space this far away blocks the cell too
       // (unknown space there does not: the centre decides that).
       if (clear_cells_) {
@@ -196,7 +231,7 @@ bool AStar::blocked_slow(const map::OccupancyMap& map, int x, int y, int z, std:
           soft = false;
           break;
         }
-    nodes_[idx].state = !b ? (b0 == 2 ? 3 : 1) : (soft ? 4 : 2);
+    nodes_[idx].state = !b ? (b0 == 2 && !hinted ? 3 : 1) : (soft ? 4 : 2);
   }
   if (nodes_[idx].state == 4 && leave_cells_ > 0) {
     // Near a start inside the inflation: the way out.

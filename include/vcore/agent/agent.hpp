@@ -113,6 +113,12 @@ struct Additions {
   /// margin): it may have stopped anywhere on it (quiet_paths); off: avoided
   /// where its trajectory says it is now, with the stale allowance.
   bool quiet_paths = true;
+  /// The detour's A* takes unknown space where a fresh neighbour has flown
+  /// (sampled from its trajectory every AgentPolicy::trail_period, cells of
+  /// the detour lattice) at the cost of seen free space (opt::FreeHints):
+  /// a way through the forest one drone has found is offered to the others
+  /// (trail_detours); off: every drone explores on its own map alone.
+  bool trails = true;
 };
 
 /// Which method: ours (every addition on) or the paper's as written.
@@ -316,6 +322,8 @@ struct AgentStats {
   std::uint64_t detours = 0;        ///< detour paths adopted (after progress stalled or plans failed)
   std::uint64_t failure_detours = 0;  ///< of which after AgentPolicy::detour_after_failures failed plans
   std::uint64_t detour_avoids = 0;  ///< places later detours avoid (no progress on a detour there)
+  std::uint64_t trail_detours = 0;  ///< detours that pass a neighbour's trail through unknown space (Additions::trails)
+  std::uint64_t trail_passages_kept = 0;  ///< stuck places not avoided because a neighbour flew through them (Additions::trails)
   std::uint64_t escapes = 0;        ///< escape-point plans of a hovering drone
   std::uint64_t edge_exits = 0;     ///< plans of a hovering drone across the inflation's edge it was caught on (opt::PlanRequest::leave_edge)
   std::uint64_t unseen_stops = 0;   ///< stops after a failed plan: the kept trajectory ran into unseen space within the stopping distance
@@ -377,6 +385,8 @@ inline const std::vector<AgentStatsCounter>& reported_agent_counters() {
       {"detours", &AgentStats::detours},
       {"failure_detours", &AgentStats::failure_detours},
       {"detour_avoids", &AgentStats::detour_avoids},
+      {"trail_detours", &AgentStats::trail_detours},
+      {"trail_passages_kept", &AgentStats::trail_passages_kept},
       {"escapes", &AgentStats::escapes},
       {"edge_exits", &AgentStats::edge_exits},
       {"unseen_stops", &AgentStats::unseen_stops},

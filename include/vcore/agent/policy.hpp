@@ -94,6 +94,10 @@ struct AgentPolicy {
   /// made 85 % of 20 trials with 0.15 m, 100 % with 0.1 m and 85 % with
   /// 0.05 m (docs/experiments.md, "Detours after failed plans").
   double detour_clearance = 0.1;
+  /// A fresh neighbour's position on its trajectory is added to its trail
+  /// this often [s], > 0 (Additions::trails); the trail keeps points one
+  /// detour cell (0.2 m) apart.
+  double trail_period = 0.1;
   /// A drone without a core plans its own core_wait_timeout plus this per
   /// id after the core planner [s], >= 0, so that one drone goes first.
   double core_wait_stagger = 0.25;

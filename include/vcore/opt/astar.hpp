@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <memory>
 #include <iosfwd>
+#include <unordered_set>
 #include <limits>
 #include <vector>
 
@@ -47,6 +48,35 @@ struct AStarConfig {
   /// which a smooth trajectory with its own soft clearance cannot fly.
   double clearance = 0.0;
   void validate() const;
+};
+
+/// Places in space that something other than the map has shown free: where a
+/// neighbour flew (its body was there, so nothing solid is), kept as cells
+/// of edge `cell` [m]. A search given them (AStar::set_free_hints) takes an
+/// unknown cell whose centre lies in one at the cost of seen free space
+/// (AStarConfig::unknown_cost does not apply): a way a neighbour has shown
+/// is preferred to one nobody has seen, and a hinted cell needs no
+/// AStarConfig::clearance (the gap it lies in has been flown). Occupied and
+/// inflated cells stay blocked: the hints change which way a search takes
+/// and how narrow a gap it accepts, never that it keeps out of the map's
+/// inflation.
+class FreeHints {
+ public:
+  /// `cell` > 0 [m], `capacity` >= 1 cells at most (add() is refused beyond).
+  explicit FreeHints(double cell = 0.2, std::size_t capacity = 50000);
+  /// Mark the cell holding `p` (non-finite points are ignored). False when
+  /// the capacity is reached (nothing added).
+  bool add(const Vec3& p);
+  bool contains(const Vec3& p) const;
+  void clear() noexcept { keys_.clear(); }
+  std::size_t size() const noexcept { return keys_.size(); }
+  double cell() const noexcept { return cell_; }
+
+ private:
+  bool key(const Vec3& p, std::uint64_t& k) const;
+  double cell_;
+  std::size_t capacity_;
+  std::unordered_set<std::uint64_t> keys_;
 };
 
 enum class AStarStatus { kFound, kStartBlocked, kGoalBlocked, kNoPath, kLimitReached };
@@ -99,6 +129,13 @@ class AStar {
     if (z_lo != z_lo_ || z_hi != z_hi_) clear_memo();
     z_lo_ = z_lo;
     z_hi_ = z_hi;
+  }
+  /// Unknown cells in `hints` (not owned; nullptr = none) are searched at
+  /// the cost of seen free space (FreeHints). Keep them unchanged while the
+  /// memo is on, or clear it.
+  void set_free_hints(const FreeHints* hints) noexcept {
+    if (hints != hints_) clear_memo();
+    hints_ = hints;
   }
   /// A start in a free cell within `radius` [m] of inflated cells (a drone
   /// on the inflation's edge, the map closed in around it) may leave
@@ -209,6 +246,7 @@ class AStar {
   int expansions_ = 0;
   const CpuBudget* budget_ = nullptr;
   const std::vector<Avoid>* avoid_ = nullptr;
+  const FreeHints* hints_ = nullptr;
   double z_lo_ = -std::numeric_limits<double>::infinity();
   double z_hi_ = std::numeric_limits<double>::infinity();
   std::int64_t reserved_ = 0;  ///< capacity fixed by reserve() (0: grow as needed)
