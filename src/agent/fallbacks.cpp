@@ -271,19 +271,6 @@ void Agent::Impl::record_trails(double now) {
   }
 }
 
-bool Agent::Impl::near_trail(const Vec3& c, double radius) const {
-  if (trails.size() == 0) return false;
-  const double h = trails.cell();
-  const int n = static_cast<int>(std::ceil(radius / h));
-  for (int dz = -2; dz <= 2; ++dz)
-    for (int dy = -n; dy <= n; ++dy)
-      for (int dx = -n; dx <= n; ++dx) {
-        if (std::hypot(dx * h, dy * h) > radius) continue;
-        if (trails.contains(c + Vec3(dx * h, dy * h, dz * h))) return true;
-      }
-  return false;
-}
-
 bool Agent::Impl::search_detour(double now, const State& s, StepResult& r) {
   for (std::size_t k = detour_avoid.size(); k-- > 0;)
     if (detour_avoid_until[k] <= now) {
@@ -339,7 +326,7 @@ bool Agent::Impl::search_detour(double now, const State& s, StepResult& r) {
   }
   if (cfg.additions.trails && trails.size() > 0)
     for (const Vec3& p : path)
-      if (map->state(p) == map::CellState::kUnknown && trails.contains(p)) {
+      if (trails.contains(p)) {
         ++stats.trail_detours;
         break;
       }
@@ -360,7 +347,8 @@ bool Agent::Impl::search_detour(double now, const State& s, StepResult& r) {
     double len = 0.0;
     for (std::size_t k = 1; k < detour.size(); ++k) len += (detour[k] - detour[k - 1]).norm();
     log_event(now, "detour of " + std::to_string(detour.size()) + " points, " + std::to_string(len) + " m to the goal (" +
-                       tier + ")");
+                       tier + (trails.size() > 0 ? ", " + std::to_string(trails.size()) + " trail cells" : std::string()) +
+                       ")");
   }
   if (log_enabled(LogLevel::kDebug)) {
     std::ostringstream os;
@@ -382,13 +370,6 @@ void Agent::Impl::avoid_stuck_passage(double now, const Vec3& p) {
   }
   const Vec3& c = detour[k];
   if ((c - p).head<2>().norm() < r + 0.3 || (c - goal()).head<2>().norm() < r + 0.5) return;
-  if (cfg.additions.trails && near_trail(c, r)) {
-    // A neighbour has flown through there: the way is open, what held
-    // this drone was most likely the traffic (the others passing first).
-    ++stats.trail_passages_kept;
-    if (log_enabled(LogLevel::kInfo)) log_event(now, "no progress on the detour, but a neighbour flew past " + fmt(c) + ": kept");
-    return;
-  }
   constexpr std::size_t kMaxAvoid = 16;
   if (detour_avoid.size() >= kMaxAvoid) {
     detour_avoid.erase(detour_avoid.begin());

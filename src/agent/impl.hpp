@@ -164,8 +164,6 @@ struct Agent::Impl {
   std::vector<char> trail_has_last;
   double last_trail_sample = -std::numeric_limits<double>::infinity();
   void record_trails(double now);
-  /// Some trail cell lies within `radius` (horizontally, 0.4 m vertically) of c.
-  bool near_trail(const Vec3& c, double radius) const;
   Vec3List detour;              // thinned path to the final goal
   std::vector<bool> detour_chord_free;  // chord k -> k+1 was free when searched
   double detour_until = -std::numeric_limits<double>::infinity();

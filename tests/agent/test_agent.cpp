@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "vcore/agent/agent.hpp"
+#include "vcore/agent/conversions.hpp"
 #include "vcore/map/voxel_grid.hpp"
 #include "../opt/forest.hpp"
 #include "agent_fixtures.hpp"
@@ -400,4 +401,93 @@ TEST(AgentUnseen, AKeptTrajectoryDoesNotCarryTheDroneIntoUnseenSpaceAtSpeed) {
   EXPECT_LT(entry_speed, 0.6) << "entered the unseen slab at speed (" << entered << "); replans "
                              << a.stats().unseen_replans << ", stops " << a.stats().unseen_stops << ", failures "
                              << a.stats().plan_failures;
+}
+
+namespace {
+
+/// A wall across the way at x = 6 (|y| <= 8, floor to ceiling, fully
+/// known) with a slot at y = 5, 0.7 m wide: open on the inflated map, but
+/// too narrow for the detour's clearance (AgentPolicy::detour_clearance),
+/// so a detour goes round the wall's end; the local planner's own search
+/// (3 m round the line) does not reach it. A neighbour (drone 1) flies
+/// through the slot ahead of drone 0 (from x = 4 in the first 2 s, re-sending
+/// its trajectory every 0.1 s; `neighbour`: whether there is one, and
+/// `fresh`: whether its messages are stamped now or 3 s old). Drone 0 flies
+/// from (0, 0, 1) to (12, 0, 1), perfect tracking; returns y where it
+/// passes the wall (infinity if it never does) and its stats.
+std::pair<double, agent::AgentStats> fly_wall_behind_a_neighbour(bool neighbour, bool trails, bool fresh = true) {
+  map::VoxelGrid m = test::test_grid(Box3(Vec3(-3, -9, 0), Vec3(16, 9, 3)), map::CellState::kFree);
+  for (double z = 0.05; z < 3.0; z += 0.1)
+    for (double y = -8.0; y <= 8.0; y += 0.05)
+      if (std::abs(y - 5.0) > 0.35 + 0.05 + 1e-9) m.set_occupied(Vec3(6.0, y, z));  // faces 0.7 m apart
+  AgentConfig c = line_config(2, FormationMode::kNone);
+  c.starts = {Vec3(0, 0, 1), Vec3(4, 5.0, 1)};
+  c.goals = {Vec3(12, 0, 1), Vec3(14, 8, 1)};
+  c.additions.trails = trails;
+  c.policy.trail_period = 0.02;    // the neighbour below flies fast
+  c.planner.time_budget_ms = 50.0;  // the mechanism, not the speed (sanitizer builds)
+  c.detour_budget_ms = 500.0;
+  Agent a(c, 0, m);
+  ControlPoints q(3, 8);
+  const Vec3 way[8] = {{4, 5.0, 1}, {4, 5.0, 1}, {6, 5.0, 1}, {8, 5.0, 1}, {10, 5, 1}, {14, 8, 1}, {14, 8, 1}, {14, 8, 1}};
+  for (int k = 0; k < 8; ++k) q.col(k) = way[k];
+  const spline::UniformBSpline other(q, 3, 2.0 / 5.0, 0.0);
+  State st;
+  st.position = c.starts[0];
+  std::optional<spline::UniformBSpline> exec;
+  double passed = std::numeric_limits<double>::infinity();
+  const double dt = 0.02;
+  for (double t = 0; t < 40.0 && !std::isfinite(passed); t += dt) {
+    if (neighbour && std::fmod(t + 1e-9, 0.1) < dt) {
+      comm::TrajectoryMsg msg{1, 1, agent::to_data(other)};
+      msg.stamp = fresh ? t : t - 3.0;
+      a.on_message(msg, t);
+    }
+    a.on_odometry(st, t);
+    auto r = a.step(t);
+    if (r.trajectory) exec = *r.trajectory;
+    if (exec) {
+      const double te = std::min(t + dt, exec->end_time());
+      st = State{exec->position(te), t + dt < exec->end_time() ? exec->velocity(te) : Vec3::Zero(), Vec3::Zero()};
+    }
+    EXPECT_FALSE(m.raw_state(st.position) == map::CellState::kOccupied) << "t " << t << " in the wall";
+    if (st.position.x() > 6.0) passed = st.position.y();
+  }
+  return {passed, a.stats()};
+}
+
+}  // namespace
+
+// Alone, the drone's detour goes round the wall's end (the slot is
+// narrower than the detour's clearance). A neighbour that flew through the
+// slot shows it passable: the detour takes it (hinted cells need no
+// clearance), counted as a detour along a trail. With trails off, or a
+// neighbour whose messages are stale (not where its trajectory says), the
+// drone goes round as alone.
+TEST(AgentTrails, ADetourTakesTheSlotANeighbourFlewThrough) {
+  const auto [alone, s0] = fly_wall_behind_a_neighbour(false, true);
+  EXPECT_GT(std::abs(alone), 7.9) << "detours " << s0.detours << " failures " << s0.plan_failures;
+  EXPECT_GE(s0.detours, 1u);
+  EXPECT_EQ(s0.trail_detours, 0u);
+  const auto [behind, s1] = fly_wall_behind_a_neighbour(true, true);
+  EXPECT_NEAR(behind, 5.0, 0.3) << "detours " << s1.detours << " along a trail " << s1.trail_detours << " failures "
+                         << s1.plan_failures;
+  EXPECT_GE(s1.trail_detours, 1u);
+  const auto [off, s2] = fly_wall_behind_a_neighbour(true, false);
+  EXPECT_GT(std::abs(off), 7.9);
+  EXPECT_EQ(s2.trail_detours, 0u);
+  const auto [stale, s3] = fly_wall_behind_a_neighbour(true, true, false);
+  EXPECT_GT(std::abs(stale), 7.9);
+  EXPECT_EQ(s3.trail_detours, 0u);
+}
+
+// Out of the cup the detour leads away from the goal for longer than the
+// progress timeout (2 s here): the drone flying it makes progress along it
+// and is not taken for stuck (no place on its way avoided, no new search
+// for that reason).
+TEST(AgentStall, ADetourThatLeadsAwayFromTheGoalIsProgress) {
+  const auto [arrived, stats] = fly_cup(2.0, 90.0);
+  EXPECT_TRUE(arrived) << "detours " << stats.detours << " failures " << stats.plan_failures;
+  EXPECT_GE(stats.detours, 1u);
+  EXPECT_EQ(stats.detour_avoids, 0u);
 }

@@ -919,6 +919,117 @@ TEST(AStar, UnknownCostPrefersSpaceSeenFree) {
   for (const Vec3& x : path) EXPECT_FALSE(map.is_occupied(x)) << x.transpose();
 }
 
+// The wall of UnknownCostPrefersSpaceSeenFree, nothing seen free: at
+// unknown cost 3 the way under the wall (y < -0.8) and the way over its
+// far end (y > 2.5) are both through unknown space, the first the
+// shorter. A neighbour's trail along the far way makes that one the
+// cheaper (its cells at the cost of seen space); hints on occupied cells
+// open nothing.
+TEST(AStar, FreeHintsMakeAWayANeighbourFlewTheCheaper) {
+  map::VoxelGridConfig gc;
+  gc.bounds = Box3(Vec3(-1, -4, 0), Vec3(5, 4, 2));
+  gc.resolution = 0.1;
+  gc.inflation = 0.0;
+  map::VoxelGrid map(gc);
+  for (double x = 1.8; x < 2.4; x += 0.05)
+    for (double y = -0.8; y <= 2.5; y += 0.05)
+      for (double z = 0.0; z < 2.0; z += 0.05) map.set_occupied(Vec3(x, y, z));
+  AStarConfig c;
+  c.resolution = 0.2;
+  c.margin = 4.0;
+  c.max_expansions = 200000;
+  c.heuristic_weight = 1.0;
+  c.unknown_cost = 3.0;
+  auto y_at_wall = [&](const Vec3List& path) {
+    double y = 0.0;
+    for (const Vec3& p : path)
+      if (std::abs(p.x() - 2.1) < 0.2) y = p.y();
+    return y;
+  };
+  const Vec3 a(0, 0.5, 1), b(4, 0.5, 1);
+  Vec3List path;
+  AStar astar(c);
+  ASSERT_EQ(astar.search(map, a, b, path), AStarStatus::kFound);
+  EXPECT_LT(y_at_wall(path), -0.8) << "no hints: the shorter way";
+  // The trail: from the start past the far end (y = 2.7), on to the goal.
+  // (The search's heuristic is scaled by the unknown cost: a trail is taken
+  // where it is cheaper by that much, as here, 5.9 m against 3 x 5.1 m.)
+  FreeHints trail(0.2);
+  auto lay = [&](const Vec3& p, const Vec3& q) {
+    for (double u = 0.0; u <= 1.0; u += 0.02) EXPECT_TRUE(trail.add(p + u * (q - p)));
+  };
+  lay(a, Vec3(2.1, 2.7, 1));
+  lay(Vec3(2.1, 2.7, 1), b);
+  astar.set_free_hints(&trail);
+  ASSERT_EQ(astar.search(map, a, b, path), AStarStatus::kFound);
+  EXPECT_GT(y_at_wall(path), 2.5) << "with the trail: the way the neighbour flew";
+  for (const Vec3& x : path) EXPECT_FALSE(map.is_occupied(x)) << x.transpose();
+  // A trail straight through the wall changes nothing about the wall.
+  FreeHints through(0.2);
+  for (double x = 0.0; x <= 4.0; x += 0.05) through.add(Vec3(x, 1.0, 1.0));
+  astar.set_free_hints(&through);
+  ASSERT_EQ(astar.search(map, a, b, path), AStarStatus::kFound);
+  for (const Vec3& x : path) EXPECT_FALSE(map.is_occupied(x)) << x.transpose();
+  astar.set_free_hints(nullptr);
+  ASSERT_EQ(astar.search(map, a, b, path), AStarStatus::kFound);
+  EXPECT_LT(y_at_wall(path), -0.8) << "hints removed: as before";
+}
+
+// The slot of ClearanceLeavesOutGapsTheInflationOnlyJustKeepsOpen: with a
+// clearance the search goes round the pair, unless a neighbour has flown
+// through the slot (hinted cells need no clearance); the inflation itself
+// is kept either way.
+TEST(AStar, AGapANeighbourFlewNeedsNoClearance) {
+  const double r = 0.3;
+  CylinderMap map({{2.0, 0.65, r}, {2.0, -0.65, r}}, Box3(Vec3(-1, -4, 0), Vec3(5, 4, 2)), 0.3);
+  AStarConfig c;
+  c.resolution = 0.05;
+  c.margin = 3.0;
+  c.max_expansions = 400000;
+  c.clearance = 0.15;
+  auto through_slot = [](const Vec3List& path) {
+    for (const Vec3& p : path)
+      if (std::abs(p.x() - 2.0) < 0.05 && std::abs(p.y()) < 0.3) return true;
+    return false;
+  };
+  Vec3List path;
+  AStar astar(c);
+  ASSERT_EQ(astar.search(map, Vec3(0, 0, 1), Vec3(4, 0, 1), path), AStarStatus::kFound);
+  EXPECT_FALSE(through_slot(path));
+  FreeHints trail(0.05);
+  for (double x = 0.0; x <= 4.0; x += 0.01) trail.add(Vec3(x, 0.0, 1.0));
+  astar.set_free_hints(&trail);
+  ASSERT_EQ(astar.search(map, Vec3(0, 0, 1), Vec3(4, 0, 1), path), AStarStatus::kFound);
+  EXPECT_TRUE(through_slot(path)) << "the neighbour flew the slot";
+  for (const Vec3& p : path) EXPECT_FALSE(map.is_occupied(p)) << p.transpose();
+}
+
+TEST(FreeHints, CellsCapacityAndBadInput) {
+  FreeHints h(0.2, 3);
+  EXPECT_EQ(h.size(), 0u);
+  EXPECT_FALSE(h.contains(Vec3(0.1, 0.1, 0.1)));
+  EXPECT_TRUE(h.add(Vec3(0.1, 0.1, 0.1)));
+  EXPECT_TRUE(h.contains(Vec3(0.19, 0.01, 0.15)));  // the same cell
+  EXPECT_FALSE(h.contains(Vec3(0.21, 0.1, 0.1)));   // the next one
+  EXPECT_FALSE(h.contains(Vec3(-0.1, 0.1, 0.1)));   // across zero: floor, not truncation
+  EXPECT_TRUE(h.add(Vec3(-0.1, 0.1, 0.1)));
+  EXPECT_TRUE(h.contains(Vec3(-0.01, 0.1, 0.1)));
+  EXPECT_TRUE(h.add(Vec3(0.1, 0.1, 0.1)));  // already there: no room needed
+  EXPECT_TRUE(h.add(Vec3(5, 5, 5)));
+  EXPECT_EQ(h.size(), 3u);
+  EXPECT_FALSE(h.add(Vec3(7, 7, 7))) << "full";
+  EXPECT_FALSE(h.contains(Vec3(7, 7, 7)));
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_TRUE(h.add(Vec3(nan, 0, 0)));  // ignored
+  EXPECT_FALSE(h.contains(Vec3(nan, 0, 0)));
+  EXPECT_FALSE(h.contains(Vec3(1e300, 0, 0)));
+  h.clear();
+  EXPECT_EQ(h.size(), 0u);
+  EXPECT_THROW(FreeHints{0.0}, ConfigError);
+  EXPECT_THROW(FreeHints{nan}, ConfigError);
+  EXPECT_THROW((FreeHints{0.2, 0}), ConfigError);
+}
+
 // A low bar across the way (z < 1.2) that ends at y = +-1: over it is
 // shorter, round it is level. vertical_cost 3 goes round.
 TEST(AStar, VerticalCostPrefersGoingRound) {
