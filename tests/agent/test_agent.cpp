@@ -432,27 +432,17 @@ std::pair<double, agent::AgentStats> fly_wall_behind_a_neighbour(bool neighbour,
   const Vec3 way[8] = {{4, 5.0, 1}, {4, 5.0, 1}, {6, 5.0, 1}, {8, 5.0, 1}, {10, 5, 1}, {14, 8, 1}, {14, 8, 1}, {14, 8, 1}};
   for (int k = 0; k < 8; ++k) q.col(k) = way[k];
   const spline::UniformBSpline other(q, 3, 2.0 / 5.0, 0.0);
-  State st;
-  st.position = c.starts[0];
-  std::optional<spline::UniformBSpline> exec;
   double passed = std::numeric_limits<double>::infinity();
-  const double dt = 0.02;
-  for (double t = 0; t < 40.0 && !std::isfinite(passed); t += dt) {
-    if (neighbour && std::fmod(t + 1e-9, 0.1) < dt) {
+  fly_one(a, c.starts[0], 40.0, [&](double t, const State& st) {
+    if (neighbour && std::fmod(t + 1e-9, 0.1) < 0.02) {  // for the next step
       comm::TrajectoryMsg msg{1, 1, agent::to_data(other)};
       msg.stamp = fresh ? t : t - 3.0;
       a.on_message(msg, t);
     }
-    a.on_odometry(st, t);
-    auto r = a.step(t);
-    if (r.trajectory) exec = *r.trajectory;
-    if (exec) {
-      const double te = std::min(t + dt, exec->end_time());
-      st = State{exec->position(te), t + dt < exec->end_time() ? exec->velocity(te) : Vec3::Zero(), Vec3::Zero()};
-    }
     EXPECT_FALSE(m.raw_state(st.position) == map::CellState::kOccupied) << "t " << t << " in the wall";
     if (st.position.x() > 6.0) passed = st.position.y();
-  }
+    return std::isfinite(passed);
+  });
   return {passed, a.stats()};
 }
 

@@ -878,10 +878,10 @@ TEST(AStar, AVoxelGridReadByIndexGivesTheWaysOfTheGenericMap) {
   }
 }
 
-// A wall across x = 2 with a gap at each end: the one past y = 2.5 through
-// space the map has seen free, the one past y = -0.8 (nearer the straight line)
-// through unknown space. unknown_cost picks the seen way; 1 the short one.
-TEST(AStar, UnknownCostPrefersSpaceSeenFree) {
+namespace {
+/// A wall across x = 2 (1.8 <= x < 2.4, -0.8 <= y <= 2.5, floor to the
+/// top), everything else unknown, no inflation: a way past each end.
+map::VoxelGrid wall_with_two_ends() {
   map::VoxelGridConfig gc;
   gc.bounds = Box3(Vec3(-1, -4, 0), Vec3(5, 4, 2));
   gc.resolution = 0.1;
@@ -890,6 +890,49 @@ TEST(AStar, UnknownCostPrefersSpaceSeenFree) {
   for (double x = 1.8; x < 2.4; x += 0.05)  // thicker than a search cell
     for (double y = -0.8; y <= 2.5; y += 0.05)
       for (double z = 0.0; z < 2.0; z += 0.05) map.set_occupied(Vec3(x, y, z));
+  return map;
+}
+/// The searches round that wall: 0.2 m cells, optimal paths (the costs
+/// decide, not the greedy order).
+AStarConfig wall_search() {
+  AStarConfig c;
+  c.resolution = 0.2;
+  c.margin = 4.0;
+  c.max_expansions = 200000;
+  c.heuristic_weight = 1.0;
+  return c;
+}
+/// Where a path crosses the wall (its y there).
+double y_at_wall(const Vec3List& path) {
+  double y = 0.0;
+  for (const Vec3& p : path)
+    if (std::abs(p.x() - 2.1) < 0.2) y = p.y();
+  return y;
+}
+/// Two trunks 0.7 m apart (surface to surface) on the line y = 0 at x = 2,
+/// a 0.3 m inflation: a 0.1 m slot between them on the inflated map.
+CylinderMap trunk_pair() {
+  return CylinderMap({{2.0, 0.65, 0.3}, {2.0, -0.65, 0.3}}, Box3(Vec3(-1, -4, 0), Vec3(5, 4, 2)), 0.3);
+}
+AStarConfig slot_search() {
+  AStarConfig c;
+  c.resolution = 0.05;
+  c.margin = 3.0;
+  c.max_expansions = 400000;
+  return c;
+}
+bool through_slot(const Vec3List& path) {
+  for (const Vec3& p : path)
+    if (std::abs(p.x() - 2.0) < 0.05 && std::abs(p.y()) < 0.3) return true;
+  return false;
+}
+}  // namespace
+
+// A wall across x = 2 with a gap at each end: the one past y = 2.5 through
+// space the map has seen free, the one past y = -0.8 (nearer the straight line)
+// through unknown space. unknown_cost picks the seen way; 1 the short one.
+TEST(AStar, UnknownCostPrefersSpaceSeenFree) {
+  map::VoxelGrid map = wall_with_two_ends();
   // Known free: a band from the start up to y = 3 and along it past the wall.
   for (double x = -1.0; x < 5.0; x += 0.05)
     for (double y = 2.6; y < 4.0; y += 0.05)
@@ -897,25 +940,15 @@ TEST(AStar, UnknownCostPrefersSpaceSeenFree) {
   for (double y = 0.0; y < 4.0; y += 0.05)
     for (double x = -1.0; x < 1.8; x += 0.05)
       for (double z = 0.0; z < 2.0; z += 0.05) map.set_free(Vec3(x, y, z));
-  AStarConfig c;
-  c.resolution = 0.2;
-  c.margin = 4.0;
-  c.max_expansions = 200000;
-  c.heuristic_weight = 1.0;  // optimal paths: the costs decide, not the greedy order
-  auto min_y_at_wall = [&](const Vec3List& path) {
-    double y = 0.0;
-    for (const Vec3& p : path)
-      if (std::abs(p.x() - 2.1) < 0.2) y = p.y();
-    return y;
-  };
+  AStarConfig c = wall_search();
   Vec3List path;
   AStar plain(c);
   ASSERT_EQ(plain.search(map, Vec3(0, 0.5, 1), Vec3(4, 0.5, 1), path), AStarStatus::kFound);
-  EXPECT_LT(min_y_at_wall(path), -0.8) << "cost 1: the shorter way, through unknown space";
+  EXPECT_LT(y_at_wall(path), -0.8) << "cost 1: the shorter way, through unknown space";
   c.unknown_cost = 3.0;
   AStar careful(c);
   ASSERT_EQ(careful.search(map, Vec3(0, 0.5, 1), Vec3(4, 0.5, 1), path), AStarStatus::kFound);
-  EXPECT_GT(min_y_at_wall(path), 2.5) << "cost 3: round through the space seen free";
+  EXPECT_GT(y_at_wall(path), 2.5) << "cost 3: round through the space seen free";
   for (const Vec3& x : path) EXPECT_FALSE(map.is_occupied(x)) << x.transpose();
 }
 
@@ -926,26 +959,9 @@ TEST(AStar, UnknownCostPrefersSpaceSeenFree) {
 // cheaper (its cells at the cost of seen space); hints on occupied cells
 // open nothing.
 TEST(AStar, FreeHintsMakeAWayANeighbourFlewTheCheaper) {
-  map::VoxelGridConfig gc;
-  gc.bounds = Box3(Vec3(-1, -4, 0), Vec3(5, 4, 2));
-  gc.resolution = 0.1;
-  gc.inflation = 0.0;
-  map::VoxelGrid map(gc);
-  for (double x = 1.8; x < 2.4; x += 0.05)
-    for (double y = -0.8; y <= 2.5; y += 0.05)
-      for (double z = 0.0; z < 2.0; z += 0.05) map.set_occupied(Vec3(x, y, z));
-  AStarConfig c;
-  c.resolution = 0.2;
-  c.margin = 4.0;
-  c.max_expansions = 200000;
-  c.heuristic_weight = 1.0;
+  const map::VoxelGrid map = wall_with_two_ends();
+  AStarConfig c = wall_search();
   c.unknown_cost = 3.0;
-  auto y_at_wall = [&](const Vec3List& path) {
-    double y = 0.0;
-    for (const Vec3& p : path)
-      if (std::abs(p.x() - 2.1) < 0.2) y = p.y();
-    return y;
-  };
   const Vec3 a(0, 0.5, 1), b(4, 0.5, 1);
   Vec3List path;
   AStar astar(c);
@@ -980,18 +996,9 @@ TEST(AStar, FreeHintsMakeAWayANeighbourFlewTheCheaper) {
 // through the slot (hinted cells need no clearance); the inflation itself
 // is kept either way.
 TEST(AStar, AGapANeighbourFlewNeedsNoClearance) {
-  const double r = 0.3;
-  CylinderMap map({{2.0, 0.65, r}, {2.0, -0.65, r}}, Box3(Vec3(-1, -4, 0), Vec3(5, 4, 2)), 0.3);
-  AStarConfig c;
-  c.resolution = 0.05;
-  c.margin = 3.0;
-  c.max_expansions = 400000;
+  const CylinderMap map = trunk_pair();
+  AStarConfig c = slot_search();
   c.clearance = 0.15;
-  auto through_slot = [](const Vec3List& path) {
-    for (const Vec3& p : path)
-      if (std::abs(p.x() - 2.0) < 0.05 && std::abs(p.y()) < 0.3) return true;
-    return false;
-  };
   Vec3List path;
   AStar astar(c);
   ASSERT_EQ(astar.search(map, Vec3(0, 0, 1), Vec3(4, 0, 1), path), AStarStatus::kFound);
@@ -1071,16 +1078,8 @@ TEST(AStar, VerticalCostPrefersGoingRound) {
 // round the pair, every point keeping the clearance.
 TEST(AStar, ClearanceLeavesOutGapsTheInflationOnlyJustKeepsOpen) {
   const double r = 0.3;
-  CylinderMap map({{2.0, 0.65, r}, {2.0, -0.65, r}}, Box3(Vec3(-1, -4, 0), Vec3(5, 4, 2)), 0.3);
-  AStarConfig c;
-  c.resolution = 0.05;
-  c.margin = 3.0;
-  c.max_expansions = 400000;
-  auto through_slot = [](const Vec3List& path) {
-    for (const Vec3& p : path)
-      if (std::abs(p.x() - 2.0) < 0.05 && std::abs(p.y()) < 0.3) return true;
-    return false;
-  };
+  const CylinderMap map = trunk_pair();
+  AStarConfig c = slot_search();
   Vec3List path;
   AStar plain(c);
   ASSERT_EQ(plain.search(map, Vec3(0, 0, 1), Vec3(4, 0, 1), path), AStarStatus::kFound);
