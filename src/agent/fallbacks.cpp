@@ -264,8 +264,8 @@ void Agent::Impl::record_trails(double now) {
     const Vec3 from = trail_has_last[j] ? trail_last[j] : q;
     const double len = (q - from).norm();
     const int n = len <= 4.0 * cell ? static_cast<int>(std::ceil(len / (0.5 * cell))) : 0;
-    for (int k = 0; k < n; ++k) trails.add(from + (q - from) * (static_cast<double>(k) / n));
-    trails.add(q);
+    for (int k = 0; k < n; ++k) trails.add(from + (q - from) * (static_cast<double>(k) / n), static_cast<int>(j));
+    trails.add(q, static_cast<int>(j));
     trail_last[j] = q;
     trail_has_last[j] = 1;
   }
@@ -290,6 +290,16 @@ bool Agent::Impl::search_detour(double now, const State& s, StepResult& r) {
   const double cell = detour_astar.config().resolution;  // start and goal inside
   z_lo = std::min({z_lo, s.position.z() - cell, goal().z() - cell});
   z_hi = std::max({z_hi, s.position.z() + cell, goal().z() + cell});
+  // Only the trails of neighbours still heard: the way a drone that has
+  // gone quiet flew leads to where it may now be (the quiet paths keep
+  // the others off it).
+  if (cfg.additions.trails) {
+    std::uint64_t active = ~std::uint64_t{0};
+    for (std::size_t j = 0; j < heard.size(); ++j)
+      if (static_cast<DroneId>(j) != id && (heard[j].stale || heard[j].lost))
+        active &= ~opt::FreeHints::bit(static_cast<int>(j));
+    trails.set_active(active);
+  }
   const char* tier = "";
   auto search = [&] {
     opt::AStarStatus st = opt::AStarStatus::kNoPath;

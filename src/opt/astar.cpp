@@ -153,17 +153,24 @@ bool FreeHints::key(const Vec3& p, std::uint64_t& k) const {
   return true;
 }
 
-bool FreeHints::add(const Vec3& p) {
+bool FreeHints::add(const Vec3& p, int source) {
   std::uint64_t k;
   if (!key(p, k)) return true;
-  if (keys_.size() >= capacity_ && !keys_.count(k)) return false;
-  keys_.insert(k);
+  const auto it = keys_.find(k);
+  if (it != keys_.end()) {
+    it->second |= bit(source);
+    return true;
+  }
+  if (keys_.size() >= capacity_) return false;
+  keys_.emplace(k, bit(source));
   return true;
 }
 
 bool FreeHints::contains(const Vec3& p) const {
   std::uint64_t k;
-  return !keys_.empty() && key(p, k) && keys_.count(k) != 0;
+  if (keys_.empty() || !key(p, k)) return false;
+  const auto it = keys_.find(k);
+  return it != keys_.end() && (it->second & active_) != 0;
 }
 
 inline bool AStar::blocked(const map::OccupancyMap& map, int x, int y, int z) {

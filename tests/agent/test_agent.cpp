@@ -412,10 +412,12 @@ namespace {
 /// (3 m round the line) does not reach it. A neighbour (drone 1) flies
 /// through the slot ahead of drone 0 (from x = 4 in the first 2 s, re-sending
 /// its trajectory every 0.1 s; `neighbour`: whether there is one, and
-/// `fresh`: whether its messages are stamped now or 3 s old). Drone 0 flies
+/// `fresh`: whether its messages are stamped now or 3 s old; none from
+/// `quiet_from` on). Drone 0 flies
 /// from (0, 0, 1) to (12, 0, 1), perfect tracking; returns y where it
 /// passes the wall (infinity if it never does) and its stats.
-std::pair<double, agent::AgentStats> fly_wall_behind_a_neighbour(bool neighbour, bool trails, bool fresh = true) {
+std::pair<double, agent::AgentStats> fly_wall_behind_a_neighbour(bool neighbour, bool trails, bool fresh = true,
+                                                                 double quiet_from = 1e9) {
   map::VoxelGrid m = test::test_grid(Box3(Vec3(-3, -9, 0), Vec3(16, 9, 3)), map::CellState::kFree);
   for (double z = 0.05; z < 3.0; z += 0.1)
     for (double y = -8.0; y <= 8.0; y += 0.05)
@@ -434,7 +436,7 @@ std::pair<double, agent::AgentStats> fly_wall_behind_a_neighbour(bool neighbour,
   const spline::UniformBSpline other(q, 3, 2.0 / 5.0, 0.0);
   double passed = std::numeric_limits<double>::infinity();
   fly_one(a, c.starts[0], 40.0, [&](double t, const State& st) {
-    if (neighbour && std::fmod(t + 1e-9, 0.1) < 0.02) {  // for the next step
+    if (neighbour && t < quiet_from && std::fmod(t + 1e-9, 0.1) < 0.02) {  // for the next step
       comm::TrajectoryMsg msg{1, 1, agent::to_data(other)};
       msg.stamp = fresh ? t : t - 3.0;
       a.on_message(msg, t);
@@ -452,8 +454,9 @@ std::pair<double, agent::AgentStats> fly_wall_behind_a_neighbour(bool neighbour,
 // narrower than the detour's clearance). A neighbour that flew through the
 // slot shows it passable: the detour takes it (hinted cells need no
 // clearance), counted as a detour along a trail. With trails off, or a
-// neighbour whose messages are stale (not where its trajectory says), the
-// drone goes round as alone.
+// neighbour whose messages are stale (not where its trajectory says), or
+// one that has gone quiet since it flew the slot, the drone goes round as
+// alone.
 TEST(AgentTrails, ADetourTakesTheSlotANeighbourFlewThrough) {
   const auto [alone, s0] = fly_wall_behind_a_neighbour(false, true);
   EXPECT_GT(std::abs(alone), 7.9) << "detours " << s0.detours << " failures " << s0.plan_failures;
@@ -469,6 +472,11 @@ TEST(AgentTrails, ADetourTakesTheSlotANeighbourFlewThrough) {
   const auto [stale, s3] = fly_wall_behind_a_neighbour(true, true, false);
   EXPECT_GT(std::abs(stale), 7.9);
   EXPECT_EQ(s3.trail_detours, 0u);
+  // Heard while it flew the slot (until 1 s), stale (0.8 s later) when
+  // drone 0 searches its detour: its trail is left out.
+  const auto [quiet, s4] = fly_wall_behind_a_neighbour(true, true, true, 1.0);
+  EXPECT_GT(std::abs(quiet), 7.9) << "detours " << s4.detours << " along a trail " << s4.trail_detours;
+  EXPECT_EQ(s4.trail_detours, 0u);
 }
 
 // Out of the cup the detour leads away from the goal for longer than the

@@ -1032,6 +1032,22 @@ TEST(FreeHints, CellsCapacityAndBadInput) {
   EXPECT_FALSE(h.contains(Vec3(1e300, 0, 0)));
   h.clear();
   EXPECT_EQ(h.size(), 0u);
+  // Sources: cells of a source left out do not count, and come back.
+  FreeHints by(0.2);
+  EXPECT_TRUE(by.add(Vec3(1, 1, 1), 2));
+  EXPECT_TRUE(by.add(Vec3(3, 3, 3), 5));
+  EXPECT_TRUE(by.add(Vec3(3, 3, 3), 2));
+  EXPECT_TRUE(by.add(Vec3(7, 7, 7), 70));  // 63 and up share a bit
+  by.set_active(~FreeHints::bit(2));
+  EXPECT_FALSE(by.contains(Vec3(1, 1, 1)));
+  EXPECT_TRUE(by.contains(Vec3(3, 3, 3))) << "source 5 as well";
+  EXPECT_TRUE(by.contains(Vec3(7, 7, 7)));
+  by.set_active(~FreeHints::bit(64));
+  EXPECT_FALSE(by.contains(Vec3(7, 7, 7)));
+  EXPECT_EQ(FreeHints::bit(63), FreeHints::bit(100));
+  by.set_active(~std::uint64_t{0});
+  EXPECT_TRUE(by.contains(Vec3(1, 1, 1)));
+  EXPECT_EQ(by.size(), 3u);
   EXPECT_THROW(FreeHints{0.0}, ConfigError);
   EXPECT_THROW(FreeHints{nan}, ConfigError);
   EXPECT_THROW((FreeHints{0.2, 0}), ConfigError);

@@ -10,7 +10,7 @@
 #include <cstdlib>
 #include <memory>
 #include <iosfwd>
-#include <unordered_set>
+#include <unordered_map>
 #include <limits>
 #include <vector>
 
@@ -64,10 +64,18 @@ class FreeHints {
  public:
   /// `cell` > 0 [m], `capacity` >= 1 cells at most (add() is refused beyond).
   explicit FreeHints(double cell = 0.2, std::size_t capacity = 50000);
-  /// Mark the cell holding `p` (non-finite points are ignored). False when
-  /// the capacity is reached (nothing added).
-  bool add(const Vec3& p);
+  /// Mark the cell holding `p` as shown free by `source` (a drone id, >= 0;
+  /// sources from 63 on share one bit). Non-finite points are ignored.
+  /// False when the capacity is reached (nothing added).
+  bool add(const Vec3& p, int source = 0);
+  /// The cell holding `p` was shown free by an active source.
   bool contains(const Vec3& p) const;
+  /// Which sources count (bit i: source i; bit 63: sources 63 and up); all
+  /// by default. A source whose word is no longer trusted (a neighbour gone
+  /// quiet) is left out without forgetting its cells.
+  void set_active(std::uint64_t mask) noexcept { active_ = mask; }
+  std::uint64_t active() const noexcept { return active_; }
+  static std::uint64_t bit(int source) noexcept { return std::uint64_t{1} << (source < 63 ? (source > 0 ? source : 0) : 63); }
   void clear() noexcept { keys_.clear(); }
   std::size_t size() const noexcept { return keys_.size(); }
   double cell() const noexcept { return cell_; }
@@ -76,7 +84,8 @@ class FreeHints {
   bool key(const Vec3& p, std::uint64_t& k) const;
   double cell_;
   std::size_t capacity_;
-  std::unordered_set<std::uint64_t> keys_;
+  std::uint64_t active_ = ~std::uint64_t{0};
+  std::unordered_map<std::uint64_t, std::uint64_t> keys_;  ///< cell -> sources
 };
 
 enum class AStarStatus { kFound, kStartBlocked, kGoalBlocked, kNoPath, kLimitReached };
@@ -131,8 +140,8 @@ class AStar {
     z_hi_ = z_hi;
   }
   /// Unknown cells in `hints` (not owned; nullptr = none) are searched at
-  /// the cost of seen free space (FreeHints). Keep them unchanged while the
-  /// memo is on, or clear it.
+  /// the cost of seen free space (FreeHints). Keep them (and their active
+  /// sources) unchanged while the memo is on, or clear it.
   void set_free_hints(const FreeHints* hints) noexcept {
     if (hints != hints_) clear_memo();
     hints_ = hints;
