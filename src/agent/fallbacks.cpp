@@ -259,12 +259,12 @@ void Agent::Impl::record_trails(double now) {
     }
     const Vec3 q = t.position(now);
     if (trail_has_last[j] && (q - trail_last[j]).norm() < cell) continue;
-    // The stretch since the last point, at half a cell (a short one: a
-    // jump means the neighbour was not followed in between).
+    // The stretch since the last point (added before), at half a cell (a
+    // short one: a jump means the neighbour was not followed in between).
     const Vec3 from = trail_has_last[j] ? trail_last[j] : q;
     const double len = (q - from).norm();
     const int n = len <= 4.0 * cell ? static_cast<int>(std::ceil(len / (0.5 * cell))) : 0;
-    for (int k = 0; k < n; ++k) trails.add(from + (q - from) * (static_cast<double>(k) / n), static_cast<int>(j));
+    for (int k = 1; k < n; ++k) trails.add(from + (q - from) * (static_cast<double>(k) / n), static_cast<int>(j));
     trails.add(q, static_cast<int>(j));
     trail_last[j] = q;
     trail_has_last[j] = 1;

@@ -156,13 +156,22 @@ bool FreeHints::key(const Vec3& p, std::uint64_t& k) const {
 bool FreeHints::add(const Vec3& p, int source) {
   std::uint64_t k;
   if (!key(p, k)) return true;
-  const auto it = keys_.find(k);
-  if (it != keys_.end()) {
-    it->second |= bit(source);
-    return true;
+  const std::uint64_t b = bit(source);
+  // A trail's points come a fraction of a cell apart: most repeat the cell
+  // of the one before (no lookup then).
+  if (k == last_key_ && (last_bits_ & b) != 0) return true;
+  std::uint64_t* bits;
+  if (keys_.size() >= capacity_) {
+    const auto it = keys_.find(k);
+    if (it == keys_.end()) return false;
+    bits = &it->second;
+  } else {
+    if (keys_.empty()) keys_.reserve(1024);
+    bits = &keys_.try_emplace(k, 0).first->second;
   }
-  if (keys_.size() >= capacity_) return false;
-  keys_.emplace(k, bit(source));
+  *bits |= b;
+  last_key_ = k;
+  last_bits_ = *bits;
   return true;
 }
 
@@ -197,9 +206,14 @@ bool AStar::blocked_slow(const map::OccupancyMap& map, int x, int y, int z, std:
     // the cell itself): a start there may leave through such cells.
     bool soft = b0 == 3;
     // A cell something has shown free (FreeHints: a neighbour flew there)
-    // needs no clearance: the gap it lies in has been flown.
-    const bool hinted = !b && hints_ && hints_->contains(c);
-    if (!b && !hinted && config_.clearance > 0.0) {
+    // needs no clearance (the gap it lies in has been flown) and costs as
+    // seen free space; looked up only where that matters (a hash lookup).
+    int hinted = -1;  // -1: not looked up
+    auto is_hinted = [&] {
+      if (hinted < 0) hinted = hints_ && hints_->contains(c) ? 1 : 0;
+      return hinted == 1;
+    };
+    if (!b && config_.clearance > 0.0) {
       // Keep the clearance: occupied space this far away blocks the cell too
       // (unknown space there does not: the centre decides that).
       if (clear_cells_) {
@@ -211,7 +225,7 @@ bool AStar::blocked_slow(const map::OccupancyMap& map, int x, int y, int z, std:
           const bool occ = inside ? base_state(map, ox, oy, oz) >= 3
                                   : map.state(centre(ox, oy, oz)) == map::CellState::kOccupied;
           if (occ) {
-            b = soft = true;
+            b = soft = !is_hinted();
             break;
           }
         }
@@ -221,7 +235,7 @@ bool AStar::blocked_slow(const map::OccupancyMap& map, int x, int y, int z, std:
                                   {d, -d, 0}, {-d, d, 0}, {-d, -d, 0}, {0, 0, r}, {0, 0, -r}};
         for (const Vec3& o : offsets)
           if (map.state(c + o) == map::CellState::kOccupied) {
-            b = soft = true;
+            b = soft = !is_hinted();
             break;
           }
       }
@@ -238,7 +252,7 @@ bool AStar::blocked_slow(const map::OccupancyMap& map, int x, int y, int z, std:
           soft = false;
           break;
         }
-    nodes_[idx].state = !b ? (b0 == 2 && !hinted ? 3 : 1) : (soft ? 4 : 2);
+    nodes_[idx].state = !b ? (b0 == 2 && !is_hinted() ? 3 : 1) : (soft ? 4 : 2);
   }
   if (nodes_[idx].state == 4 && leave_cells_ > 0) {
     // Near a start inside the inflation: the way out.

@@ -76,7 +76,10 @@ class FreeHints {
   void set_active(std::uint64_t mask) noexcept { active_ = mask; }
   std::uint64_t active() const noexcept { return active_; }
   static std::uint64_t bit(int source) noexcept { return std::uint64_t{1} << (source < 63 ? (source > 0 ? source : 0) : 63); }
-  void clear() noexcept { keys_.clear(); }
+  void clear() noexcept {
+    keys_.clear();
+    last_bits_ = 0;
+  }
   std::size_t size() const noexcept { return keys_.size(); }
   double cell() const noexcept { return cell_; }
 
@@ -85,6 +88,7 @@ class FreeHints {
   double cell_;
   std::size_t capacity_;
   std::uint64_t active_ = ~std::uint64_t{0};
+  std::uint64_t last_key_ = 0, last_bits_ = 0;  ///< the cell added last and its sources
   std::unordered_map<std::uint64_t, std::uint64_t> keys_;  ///< cell -> sources
 };
 
