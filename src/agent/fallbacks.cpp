@@ -300,11 +300,11 @@ bool Agent::Impl::search_detour(double now, const State& s, StepResult& r) {
         active &= ~opt::FreeHints::bit(static_cast<int>(j));
     trails.set_active(active);
   }
+  static const char* const kTiers[] = {"near the drone", "whole map", "whole map, no clearance",
+                                       "map resolution, near the drone"};
   const char* tier = "";
   auto search = [&] {
     opt::AStarStatus st = opt::AStarStatus::kNoPath;
-    static const char* const kTiers[] = {"near the drone", "whole map", "whole map, no clearance",
-                                         "map resolution, near the drone"};
     int k = 0;
     for (opt::AStar* a : {&detour_astar, &detour_astar_wide, &detour_astar_narrow, &detour_astar_fine}) {
       tier = kTiers[k++];
@@ -334,6 +334,7 @@ bool Agent::Impl::search_detour(double now, const State& s, StepResult& r) {
     if (log_enabled(LogLevel::kInfo)) log_event(now, std::string("no detour to the goal: ") + opt::to_string(st));
     return false;
   }
+  if (tier == kTiers[3]) ++stats.fine_detours;
   if (cfg.additions.trails && trails.size() > 0)
     for (const Vec3& p : path)
       if (trails.contains(p)) {

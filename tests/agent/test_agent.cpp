@@ -489,3 +489,4 @@ TEST(AgentStall, ADetourThatLeadsAwayFromTheGoalIsProgress) {
   EXPECT_GE(stats.detours, 1u);
   EXPECT_EQ(stats.detour_avoids, 0u);
 }
+

@@ -323,6 +323,7 @@ struct AgentStats {
   std::uint64_t failure_detours = 0;  ///< of which after AgentPolicy::detour_after_failures failed plans
   std::uint64_t detour_avoids = 0;  ///< places later detours avoid (no progress on a detour there)
   std::uint64_t trail_detours = 0;  ///< detours that pass a cell of a neighbour's trail (Additions::trails)
+  std::uint64_t fine_detours = 0;   ///< detours only the search at the map's resolution found (a pocket)
   std::uint64_t escapes = 0;        ///< escape-point plans of a hovering drone
   std::uint64_t edge_exits = 0;     ///< plans of a hovering drone across the inflation's edge it was caught on (opt::PlanRequest::leave_edge)
   std::uint64_t unseen_stops = 0;   ///< stops after a failed plan: the kept trajectory ran into unseen space within the stopping distance
@@ -385,6 +386,7 @@ inline const std::vector<AgentStatsCounter>& reported_agent_counters() {
       {"failure_detours", &AgentStats::failure_detours},
       {"detour_avoids", &AgentStats::detour_avoids},
       {"trail_detours", &AgentStats::trail_detours},
+      {"fine_detours", &AgentStats::fine_detours},
       {"escapes", &AgentStats::escapes},
       {"edge_exits", &AgentStats::edge_exits},
       {"unseen_stops", &AgentStats::unseen_stops},
