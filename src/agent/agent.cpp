@@ -201,8 +201,10 @@ Agent::Impl::Impl(const AgentConfig& c, DroneId i, const map::OccupancyMap& m)
   limits.num_drones = c.num_drones;
   comm::check_limits(limits);
   others.resize(c.num_drones);
-  trail_last.assign(static_cast<std::size_t>(c.num_drones), Vec3::Zero());
-  trail_has_last.assign(static_cast<std::size_t>(c.num_drones), 0);
+  trail_last.assign(static_cast<std::size_t>(c.num_drones), std::nullopt);
+  if (c.additions.trails)
+    for (opt::AStar* a : {&detour_astar, &detour_astar_wide, &detour_astar_narrow, &detour_astar_fine})
+      a->set_free_hints(&trails);
   heard.resize(c.num_drones);
   neighbour_slot.assign(static_cast<std::size_t>(c.num_drones), -1);
   trajectory_changed.assign(static_cast<std::size_t>(c.num_drones), 0);

@@ -248,26 +248,26 @@ void Agent::Impl::record_trails(double now) {
   for (std::size_t j = 0; j < others.size(); ++j) {
     // Only a fresh neighbour on its trajectory: a stale or lost one may
     // not be where its last trajectory says.
+    std::optional<Vec3>& last = trail_last[j];
     if (static_cast<DroneId>(j) == id || !others[j] || heard[j].stale || heard[j].lost) {
-      trail_has_last[j] = 0;
+      last.reset();
       continue;
     }
     const spline::UniformBSpline& t = *others[j];
     if (now < t.start_time() || now > t.end_time()) {
-      trail_has_last[j] = 0;
+      last.reset();
       continue;
     }
     const Vec3 q = t.position(now);
-    if (trail_has_last[j] && (q - trail_last[j]).norm() < cell) continue;
+    if (last && (q - *last).norm() < cell) continue;
     // The stretch since the last point (added before), at half a cell (a
     // short one: a jump means the neighbour was not followed in between).
-    const Vec3 from = trail_has_last[j] ? trail_last[j] : q;
+    const Vec3 from = last ? *last : q;
     const double len = (q - from).norm();
     const int n = len <= 4.0 * cell ? static_cast<int>(std::ceil(len / (0.5 * cell))) : 0;
     for (int k = 1; k < n; ++k) trails.add(from + (q - from) * (static_cast<double>(k) / n), static_cast<int>(j));
     trails.add(q, static_cast<int>(j));
-    trail_last[j] = q;
-    trail_has_last[j] = 1;
+    last = q;
   }
 }
 
@@ -311,9 +311,7 @@ bool Agent::Impl::search_detour(double now, const State& s, StepResult& r) {
       a->set_budget(&budget);
       a->set_altitude_band(z_lo, z_hi);
       a->set_avoid(&detour_avoid);
-      a->set_free_hints(cfg.additions.trails ? &trails : nullptr);
       st = a->search(*map, s.position, goal(), path);
-      a->set_free_hints(nullptr);
       a->set_avoid(nullptr);
       a->set_budget(nullptr);
       if (st != opt::AStarStatus::kNoPath) break;

@@ -158,10 +158,10 @@ struct Agent::Impl {
   // "Pockets the coarse detour cannot leave").
   opt::AStar detour_astar_fine{detour_astar_fine_config(map->resolution())};
   // Where fresh neighbours have flown (Additions::trails), in cells of the
-  // detour lattice, and each one's last trail point.
+  // detour lattice (every detour search reads them), and each one's last
+  // trail point.
   opt::FreeHints trails{0.2};
-  Vec3List trail_last;
-  std::vector<char> trail_has_last;
+  std::vector<std::optional<Vec3>> trail_last;
   double last_trail_sample = -std::numeric_limits<double>::infinity();
   void record_trails(double now);
   Vec3List detour;              // thinned path to the final goal
