@@ -210,10 +210,14 @@ bool AStar::blocked_slow(const map::OccupancyMap& map, int x, int y, int z, std:
     // seen free space; looked up only where that matters (a hash lookup).
     int hinted = -1;  // -1: not looked up
     auto is_hinted = [&] {
-      if (hinted < 0) hinted = hints_ && hints_->contains(c) ? 1 : 0;
+      if (hinted < 0) {
+        if (hints_ && budget_) budget_->charge(kHintLookupUnits);
+        hinted = hints_ && hints_->contains(c) ? 1 : 0;
+      }
       return hinted == 1;
     };
     if (!b && config_.clearance > 0.0) {
+      if (budget_) budget_->charge(kClearanceReadUnits);
       // Keep the clearance: occupied space this far away blocks the cell too
       // (unknown space there does not: the centre decides that).
       if (clear_cells_) {
@@ -343,6 +347,13 @@ AStarStatus AStar::search(const map::OccupancyMap& map, const Vec3& start, const
 AStarStatus AStar::search_box(const map::OccupancyMap& map, const Vec3& start, const Vec3& goal, Vec3List& path) {
   path.clear();
   expansions_ = 0;
+  if (budget_) {
+    // A search begun once the budget is spent stops at once (a plan's
+    // front end runs one per colliding run, each maybe shorter than a
+    // polling period).
+    budget_->charge(kSearchUnits);
+    if (budget_->expired()) return AStarStatus::kLimitReached;
+  }
   const double res = config_.resolution;
   // Search box: whole lattice cells (edge res, from the map's minimum
   // corner) within the margin of the start's and the goal's cells, inside
@@ -495,9 +506,10 @@ AStarStatus AStar::search_box(const map::OccupancyMap& map, const Vec3& start, c
       break;
     }
     if (++expansions_ > config_.max_expansions) return AStarStatus::kLimitReached;
-    // Poll the budget every 32 expansions (~15 us).
-    if ((expansions_ & 31) == 0 && budget_) {
-      budget_->charge(32 * kExpansionUnits);
+    // Poll the budget every 16 expansions (~5-10 us; up to 16 x 26 first
+    // readings of cells, with a clearance 80 us of work).
+    if ((expansions_ & 15) == 0 && budget_) {
+      budget_->charge(16 * kExpansionUnits);
       if (budget_->expired()) return AStarStatus::kLimitReached;
     }
     const float gcur = nodes_[ucur].g;

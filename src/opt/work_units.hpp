@@ -14,12 +14,22 @@ inline constexpr double kEvalUnitsPerPointTerm = 0.015;
 /// ... plus this much per free control point for the L-BFGS two-loop
 /// recursion (memory 16 pairs of vectors).
 inline constexpr double kEvalUnitsPerPoint = 0.045;
-/// One A* node expansion (26 neighbours, their cached states, the heap) ...
-inline constexpr double kExpansionUnits = 0.2;
-/// ... and each cell's first reading in a search (map state, clearance
-/// points, avoided regions; also the searches for free cells near a
-/// blocked start or goal).
-inline constexpr double kCellReadUnits = 0.02;
+/// A* (refitted 2026-12-25 on 18 031 searches of E3, E3-dense, E4, E5 and
+/// E6 timed one by one, docs/performance.md "Work budgets": the first
+/// charges, 0.2 per expansion and 0.02 per cell, counted 2.2-3.0x less than
+/// the CPU the searches took, so A*-heavy plans overran their budgets):
+/// one node expansion (26 neighbours, their cached states, the heap) ...
+inline constexpr double kExpansionUnits = 0.22;
+/// ... each cell's first reading in a search (its map state: mostly a
+/// cache miss on the map and one on the search's node) ...
+inline constexpr double kCellReadUnits = 0.1;
+/// ... the clearance points read for it, when the search keeps one (up to
+/// 10 map look-ups, mostly of cells nearby: cached) ...
+inline constexpr double kClearanceReadUnits = 0.1;
+/// ... a look-up in the free hints (a hash look-up) ...
+inline constexpr double kHintLookupUnits = 0.1;
+/// ... and each search's set-up (the box, the ends' nearest free cells).
+inline constexpr double kSearchUnits = 3.0;
 /// One final-check sample (a map look-up and a curve point).
 inline constexpr double kCheckSampleUnits = 0.04;
 

@@ -11,6 +11,7 @@
 #include "vcore/map/voxel_grid.hpp"
 #include "vcore/opt.hpp"
 #include "vcore/spline/fit.hpp"
+#include "../../src/opt/work_units.hpp"
 
 using namespace vcore;
 using namespace vcore::opt;
@@ -720,6 +721,36 @@ struct ForestQueries {
 
 Vec3List interior(const Vec3List& p) { return p.size() <= 2 ? Vec3List{} : Vec3List(p.begin() + 1, p.end() - 1); }
 }  // namespace
+
+// A work budget (BudgetClock::kWork) counts what a search costs: its
+// set-up, its expansions and the first reading of every cell it meets
+// (each expanded cell was read once at least). The first charges counted
+// 2.2-3.0x less than the CPU the searches took, and A*-heavy plans overran
+// their budgets by as much (docs/performance.md, "Work budgets").
+TEST(AStar, AWorkBudgetCountsTheSearchTheExpansionsAndTheCellsRead) {
+  const ForestQueries f;
+  int searched = 0;
+  for (const auto& [a, b] : f.queries) {
+    for (const double clearance : {0.0, 0.3}) {
+      AStarConfig cfg;
+      cfg.clearance = clearance;
+      AStar astar(cfg);
+      WorkMeter meter;
+      const CpuBudget budget(1e6, &meter, /*by_work=*/true);
+      astar.set_budget(&budget);
+      Vec3List path;
+      const AStarStatus st = astar.search(f.grid, a, b, path);
+      if (st != AStarStatus::kFound) continue;
+      const int e = astar.last_expansions();
+      ASSERT_GT(e, 0);
+      double floor_units = kSearchUnits + e * kCellReadUnits + (e / 16) * 16 * kExpansionUnits;
+      if (clearance > 0.0) floor_units += e * kClearanceReadUnits;
+      EXPECT_GE(meter.units(), floor_units - 1e-9) << "clearance " << clearance << ", " << e << " expansions";
+      ++searched;
+    }
+  }
+  EXPECT_GT(searched, 40);
+}
 
 // The search box lies on the map's lattice: ends moved within their cells
 // give the same way (only the exact ends differ).
