@@ -157,9 +157,8 @@ bool FreeHints::add(const Vec3& p, int source) {
   std::uint64_t k;
   if (!key(p, k)) return true;
   const std::uint64_t b = bit(source);
-  // A trail's points come a fraction of a cell apart: most repeat the cell
-  // of the one before (no lookup then).
-  if (k == last_key_ && (last_bits_ & b) != 0) return true;
+  std::uint64_t& last = last_of_[static_cast<std::size_t>(source < 63 ? (source > 0 ? source : 0) : 63)];
+  if (k == last) return true;  // this source's bit is set there already
   std::uint64_t* bits;
   if (keys_.size() >= capacity_) {
     const auto it = keys_.find(k);
@@ -170,8 +169,7 @@ bool FreeHints::add(const Vec3& p, int source) {
     bits = &keys_.try_emplace(k, 0).first->second;
   }
   *bits |= b;
-  last_key_ = k;
-  last_bits_ = *bits;
+  last = k;
   return true;
 }
 

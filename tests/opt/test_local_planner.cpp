@@ -5,6 +5,8 @@
 
 #include <optional>
 #include <random>
+#include <tuple>
+#include <set>
 
 #include "../resident.hpp"
 #include "forest.hpp"
@@ -1082,6 +1084,49 @@ TEST(FreeHints, CellsCapacityAndBadInput) {
   EXPECT_THROW(FreeHints{0.0}, ConfigError);
   EXPECT_THROW(FreeHints{nan}, ConfigError);
   EXPECT_THROW((FreeHints{0.2, 0}), ConfigError);
+}
+
+// Trails of several sources added interleaved (as the agent records its
+// neighbours, one point each in turn), with repeats of each source's last
+// cell, after a clear() and past the capacity: each source's cells are
+// exactly those a plain set per source holds.
+TEST(FreeHints, InterleavedSourcesKeepEachSourcesCells) {
+  constexpr int kSources = 5;
+  FreeHints h(0.2, 400);
+  std::vector<std::set<std::tuple<int, int, int>>> ref(kSources);
+  std::set<std::tuple<int, int, int>> all;
+  auto cell = [](const Vec3& p) {
+    return std::make_tuple(int(std::floor(p.x() / 0.2)), int(std::floor(p.y() / 0.2)), int(std::floor(p.z() / 0.2)));
+  };
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> step(-0.08, 0.12);
+  for (int round = 0; round < 2; ++round) {
+    std::vector<Vec3> at(kSources);
+    for (int j = 0; j < kSources; ++j) at[j] = Vec3(0.3 * j, 0.0, 1.0);
+    for (int k = 0; k < 300; ++k)
+      for (int j = 0; j < kSources; ++j) {
+        at[j] += Vec3(step(rng), 0.5 * step(rng), 0.2 * step(rng));
+        const auto c = cell(at[j]);
+        const bool room = all.count(c) > 0 || all.size() < 400;
+        EXPECT_EQ(h.add(at[j], j), room) << "round " << round << ", point " << k << ", source " << j;
+        if (room) {
+          all.insert(c);
+          ref[static_cast<std::size_t>(j)].insert(c);
+        }
+      }
+    EXPECT_EQ(h.size(), all.size());
+    for (int j = 0; j < kSources; ++j) {
+      h.set_active(FreeHints::bit(j));
+      for (const auto& c : all) {
+        const Vec3 centre = 0.2 * Vec3(std::get<0>(c) + 0.5, std::get<1>(c) + 0.5, std::get<2>(c) + 0.5);
+        EXPECT_EQ(h.contains(centre), ref[static_cast<std::size_t>(j)].count(c) > 0) << "source " << j;
+      }
+    }
+    h.set_active(~std::uint64_t{0});
+    h.clear();
+    for (auto& r : ref) r.clear();
+    all.clear();
+  }
 }
 
 // A low bar across the way (z < 1.2) that ends at y = +-1: over it is

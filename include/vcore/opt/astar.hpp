@@ -6,6 +6,7 @@
 /// at a fixed resolution, on a lattice fixed to the map's bounds (so a
 /// search depends on the cells of its start and goal, not on where in them
 /// they lie); reuses its buffers and, on request, its results.
+#include <array>
 #include <cstdint>
 #include <cstdlib>
 #include <memory>
@@ -78,7 +79,7 @@ class FreeHints {
   static std::uint64_t bit(int source) noexcept { return std::uint64_t{1} << (source < 63 ? (source > 0 ? source : 0) : 63); }
   void clear() noexcept {
     keys_.clear();
-    last_bits_ = 0;
+    last_of_.fill(kNoKey);
   }
   std::size_t size() const noexcept { return keys_.size(); }
   double cell() const noexcept { return cell_; }
@@ -88,7 +89,15 @@ class FreeHints {
   double cell_;
   std::size_t capacity_;
   std::uint64_t active_ = ~std::uint64_t{0};
-  std::uint64_t last_key_ = 0, last_bits_ = 0;  ///< the cell added last and its sources
+  static constexpr std::uint64_t kNoKey = ~std::uint64_t{0};  ///< no cell (keys use 63 bits)
+  /// The cell each source's bit was last set in (a trail's points come a
+  /// fraction of a cell apart: most repeat the one before; no look-up then).
+  std::array<std::uint64_t, 64> last_of_ = filled(kNoKey);
+  static std::array<std::uint64_t, 64> filled(std::uint64_t v) noexcept {
+    std::array<std::uint64_t, 64> a{};
+    a.fill(v);
+    return a;
+  }
   std::unordered_map<std::uint64_t, std::uint64_t> keys_;  ///< cell -> sources
 };
 
