@@ -39,17 +39,7 @@ opt::AStarConfig Agent::Impl::detour_astar_fine_config(double resolution) {
 }
 
 std::optional<spline::UniformBSpline> Agent::Impl::stop_trajectory(const State& s, double now) const {
-  spline::UniformBSpline b = opt::braking_trajectory(s, now, cfg.max_acc);
-  spline::UniformBSpline p;
-  if (traj && now <= traj->end_time() && (traj->position(now) - s.position).norm() < 0.05)
-    p = opt::stop_along(*traj, now, cfg.max_acc);
-  auto hit = [&](const spline::UniformBSpline& x) {
-    const auto c = opt::first_collision(x, *map, now, x.end_time(), 0.05);
-    return c ? *c : std::numeric_limits<double>::infinity();
-  };
-  if (!p.empty() && (b.empty() || hit(p) >= hit(b))) return p;
-  if (b.empty()) return std::nullopt;
-  return b;
+  return opt::choose_stop(s, traj && now <= traj->end_time() ? &*traj : nullptr, *map, now, cfg.max_acc);
 }
 
 std::optional<Vec3> Agent::Impl::escape_point(const State& s, int attempt) const {

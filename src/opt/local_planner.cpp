@@ -428,6 +428,33 @@ spline::UniformBSpline stop_along(const spline::UniformBSpline& tr, double t0, d
   }
 }
 
+std::optional<spline::UniformBSpline> choose_stop(const State& s, const spline::UniformBSpline* trajectory,
+                                                  const map::OccupancyMap& map, double t0, double max_acc) {
+  constexpr double kStopCreepSpeed = 0.3;  // [m/s]
+  spline::UniformBSpline b = braking_trajectory(s, t0, max_acc);
+  spline::UniformBSpline p;
+  if (trajectory && !trajectory->empty() && t0 >= trajectory->start_time() && t0 <= trajectory->end_time() &&
+      (trajectory->position(t0) - s.position).norm() < 0.05)
+    p = stop_along(*trajectory, t0, max_acc);
+  auto hit = [&](const spline::UniformBSpline& x) {
+    const auto c = first_collision(x, map, t0, x.end_time(), 0.05);
+    return c ? *c : std::numeric_limits<double>::infinity();
+  };
+  const double hb = b.empty() ? -std::numeric_limits<double>::infinity() : hit(b);
+  if (!p.empty()) {
+    const double hp = hit(p);
+    // Faster within the first 0.1 s than now, and than a creep: near rest
+    // a stop along the path (its shortest, 0.3 s) drifts along it at a few
+    // cm/s, which lets a drone stopped on the inflation's edge drift out
+    // along its exit path (AgentStall.ADroneTheMapClosedInAroundFliesOut...).
+    const bool speeds_up = p.velocity(std::min(t0 + 0.1, p.end_time())).norm() >
+                           std::max(s.velocity.norm(), kStopCreepSpeed) + 0.02;
+    if (hp >= hb && !(speeds_up && std::isinf(hb) && hb > 0.0)) return p;
+  }
+  if (b.empty()) return std::nullopt;
+  return b;
+}
+
 using Clock = std::chrono::steady_clock;
 
 namespace {

@@ -490,3 +490,41 @@ TEST(AgentStall, ADetourThatLeadsAwayFromTheGoalIsProgress) {
   EXPECT_EQ(stats.detour_avoids, 0u);
 }
 
+
+// A neighbour hovers in a tunnel too narrow to pass it (walls at |y| =
+// 0.9, floor and ceiling at z = 0.3 and 1.7, 0.3 m inflation: 1.2 m by
+// 0.8 m free), on the way of a drone flying at speed: the drone comes to
+// rest short of it and stays there (no plan through the neighbour).
+TEST(AgentStall, ADroneComesToRestShortOfANeighbourBlockingATunnel) {
+  map::VoxelGrid m = test::test_grid(Box3(Vec3(-3, -3, 0), Vec3(16, 3, 3)), map::CellState::kFree);
+  for (double x = 1.05; x < 14.0; x += 0.1)
+    for (double z = 0.05; z < 3.0; z += 0.1)
+      for (const double y : {-0.95, 0.95}) m.set_occupied(Vec3(x, y, z));
+  for (double x = 1.05; x < 14.0; x += 0.1)
+    for (double y = -0.95; y < 1.0; y += 0.1)
+      for (const double z : {0.35, 1.65}) m.set_occupied(Vec3(x, y, z));  // floor and ceiling
+  AgentConfig c = line_config(2, FormationMode::kNone);
+  c.starts = {Vec3(0, 0, 1), Vec3(9, 0, 1)};
+  c.goals = {Vec3(13, 0, 1), Vec3(9, 0, 1)};
+  c.planner.time_budget_ms = 50.0;  // the mechanism, not the speed (sanitizer builds)
+  Agent a(c, 0, m);
+  ControlPoints q(3, 4);
+  for (int k = 0; k < 4; ++k) q.col(k) = c.starts[1];
+  const spline::UniformBSpline hover(q, 3, 20.0, 0.0);  // at rest until t = 20
+  double closest = std::numeric_limits<double>::infinity(), fastest = 0.0, rest_at = -1.0;
+  fly_one(a, c.starts[0], 15.0, [&](double t, const State& st) {
+    if (std::fmod(t + 1e-9, 0.1) < 0.02) {
+      comm::TrajectoryMsg msg{1, 1, agent::to_data(hover)};
+      msg.stamp = t;
+      a.on_message(msg, t);
+    }
+    closest = std::min(closest, (st.position - c.starts[1]).norm());
+    fastest = std::max(fastest, st.velocity.norm());
+    if (fastest > 1.0 && rest_at < 0.0 && st.velocity.norm() < 0.05) rest_at = t;
+    return false;
+  });
+  EXPECT_GT(fastest, 1.0) << "the drone never got going";
+  EXPECT_GE(a.stats().emergency_stops, 1u);
+  EXPECT_GT(rest_at, 0.0) << "never came to rest; closest " << closest;
+  EXPECT_GT(closest, 0.8) << "stops " << a.stats().emergency_stops << ", failures " << a.stats().plan_failures;
+}

@@ -643,6 +643,97 @@ TEST(StopAlong, StaysOnTheCurvedPathAndStops) {
   EXPECT_TRUE(stop_along(path, t0, 0.0).empty());
 }
 
+// The stop chosen when no plan is usable never speeds the drone up while
+// the straight brake is free: a drone speeding up along its trajectory
+// (1.5 m/s, +3 m/s^2) whose stop is re-issued every 0.05 s (its retries
+// failing) slows from the first stop on and comes to rest. Before, the
+// stop along the path (it keeps the current acceleration at its start) was
+// taken whenever both were free, and re-issued it held the drone at speed
+// (E3 at 2 m/s, seed 13: a drone collision). Where the brake meets an
+// obstacle the path avoids, the stop along the path is still the one.
+TEST(ChooseStop, NeverSpeedsUpWhileTheBrakeIsFree) {
+  map::VoxelGridConfig gc;
+  gc.bounds = Box3(Vec3(-2, -6, 0), Vec3(30, 6, 3));
+  gc.resolution = 0.1;
+  gc.inflation = 0.3;
+  map::VoxelGrid free_map(gc);
+  free_map.fill(map::CellState::kFree);
+  Vec3List w;
+  for (int k = 0; k <= 60; ++k) {
+    const double u = 0.1 * k;
+    w.push_back(Vec3(1.5 * u + 1.5 * u * u, 0, 1));
+  }
+  spline::FitConfig fc;
+  fc.knot_span = 0.1;
+  fc.start_velocity = Vec3(1.5, 0, 0);
+  fc.end_velocity = Vec3(1.5 + 3.0 * 6.0, 0, 0);
+  spline::UniformBSpline tr = spline::fit_waypoints(w, fc);
+  double t = 0.5;
+  const double v0 = tr.velocity(t).norm();
+  ASSERT_GT(tr.acceleration(t).x(), 2.0);
+  double fastest = 0.0;
+  for (int k = 0; k < 40; ++k, t += 0.05) {
+    const State s{tr.position(t), tr.velocity(t), tr.acceleration(t)};
+    const auto stop = choose_stop(s, &tr, free_map, t, 3.0);
+    ASSERT_TRUE(stop.has_value());
+    tr = *stop;
+    for (double u = t; u <= t + 0.05; u += 0.01) fastest = std::max(fastest, tr.velocity(u).norm());
+  }
+  EXPECT_LE(fastest, v0 + 1e-3) << "the stop sped the drone up";
+  EXPECT_LT(tr.velocity(t).norm(), 0.05) << "not at rest 2 s after the first stop";
+
+  // A path that turns left before a wall straight ahead (3 m/s along
+  // y = -1, a quarter circle of 1 m up to (2.6, 0), then along +y): the
+  // brake would meet the wall, the stop along the path does not, so it is
+  // the one, even while the drone speeds up.
+  map::VoxelGrid walled(gc);
+  walled.fill(map::CellState::kFree);
+  for (double y = -5.95; y < -1.2; y += 0.1)
+    for (double z = 0.05; z < 3.0; z += 0.1) walled.set_occupied(Vec3(2.65, y, z));
+  auto on_path = [](double a) -> Vec3 {
+    const double arc = 0.5 * M_PI;
+    if (a <= 1.6) return Vec3(a, -1.0, 1.0);
+    if (a <= 1.6 + arc) return Vec3(1.6 + std::sin(a - 1.6), -std::cos(a - 1.6), 1.0);
+    return Vec3(2.6, a - 1.6 - arc, 1.0);
+  };
+  Vec3List wc;
+  for (int k = 0; k <= 30; ++k) wc.push_back(on_path(0.3 * k));
+  fc.start_velocity = Vec3(3.0, 0, 0);
+  fc.end_velocity.reset();
+  const spline::UniformBSpline turn = spline::fit_waypoints(wc, fc);
+  const double tt = 0.4;
+  const State st{turn.position(tt), turn.velocity(tt), turn.acceleration(tt)};
+  ASSERT_GT(st.velocity.x(), 2.5);
+  const auto along = choose_stop(st, &turn, walled, tt, 3.0);
+  ASSERT_TRUE(along.has_value());
+  EXPECT_FALSE(first_collision(*along, walled, tt, along->end_time(), 0.05).has_value());
+  EXPECT_TRUE(first_collision(braking_trajectory(st, tt, 3.0), walled, tt, 10.0, 0.05).has_value())
+      << "the geometry should put the wall in the brake's way";
+}
+
+// A stop re-issued along the stop before it every 0.05 s (a drone whose
+// retries keep failing), from a trajectory that was speeding up: the
+// re-issued stops keep braking and the drone is at rest no later than the
+// first stop alone would have it.
+TEST(StopAlong, ReissuedEveryRetryStillStops) {
+  Vec3List w;
+  for (int k = 0; k <= 80; ++k) { const double u = 0.1 * k; w.push_back(Vec3(1.5 * u + 0.5 * 1.0 * u * u, 0, 1)); }
+  spline::FitConfig fc;
+  fc.knot_span = 0.1;
+  fc.start_velocity = Vec3(1.5, 0, 0);
+  fc.end_velocity = Vec3(1.5 + 8.0, 0, 0);
+  spline::UniformBSpline tr = spline::fit_waypoints(w, fc);
+  double t = 1.0;
+  const double once_rest = stop_along(tr, t, 3.0).end_time();
+  for (int k = 0; k < 60; ++k, t += 0.05) {
+    spline::UniformBSpline next = stop_along(tr, t, 3.0);
+    ASSERT_FALSE(next.empty());
+    tr = next;
+  }
+  ASSERT_LT(once_rest, t);
+  EXPECT_LT(tr.velocity(once_rest).norm(), 0.05);
+}
+
 TEST(BrakingTrajectory, StopsWithinTheAccelerationLimit) {
   State s;
   s.position = Vec3(1, 2, 1);

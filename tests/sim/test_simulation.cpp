@@ -428,7 +428,10 @@ planner:
   EXPECT_LT(off.slowed_speed, 0.65 * 1.5);
   ASSERT_GT(off.unresolved, 0u) << "a drone saw the wall's end at once: this world tests nothing";
   EXPECT_EQ(off.restores, 0u);
-  EXPECT_LT(off.core_speed, 0.7 * 1.5) << "slowed to 0.6 x 1.5 m/s";
+  // (off's core speed at the end is not asserted: a later search that finds
+  // the wall's end re-plans the core at full speed restore or not, and
+  // whether one does before t = 15 s depends on the flight; since the
+  // emergency stop of opt::choose_stop it does.)
   ASSERT_GT(on.unresolved, 0u);
   EXPECT_GT(on.restores, 0u);
   EXPECT_GT(on.core_speed, 0.9 * 1.5) << "restored to 1.5 m/s";

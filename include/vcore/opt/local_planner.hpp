@@ -386,6 +386,18 @@ double raw_clearance(const map::OccupancyMap& map, const Vec3& x, double r);
 /// on invalid input.
 spline::UniformBSpline stop_along(const spline::UniformBSpline& trajectory, double t0, double max_acc);
 
+/// The stop a drone flies when no plan is usable, at `t0` from state `s`:
+/// along its current `trajectory` (stop_along(), when the drone is within
+/// 0.05 m of it) or a straight brake (braking_trajectory()), whichever
+/// meets the map's obstacles later (first_collision(), 0.05 s steps), the
+/// stop along the path when both are free; but never a stop that speeds
+/// the drone up while the brake is free: stop_along() keeps the current
+/// acceleration at its start, and a stop re-issued at every failed retry
+/// of a drone that was speeding up kept it speeding up (E3 at 2 m/s, a
+/// drone collision; docs/experiments.md). Empty when neither can be built.
+std::optional<spline::UniformBSpline> choose_stop(const State& s, const spline::UniformBSpline* trajectory,
+                                                  const map::OccupancyMap& map, double t0, double max_acc);
+
 /// A close approach to another drone found by first_conflict().
 struct Conflict {
   double time = 0.0;      ///< first sampled time with distance < min_distance [s]
