@@ -265,16 +265,6 @@ bool AStar::blocked_slow(const map::OccupancyMap& map, int x, int y, int z, std:
 }
 
 namespace {
-/// Number of bits of n (0 for 0): floor(log2(n)) + 1.
-int bit_width(std::size_t n) noexcept {
-#if defined(__GNUC__)
-  return n == 0 ? 0 : 64 - __builtin_clzll(static_cast<unsigned long long>(n));
-#else
-  int b = 0;
-  for (; n != 0; n >>= 1) ++b;
-  return b;
-#endif
-}
 /// Lattice cell of p: cells of edge res from the map's minimum corner (p
 /// clamped to the map grown by `pad`, so that the index cannot overflow).
 Eigen::Vector3i lattice_cell(const Vec3& p, const Box3& map, double res, double pad) {
@@ -499,11 +489,7 @@ AStarStatus AStar::search_box(const map::OccupancyMap& map, const Vec3& start, c
   const auto cmp = std::greater<std::pair<float, int>>();
   const int nx = dims_.x(), nxy = dims_.x() * dims_.y();
   bool found = false;
-  double expansion_work = 0.0;  // charged at each poll
   while (!heap_.empty()) {
-    // An expansion's cost grows with the open list (its sifts, and the
-    // cache misses of a large one): charged by its levels.
-    expansion_work += kExpansionUnits + kHeapLevelUnits * static_cast<double>(bit_width(heap_.size() + 1));
     std::pop_heap(heap_.begin(), heap_.end(), cmp);
     const int bcur = heap_.back().second;
     heap_.pop_back();
@@ -521,8 +507,7 @@ AStarStatus AStar::search_box(const map::OccupancyMap& map, const Vec3& start, c
     // Poll the budget every 16 expansions (~5-10 us; up to 16 x 26 first
     // readings of cells, with a clearance 80 us of work).
     if ((expansions_ & 15) == 0 && budget_) {
-      budget_->charge(expansion_work);
-      expansion_work = 0.0;
+      budget_->charge(16 * kExpansionUnits);
       if (budget_->expired()) return AStarStatus::kLimitReached;
     }
     const float gcur = nodes_[ucur].g;

@@ -18,12 +18,10 @@ inline constexpr double kEvalUnitsPerPoint = 0.045;
 /// E6 timed one by one, docs/performance.md "Work budgets": the first
 /// charges, 0.2 per expansion and 0.02 per cell, counted 2.2-3.0x less than
 /// the CPU the searches took, so A*-heavy plans overran their budgets):
-/// one node expansion (26 neighbours, their cached states) ...
-inline constexpr double kExpansionUnits = 0.05;
-/// ... plus this much per level of the open list (bits of its size: its
-/// sifts, and the cache misses of a large one; a 10 000-node list costs
-/// an expansion 0.6 units, a 50-node one 0.3) ...
-inline constexpr double kHeapLevelUnits = 0.04;
+/// one node expansion (26 neighbours, their cached states, the heap; a
+/// large search's expansions cost up to twice this, and charging them by the
+/// open list's size was tried and left out: docs/performance.md) ...
+inline constexpr double kExpansionUnits = 0.22;
 /// ... each cell's first reading in a search (its map state: mostly a
 /// cache miss on the map and one on the search's node) ...
 inline constexpr double kCellReadUnits = 0.1;

@@ -817,8 +817,7 @@ Vec3List interior(const Vec3List& p) { return p.size() <= 2 ? Vec3List{} : Vec3L
 
 // A work budget (BudgetClock::kWork) counts what a search costs: its
 // set-up, its expansions and the first reading of every cell it meets
-// (each expanded cell was read once at least), each expansion by the
-// levels of the open list (one at least). The first charges counted
+// (each expanded cell was read once at least). The first charges counted
 // 2.2-3.0x less than the CPU the searches took, and A*-heavy plans overran
 // their budgets by as much (docs/performance.md, "Work budgets").
 TEST(AStar, AWorkBudgetCountsTheSearchTheExpansionsAndTheCellsRead) {
@@ -837,7 +836,7 @@ TEST(AStar, AWorkBudgetCountsTheSearchTheExpansionsAndTheCellsRead) {
       if (st != AStarStatus::kFound) continue;
       const int e = astar.last_expansions();
       ASSERT_GT(e, 0);
-      double floor_units = kSearchUnits + e * kCellReadUnits + (e / 16) * 16 * (kExpansionUnits + kHeapLevelUnits);
+      double floor_units = kSearchUnits + e * kCellReadUnits + (e / 16) * 16 * kExpansionUnits;
       if (clearance > 0.0) floor_units += e * kClearanceReadUnits;
       EXPECT_GE(meter.units(), floor_units - 1e-9) << "clearance " << clearance << ", " << e << " expansions";
       ++searched;
