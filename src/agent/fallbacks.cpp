@@ -39,7 +39,7 @@ opt::AStarConfig Agent::Impl::detour_astar_fine_config(double resolution) {
 }
 
 std::optional<spline::UniformBSpline> Agent::Impl::stop_trajectory(const State& s, double now) const {
-  return opt::choose_stop(s, traj && now <= traj->end_time() ? &*traj : nullptr, *map, now, cfg.max_acc);
+  return opt::choose_stop(s, traj ? &*traj : nullptr, *map, now, cfg.max_acc);
 }
 
 std::optional<Vec3> Agent::Impl::escape_point(const State& s, int attempt) const {

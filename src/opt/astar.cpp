@@ -157,7 +157,7 @@ bool FreeHints::add(const Vec3& p, int source) {
   std::uint64_t k;
   if (!key(p, k)) return true;
   const std::uint64_t b = bit(source);
-  std::uint64_t& last = last_of_[static_cast<std::size_t>(source < 63 ? (source > 0 ? source : 0) : 63)];
+  std::uint64_t& last = last_of_[static_cast<std::size_t>(slot(source))];
   if (k == last) return true;  // this source's bit is set there already
   std::uint64_t* bits;
   if (keys_.size() >= capacity_) {

@@ -440,7 +440,8 @@ std::optional<spline::UniformBSpline> choose_stop(const State& s, const spline::
     const auto c = first_collision(x, map, t0, x.end_time(), 0.05);
     return c ? *c : std::numeric_limits<double>::infinity();
   };
-  const double hb = b.empty() ? -std::numeric_limits<double>::infinity() : hit(b);
+  const double inf = std::numeric_limits<double>::infinity();
+  const double hb = b.empty() ? -inf : hit(b);
   if (!p.empty()) {
     const double hp = hit(p);
     // Faster within the first 0.1 s than now, and than a creep: near rest
@@ -449,7 +450,8 @@ std::optional<spline::UniformBSpline> choose_stop(const State& s, const spline::
     // along its exit path (AgentStall.ADroneTheMapClosedInAroundFliesOut...).
     const bool speeds_up = p.velocity(std::min(t0 + 0.1, p.end_time())).norm() >
                            std::max(s.velocity.norm(), kStopCreepSpeed) + 0.02;
-    if (hp >= hb && !(speeds_up && std::isinf(hb) && hb > 0.0)) return p;
+    const bool brake_free = hb == inf;
+    if (hp >= hb && !(speeds_up && brake_free)) return p;
   }
   if (b.empty()) return std::nullopt;
   return b;

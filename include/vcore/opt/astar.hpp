@@ -76,7 +76,7 @@ class FreeHints {
   /// quiet) is left out without forgetting its cells.
   void set_active(std::uint64_t mask) noexcept { active_ = mask; }
   std::uint64_t active() const noexcept { return active_; }
-  static std::uint64_t bit(int source) noexcept { return std::uint64_t{1} << (source < 63 ? (source > 0 ? source : 0) : 63); }
+  static std::uint64_t bit(int source) noexcept { return std::uint64_t{1} << slot(source); }
   void clear() noexcept {
     keys_.clear();
     last_of_.fill(kNoKey);
@@ -86,6 +86,8 @@ class FreeHints {
 
  private:
   bool key(const Vec3& p, std::uint64_t& k) const;
+  /// The bit of a source: its id, 63 for ids from 63 on (and 0 below 0).
+  static int slot(int source) noexcept { return source < 63 ? (source > 0 ? source : 0) : 63; }
   double cell_;
   std::size_t capacity_;
   std::uint64_t active_ = ~std::uint64_t{0};

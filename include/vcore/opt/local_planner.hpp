@@ -390,8 +390,9 @@ spline::UniformBSpline stop_along(const spline::UniformBSpline& trajectory, doub
 /// along its current `trajectory` (stop_along(), when the drone is within
 /// 0.05 m of it) or a straight brake (braking_trajectory()), whichever
 /// meets the map's obstacles later (first_collision(), 0.05 s steps), the
-/// stop along the path when both are free; but never a stop that speeds
-/// the drone up while the brake is free: stop_along() keeps the current
+/// stop along the path when both are free; but never a stop along the path
+/// that speeds the drone up (beyond a 0.3 m/s creep) while the brake is
+/// free: stop_along() keeps the current
 /// acceleration at its start, and a stop re-issued at every failed retry
 /// of a drone that was speeding up kept it speeding up (E3 at 2 m/s, a
 /// drone collision; docs/experiments.md). Empty when neither can be built.
