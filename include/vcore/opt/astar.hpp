@@ -129,7 +129,7 @@ class AStar {
   /// cells are read by index. Never throws.
   AStarStatus search(const map::OccupancyMap& map, const Vec3& start, const Vec3& goal, Vec3List& path);
   /// Give up (kLimitReached) once `budget` (not owned; nullptr = none)
-  /// expires; polled every 32 expansions.
+  /// expires; polled at the start and every 16 expansions.
   void set_budget(const CpuBudget* budget) noexcept { budget_ = budget; }
   /// A region the search must keep out of: a vertical cylinder of this
   /// radius round `center`, reaching half_height above and below it [m]
