@@ -137,6 +137,7 @@ unsigned char AStar::base_state(const map::OccupancyMap& map, int x, int y, int 
 FreeHints::FreeHints(double cell, std::size_t capacity) : cell_(cell), capacity_(capacity) {
   require(std::isfinite(cell) && cell > 0.0, "FreeHints.cell", cell, "must be finite and > 0");
   require(capacity >= 1, "FreeHints.capacity", static_cast<double>(capacity), "must be >= 1");
+  last_of_.fill(kNoKey);
 }
 
 bool FreeHints::key(const Vec3& p, std::uint64_t& k) const {
@@ -156,7 +157,6 @@ bool FreeHints::key(const Vec3& p, std::uint64_t& k) const {
 bool FreeHints::add(const Vec3& p, int source) {
   std::uint64_t k;
   if (!key(p, k)) return true;
-  const std::uint64_t b = bit(source);
   std::uint64_t& last = last_of_[static_cast<std::size_t>(slot(source))];
   if (k == last) return true;  // this source's bit is set there already
   std::uint64_t* bits;
@@ -168,7 +168,7 @@ bool FreeHints::add(const Vec3& p, int source) {
     if (keys_.empty()) keys_.reserve(1024);
     bits = &keys_.try_emplace(k, 0).first->second;
   }
-  *bits |= b;
+  *bits |= bit(source);
   last = k;
   return true;
 }

@@ -94,12 +94,7 @@ class FreeHints {
   static constexpr std::uint64_t kNoKey = ~std::uint64_t{0};  ///< no cell (keys use 63 bits)
   /// The cell each source's bit was last set in (a trail's points come a
   /// fraction of a cell apart: most repeat the one before; no look-up then).
-  std::array<std::uint64_t, 64> last_of_ = filled(kNoKey);
-  static std::array<std::uint64_t, 64> filled(std::uint64_t v) noexcept {
-    std::array<std::uint64_t, 64> a{};
-    a.fill(v);
-    return a;
-  }
+  std::array<std::uint64_t, 64> last_of_;  ///< kNoKey: none yet (the constructor fills it)
   std::unordered_map<std::uint64_t, std::uint64_t> keys_;  ///< cell -> sources
 };
 

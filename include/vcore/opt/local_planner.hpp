@@ -392,10 +392,10 @@ spline::UniformBSpline stop_along(const spline::UniformBSpline& trajectory, doub
 /// meets the map's obstacles later (first_collision(), 0.05 s steps), the
 /// stop along the path when both are free; but never a stop along the path
 /// that speeds the drone up (beyond a 0.3 m/s creep) while the brake is
-/// free: stop_along() keeps the current
-/// acceleration at its start, and a stop re-issued at every failed retry
-/// of a drone that was speeding up kept it speeding up (E3 at 2 m/s, a
-/// drone collision; docs/experiments.md). Empty when neither can be built.
+/// free: stop_along() keeps the current acceleration at its start, and a
+/// stop re-issued at every failed retry of a drone that was speeding up
+/// kept it speeding up (E3 at 2 m/s, a drone collision;
+/// docs/experiments.md). Empty when neither can be built.
 std::optional<spline::UniformBSpline> choose_stop(const State& s, const spline::UniformBSpline* trajectory,
                                                   const map::OccupancyMap& map, double t0, double max_acc);
 
