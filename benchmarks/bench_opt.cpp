@@ -130,6 +130,7 @@ void BM_Replan(benchmark::State& state) {
   state.SetLabel(to_string(kind));
 }
 BENCHMARK(BM_Replan)
+    ->Arg(static_cast<int>(SolverKind::kLBFGS))
     ->Arg(static_cast<int>(SolverKind::kLibLBFGS))
     ->Arg(static_cast<int>(SolverKind::kNLoptLBFGS))
     ->Iterations(1)
@@ -167,7 +168,9 @@ void BM_Optimizer(benchmark::State& state) {
   state.SetLabel(std::string(to_string(kind)) + " " + to_string(last.status));
 }
 BENCHMARK(BM_Optimizer)
-    ->ArgsProduct({{static_cast<int>(SolverKind::kLibLBFGS), static_cast<int>(SolverKind::kNLoptLBFGS)}, {12, 20, 40}})
+    ->ArgsProduct({{static_cast<int>(SolverKind::kLBFGS), static_cast<int>(SolverKind::kLibLBFGS),
+                    static_cast<int>(SolverKind::kNLoptLBFGS)},
+                   {12, 20, 40}})
     ->Unit(benchmark::kMicrosecond);
 
 void BM_AStar(benchmark::State& state) {

@@ -6,4 +6,5 @@
 #include "vcore/opt/cost_term.hpp"
 #include "vcore/opt/cost_terms.hpp"
 #include "vcore/opt/local_planner.hpp"
+#include "vcore/opt/lbfgs.hpp"
 #include "vcore/opt/optimizer.hpp"

@@ -9,12 +9,14 @@
 #include <ostream>
 
 #include "vcore/core/error.hpp"
+#include "vcore/opt/lbfgs.hpp"
 #include "work_units.hpp"
 
 namespace vcore::opt {
 
 const char* to_string(SolverKind k) noexcept {
   switch (k) {
+    case SolverKind::kLBFGS: return "lbfgs";
     case SolverKind::kLibLBFGS: return "liblbfgs";
     case SolverKind::kNLoptLBFGS: return "nlopt_lbfgs";
   }
@@ -33,7 +35,8 @@ const char* to_string(SolveStatus s) noexcept {
 std::ostream& operator<<(std::ostream& os, SolveStatus s) { return os << to_string(s); }
 
 void SolverConfig::validate() const {
-  require(kind == SolverKind::kLibLBFGS || kind == SolverKind::kNLoptLBFGS, "SolverConfig.kind",
+  require(kind == SolverKind::kLBFGS || kind == SolverKind::kLibLBFGS || kind == SolverKind::kNLoptLBFGS,
+          "SolverConfig.kind",
           static_cast<int>(kind), "unknown solver");
   require(max_iterations >= 1, "SolverConfig.max_iterations", max_iterations, "must be >= 1");
   require(max_evaluations >= 1, "SolverConfig.max_evaluations", max_evaluations, "must be >= 1");
@@ -67,6 +70,7 @@ struct Optimizer::Impl {
   double eval_units = 0.0;  // work charged per cost evaluation (work_units.hpp), set per solve
   double gtol = 0.0;
   bool grad_converged = false;
+  Lbfgs lbfgs;  // vcore's own L-BFGS: keeps its work arrays between calls
   // NLopt object kept between calls with the same size (its construction allocates).
   std::unique_ptr<nlopt::opt> nl;
   int nl_n = -1;
@@ -250,7 +254,27 @@ SolveResult Optimizer::minimize(ControlPoints& q, int degree, double knot_span, 
   }
 
   bool converged = false;
-  if (config_.kind == SolverKind::kLibLBFGS) {
+  if (config_.kind == SolverKind::kLBFGS) {
+    LbfgsParams lp;
+    lp.memory = config_.memory;
+    lp.epsilon = config_.gradient_tolerance;
+    lp.max_iterations = config_.max_iterations;
+    if (config_.relative_cost_tolerance > 0.0) {
+      lp.past = 3;
+      lp.delta = config_.relative_cost_tolerance;
+    }
+    lp.max_linesearch = 40;
+    const LbfgsResult lr = m.lbfgs.minimize(
+        3 * nfree, m.x.data(), [&m](const double* xv, double* g) { return m.objective(xv, g); },
+        [&m](int k, double) {
+          m.iterations = k;
+          return m.evaluations >= m.max_evaluations || m.out_of_time();
+        },
+        lp);
+    converged = vcore::opt::converged(lr.status);
+    r.detail = lr.status == LbfgsStatus::kCanceled ? (m.timed_out ? "time budget" : "maximum evaluations")
+                                                   : to_string(lr.status);
+  } else if (config_.kind == SolverKind::kLibLBFGS) {
     lbfgs_parameter_t param;
     lbfgs_parameter_init(&param);
     param.m = config_.memory;

@@ -1,5 +1,6 @@
 vcore_add_test(test_opt_cost_terms SOURCES test_cost_terms.cpp)
 vcore_add_test(test_opt_optimizer SOURCES test_optimizer.cpp)
+vcore_add_test(test_opt_lbfgs SOURCES test_lbfgs.cpp)
 vcore_add_test(test_opt_local_planner SOURCES test_local_planner.cpp)
 vcore_add_test(test_opt_forest_flight SOURCES test_forest_flight.cpp)
 if(TARGET vcore::octomap)

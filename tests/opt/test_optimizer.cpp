@@ -55,7 +55,7 @@ TEST_P(BothSolvers, ConvexProblemReachesTheMinimumAndKeepsFixedPoints) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Solvers, BothSolvers, ::testing::Values(SolverKind::kLibLBFGS, SolverKind::kNLoptLBFGS),
+INSTANTIATE_TEST_SUITE_P(Solvers, BothSolvers, ::testing::Values(SolverKind::kLBFGS, SolverKind::kLibLBFGS, SolverKind::kNLoptLBFGS),
                          [](const ::testing::TestParamInfo<SolverKind>& pi) { return std::string(to_string(pi.param)); });
 
 TEST(Optimizer, BackendsAgreeOnTheSameProblem) {

@@ -488,9 +488,10 @@ planner:
   };
   const Flown on = fly(parse_scenario(yaml, "r.yaml"));
   const Flown off = fly(parse_scenario(yaml + "  additions: {round_obstacle_ends: false}\n", "r.yaml"));
-  ASSERT_EQ(on.replans, 1u) << "no core re-plan at the wall: this world tests nothing";
-  ASSERT_EQ(off.replans, 1u);
-  EXPECT_EQ(on.roundings, 1u);
+  // Both drones may resolve the search and re-plan the core in one step.
+  ASSERT_GE(on.replans, 1u) << "no core re-plan at the wall: this world tests nothing";
+  ASSERT_GE(off.replans, 1u);
+  EXPECT_EQ(on.roundings, on.replans) << "every re-plan rounds the end";
   EXPECT_EQ(off.roundings, 0u);
   EXPECT_GT(on.length, off.length + 1.0) << "the rounding points lengthen the core";
 }

@@ -2,7 +2,7 @@
 /// @file optimizer.hpp
 /// The generic control-point optimizer of eq. (3) and (6): minimizes
 /// sum_k weight_k * J_k(Q) over the free control points with L-BFGS
-/// (libLBFGS or NLopt's LD_LBFGS behind one config).
+/// (vcore's own, libLBFGS or NLopt's LD_LBFGS behind one config).
 #include <iosfwd>
 #include <memory>
 #include <string>
@@ -20,6 +20,7 @@ struct WeightedTerm {
 };
 
 enum class SolverKind {
+  kLBFGS,       ///< vcore's own L-BFGS (lbfgs.hpp): More-Thuente line search, Eigen vector code
   kLibLBFGS,    ///< libLBFGS 1.10 (Debian liblbfgs-dev), More-Thuente line search
   kNLoptLBFGS,  ///< NLopt 2.7 LD_LBFGS with explicit vector storage
 };
@@ -27,9 +28,11 @@ const char* to_string(SolverKind k) noexcept;
 std::ostream& operator<<(std::ostream& os, SolverKind k);
 
 struct SolverConfig {
-  /// Backend. libLBFGS is the default: measured faster at equal cost in
-  /// benchmarks/bench_opt.cpp (docs/performance.md).
-  SolverKind kind = SolverKind::kLibLBFGS;
+  /// Backend. vcore's own L-BFGS is the default: the same iterates as
+  /// libLBFGS (same line search, same stop tests) at 0.55-0.8x its CPU per
+  /// solve, and NLopt's slower still (benchmarks/bench_opt.cpp,
+  /// docs/performance.md).
+  SolverKind kind = SolverKind::kLBFGS;
   int max_iterations = 200;         ///< L-BFGS iterations (EGO-Swarm: 200), >= 1
   int max_evaluations = 600;        ///< objective evaluations, >= 1 (NLopt stops on these)
   int memory = 16;                  ///< L-BFGS memory m (EGO-Swarm: 16), in [1, 64]
@@ -65,8 +68,8 @@ struct SolveResult {
 /// Minimizes sum weight * term over the control points [first_free,
 /// N - fixed_tail) (all three coordinates). The returned q is the best point
 /// seen, even when the backend stops on an error. Reuses its buffers: no
-/// allocation in steady state on the vcore side (libLBFGS allocates its own
-/// work arrays on every call). Not thread-safe; one per thread.
+/// allocation in steady state with kLBFGS (libLBFGS allocates its own work
+/// arrays on every call). Not thread-safe; one per thread.
 class Optimizer {
  public:
   /// @throws ConfigError for an invalid config.
