@@ -42,7 +42,7 @@ std::optional<spline::UniformBSpline> Agent::Impl::stop_trajectory(const State& 
   return opt::choose_stop(s, traj ? &*traj : nullptr, *map, now, cfg.max_acc);
 }
 
-std::optional<Vec3> Agent::Impl::escape_point(const State& s, int attempt) const {
+std::optional<Vec3> Agent::Impl::escape_point(const State& s, int attempt, double now) const {
   struct Cand {
     double score;
     Vec3 p;
@@ -69,8 +69,40 @@ std::optional<Vec3> Agent::Impl::escape_point(const State& s, int attempt) const
     }
     return true;
   };
+  // Where the others are now (clamped to their trajectories: a finished or
+  // hovering neighbour stays where it is). A way out through a neighbour is
+  // none: two drones wedged in one shaft, one above the other, each had
+  // the single escape of flying into the other and stayed wedged 90 s
+  // (dense forest, 1.0 m/s, seed 48).
+  struct Near {
+    Vec3 p;
+    double r;
+  };
+  std::vector<Near> near;
+  near.reserve(neighbours.size());
+  for (const opt::Neighbour& nb : neighbours) {
+    if (nb.trajectory.empty()) continue;
+    const double tn = std::clamp(now, nb.trajectory.start_time(), nb.trajectory.end_time());
+    const Vec3 q = nb.trajectory.position(tn);
+    if ((q - s.position).norm() < 3.0 + cfg.conflict_distance + nb.margin)
+      near.push_back({q, cfg.conflict_distance + nb.margin});
+  }
+  auto clear_of_neighbours = [&](const Vec3& a, const Vec3& c) {
+    const Vec3 ab = c - a;
+    const double l2 = std::max(ab.squaredNorm(), 1e-12);
+    for (const Near& n : near) {
+      const double u = std::clamp((n.p - a).dot(ab) / l2, 0.0, 1.0);
+      // Only where the way comes closer than the drone is already (a drone
+      // too close to another may still move off).
+      const double d = (a + u * ab - n.p).norm();
+      if (d < n.r && d < (a - n.p).norm() - 1e-3) return false;
+    }
+    return true;
+  };
   constexpr int kDirs = 16;
-  for (double r : {1.0, 2.0, 3.0})
+  // 0.5 m too: in a shaft a short step aside (up, for the upper of two
+  // drones) can be the only one that frees the way.
+  for (double r : {0.5, 1.0, 2.0, 3.0})
     for (int k = 0; k < kDirs + 2; ++k) {
       Vec3 d;
       if (k < kDirs) d = Vec3(std::cos(2.0 * M_PI * k / kDirs), std::sin(2.0 * M_PI * k / kDirs), 0.0);
@@ -81,6 +113,7 @@ std::optional<Vec3> Agent::Impl::escape_point(const State& s, int attempt) const
       // it (straight up or down beside a trunk) is no way out.
       if (map->state(p) != map::CellState::kFree) continue;
       if (!free_line(s.position, p)) continue;
+      if (!clear_of_neighbours(s.position, p)) continue;
       cands.push_back({(goal() - p).norm(), p});
     }
   if (cands.empty()) return std::nullopt;

@@ -151,7 +151,7 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
   const bool lonely = hears_nobody && cfg.additions.lost_link_layer && cfg.additions.quiet_paths;
   if (cfg.additions.escapes && !lonely && consecutive_failures >= cfg.policy.escape_after && s.velocity.norm() < 0.1 &&
       (goal() - s.position).norm() > horizon) {
-    if (const auto e = escape_point(s, consecutive_failures - cfg.policy.escape_after)) {
+    if (const auto e = escape_point(s, consecutive_failures - cfg.policy.escape_after, now)) {
       req.local_goal = *e;
       req.goal_velocity.setZero();
       req.via_points.clear();

@@ -239,10 +239,12 @@ struct Agent::Impl {
   std::optional<spline::UniformBSpline> stop_trajectory(const State& s, double now) const;
 
   /// Escape point for a drone whose plans keep failing while it hovers: a
-  /// point 1-3 m away in known free space, reachable along a free straight
-  /// line, ranked by its distance to the goal; `attempt` picks a further one
+  /// point 0.5-3 m away in known free space, reachable along a free straight
+  /// line that comes no closer to a neighbour (where it is at `now`) than
+  /// AgentConfig::conflict_distance unless the drone is already closer,
+  /// ranked by its distance to the goal; `attempt` picks a further one
   /// down the ranking each time, so no two retries ask the same question.
-  std::optional<Vec3> escape_point(const State& s, int attempt) const;
+  std::optional<Vec3> escape_point(const State& s, int attempt, double now) const;
 
   /// The initial core (eq. 1-2) from the template. The core planner
   /// publishes version 1; a drone that plans it after core_wait_timeout

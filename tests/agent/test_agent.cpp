@@ -508,9 +508,10 @@ TEST(AgentStall, ADroneComesToRestShortOfANeighbourBlockingATunnel) {
   c.goals = {Vec3(13, 0, 1), Vec3(9, 0, 1)};
   c.planner.time_budget_ms = 50.0;  // the mechanism, not the speed (sanitizer builds)
   Agent a(c, 0, m);
-  ControlPoints q(3, 4);
-  for (int k = 0; k < 4; ++k) q.col(k) = c.starts[1];
-  const spline::UniformBSpline hover(q, 3, 20.0, 0.0);  // at rest until t = 20
+  ControlPoints q(3, 7);
+  for (int k = 0; k < 7; ++k) q.col(k) = c.starts[1];
+  // At rest until t = 20 (knot spans within comm::ValidationLimits::max_knot_span).
+  const spline::UniformBSpline hover(q, 3, 5.0, 0.0);
   double closest = std::numeric_limits<double>::infinity(), fastest = 0.0, rest_at = -1.0;
   fly_one(a, c.starts[0], 15.0, [&](double t, const State& st) {
     if (std::fmod(t + 1e-9, 0.1) < 0.02) {
@@ -526,5 +527,66 @@ TEST(AgentStall, ADroneComesToRestShortOfANeighbourBlockingATunnel) {
   EXPECT_GT(fastest, 1.0) << "the drone never got going";
   EXPECT_GE(a.stats().emergency_stops, 1u);
   EXPECT_GT(rest_at, 0.0) << "never came to rest; closest " << closest;
-  EXPECT_GT(closest, 0.8) << "stops " << a.stats().emergency_stops << ", failures " << a.stats().plan_failures;
+  // No closer than a plan may come to a neighbour (a first version of this
+  // test sent a hover with 20 s knot spans, which every agent refuses, and
+  // asserted 0.8 m against a neighbour it never heard).
+  EXPECT_GT(closest, c.planner.conflict_distance)
+      << "stops " << a.stats().emergency_stops << ", failures " << a.stats().plan_failures;
+  EXPECT_GE(a.stats().messages_accepted, 100u) << "the neighbour was not heard: this test tests nothing";
+  EXPECT_EQ(a.stats().messages_refused, 0u);
+}
+
+// Escape points never lead through a neighbour. A closed shaft (walls
+// 0.55 m round the drone on all four sides, floor to ceiling; no way to the
+// goal) whose only escape points are straight up; a neighbour hovers 1 m
+// above. Alone, the failing drone tries its escapes up the shaft; under
+// the neighbour it tries none (two drones wedged one above the other in
+// the dense forest each flew at the other for 90 s) and never comes closer
+// to it than it started.
+TEST(AgentStall, NoEscapeLeadsThroughANeighbour) {
+  auto fly = [](bool neighbour) {
+    map::VoxelGrid m = test::test_grid(Box3(Vec3(-3, -3, 0), Vec3(16, 3, 3)), map::CellState::kFree);
+    const Vec3 start(5, 0, 0.8), above(5, 0, 1.8);
+    for (double z = 0.05; z < 3.0; z += 0.1)
+      for (double u = -0.55; u <= 0.55 + 1e-9; u += 0.05)
+        for (const Vec3& side : {Vec3(u, -0.55, 0), Vec3(u, 0.55, 0), Vec3(-0.55, u, 0), Vec3(0.55, u, 0)})
+          m.set_occupied(Vec3(start.x() + side.x(), start.y() + side.y(), z));
+    // Alone: a one-drone swarm (a drone of two that hears nobody takes
+    // its separation layer instead of escaping).
+    AgentConfig c = line_config(neighbour ? 2 : 1, FormationMode::kNone);
+    c.starts = {start};
+    c.goals = {Vec3(12, 0, 1)};
+    if (neighbour) {
+      c.starts.push_back(above);
+      c.goals.push_back(above);
+    }
+    c.planner.time_budget_ms = 50.0;  // the mechanism, not the speed (sanitizer builds)
+    c.detour_budget_ms = 500.0;
+    Agent a(c, 0, m);
+    ControlPoints q(3, 7);
+    for (int k = 0; k < 7; ++k) q.col(k) = above;
+    const spline::UniformBSpline hover(q, 3, 5.0, 0.0);  // at rest until t = 20
+    double closest = std::numeric_limits<double>::infinity();
+    fly_one(a, start, 10.0, [&](double t, const State& st) {
+      if (neighbour && std::fmod(t + 1e-9, 0.1) < 0.02) {
+        comm::TrajectoryMsg msg{1, 1, agent::to_data(hover)};
+        msg.stamp = t;
+        a.on_message(msg, t);
+      }
+      EXPECT_FALSE(m.raw_state(st.position) == map::CellState::kOccupied) << "t " << t << " in the wall";
+      closest = std::min(closest, (st.position - above).norm());
+      return false;
+    });
+    return std::make_pair(a.stats(), closest);
+  };
+  const auto [alone, alone_closest] = fly(false);
+  EXPECT_GE(alone.plan_failures, 3u) << "the shaft should hold the drone";
+  EXPECT_GE(alone.escapes, 1u) << "alone, the way up is an escape (the control); failures " << alone.plan_failures
+                               << " replans " << alone.replans << " detours " << alone.detours << " stops "
+                               << alone.emergency_stops << " creeps " << alone.creeps << " edge " << alone.edge_exits;
+  const auto [under, under_closest] = fly(true);
+  EXPECT_GE(under.plan_failures, 3u);
+  EXPECT_GE(under.messages_accepted, 90u) << "the neighbour was not heard: this test tests nothing";
+  EXPECT_EQ(under.escapes, 0u) << "escaped toward the neighbour; failures " << under.plan_failures;
+  EXPECT_GT(under_closest, 1.0 - 0.05) << "came closer to the neighbour than it started";
 }
