@@ -121,11 +121,19 @@ std::optional<Vec3> Agent::Impl::escape_point(const State& s, int attempt, doubl
   return cands[static_cast<std::size_t>(attempt) % cands.size()].p;
 }
 
+bool Agent::Impl::traj_collides(double t0, double t1) const {
+  if (!traj) return false;
+  // The edge exit's stretch: sensed cells only.
+  for (double u = t0; u < std::min(edge_leave_until, t1); u += 0.05)
+    if (map->raw_state(traj->position(u)) == map::CellState::kOccupied) return true;
+  return opt::first_collision(*traj, *map, std::max(t0, std::min(edge_leave_until, t1)), t1, 0.05).has_value();
+}
+
 void Agent::Impl::safety_check(double now) {
   if (!traj || now - last_check < cfg.safety_check_period) return;
   last_check = now;
   const double t1 = std::min(traj->end_time(), now + 0.67 * traj->duration());
-  if (opt::first_collision(*traj, *map, now, t1, 0.05)) {
+  if (traj_collides(now, t1)) {
     replan_requested = true;
     replan_reason = "collision ahead";
   } else if (drone_conflict(now)) {

@@ -293,6 +293,10 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
       last_replan = now - cfg.replan_period + cfg.creep_replan_period;
     }
     traj = std::move(pr.trajectory);
+    // An edge exit crosses the inflated band within the planner's leave
+    // distance (opt::LocalPlanner, PlanRequest::leave_edge).
+    edge_leave_until = pr.left_edge ? opt::edge_exit_time(*traj, *map, map->inflation() + 2.0 * map->resolution())
+                                    : -std::numeric_limits<double>::infinity();
     if (std::isnan(first_plan_time)) first_plan_time = now;
     r.trajectory = *traj;
     r.status = pr.status == opt::PlanStatus::kSafe ? AgentStatus::kPlanned : AgentStatus::kApproximate;
@@ -312,8 +316,7 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
   // Not into space the camera has not seen within the stopping distance
   // either: a plan refused for that ("unseen space within the stopping
   // distance") must not leave the drone flying its old trajectory there.
-  const bool old_clear = traj && now < traj->end_time() &&
-                         !opt::first_collision(*traj, *map, now, std::min(traj->end_time(), now + 1.0), 0.05);
+  const bool old_clear = traj && now < traj->end_time() && !traj_collides(now, std::min(traj->end_time(), now + 1.0));
   const bool old_free = old_clear && kept_stretch_seen(now);
   if (old_clear && !old_free) ++stats.unseen_stops;
   const bool old_ok = old_free && (!cfg.additions.conflict_stops || !drone_conflict(now));
@@ -332,6 +335,7 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
   }
   if (auto stop = stop_trajectory(s, now)) {
     traj = std::move(*stop);
+    edge_leave_until = -std::numeric_limits<double>::infinity();
     r.trajectory = *traj;
     r.outbox.emplace_back(comm::TrajectoryMsg{id, ++seq, to_data(*traj)});
   }

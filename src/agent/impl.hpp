@@ -58,6 +58,15 @@ struct Agent::Impl {
   comm::MessageStats msg_stats;
 
   std::optional<spline::UniformBSpline> traj;
+  /// A trajectory adopted from an edge exit (opt::PlanResult::left_edge)
+  /// crosses the inflated band on its way out until this time: the agent's
+  /// own checks of it (safety_check, the kept trajectory after a failed
+  /// plan) skip the inflated cells before it, not the sensed ones.
+  /// -infinity for any other trajectory.
+  double edge_leave_until = -std::numeric_limits<double>::infinity();
+  /// Whether `traj` meets the map's obstacles in [t0, t1] (0.05 s steps),
+  /// with the edge exit's allowance.
+  bool traj_collides(double t0, double t1) const;
   formation::CoreTrack core_track;
   const spline::UniformBSpline* core = nullptr;  // &core_track.core() once there is one
   std::uint32_t seq = 0;

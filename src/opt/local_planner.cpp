@@ -131,6 +131,28 @@ std::optional<double> first_collision(const spline::UniformBSpline& traj, const 
   return std::nullopt;
 }
 
+double edge_exit_time(const spline::UniformBSpline& traj, const map::OccupancyMap& map, double leave_within,
+                      double step) {
+  constexpr double kNone = -std::numeric_limits<double>::infinity();
+  if (traj.empty() || !(step > 0.0) || !(leave_within >= 0.0)) return kNone;
+  double arc = 0.0;
+  bool entered = false;
+  Vec3 last = traj.position(traj.start_time());
+  for (double u = traj.start_time(); u <= traj.end_time(); u += step) {
+    const Vec3 x = traj.position(u);
+    arc += (x - last).norm();
+    last = x;
+    if (arc > leave_within) return kNone;
+    if (map.is_occupied(x)) {
+      if (map.raw_state(x) == map::CellState::kOccupied) return kNone;
+      entered = true;
+    } else if (entered) {
+      return u;
+    }
+  }
+  return kNone;
+}
+
 namespace {
 /// Axis-aligned box of the control points that shape `s` on [ta, tb]
 /// (clamped to its domain): by the convex-hull property the curve there,

@@ -10,10 +10,14 @@ namespace vcore::opt {
 
 /// One cost evaluation: this much per free control point and cost term
 /// (the terms' loops and the L-BFGS step over 3 coordinates per point) ...
-inline constexpr double kEvalUnitsPerPointTerm = 0.015;
+/// Refitted 2026-12-25 for vcore's own L-BFGS (opt/lbfgs.hpp): with the
+/// charges fitted to libLBFGS (0.015 and 0.045) solve-bound plans took
+/// 0.62-0.73x the CPU they were charged (E3, E3-dense, E4, E5, E6, two
+/// trials each at 1.5 m/s, docs/performance.md "vcore's own L-BFGS").
+inline constexpr double kEvalUnitsPerPointTerm = 0.012;
 /// ... plus this much per free control point for the L-BFGS two-loop
-/// recursion (memory 16 pairs of vectors).
-inline constexpr double kEvalUnitsPerPoint = 0.045;
+/// recursion (memory 16 pairs of vectors, SIMD dot products).
+inline constexpr double kEvalUnitsPerPoint = 0.02;
 /// A* (refitted 2026-12-25 on 18 031 searches of E3, E3-dense, E4, E5 and
 /// E6 timed one by one, docs/performance.md "Work budgets": the first
 /// charges, 0.2 per expansion and 0.02 per cell, counted 2.2-3.0x less than

@@ -1478,3 +1478,47 @@ TEST(FirstConflict, AFinishedNeighbourHoversAtItsEnd) {
   ASSERT_TRUE(c.has_value());
   EXPECT_NEAR((self.position(c->time) - end).norm(), 0.5, 0.02);
 }
+
+// opt::edge_exit_time: a wall whose raw cells end at x = 5.1 (0.3 m
+// inflation: cells with centres up to 5.35 blocked). A curve from a free
+// start on the band's edge, x = 5.45, into the band and out again gives
+// the time it is free again; a line that meets a raw cell, one still in the band after
+// `leave_within` metres, or one that never enters it gives -infinity.
+TEST(EdgeExitTime, TheBandIsLeftWithinTheLeaveDistanceOnRawFreeCells) {
+  map::VoxelGridConfig gc;
+  gc.bounds = Box3(Vec3(-2, -6, 0), Vec3(30, 6, 3));
+  gc.resolution = 0.1;
+  gc.inflation = 0.3;
+  map::VoxelGrid m(gc);
+  m.fill(map::CellState::kFree);
+  for (double y = -3.0; y < 3.0; y += 0.1)
+    for (double z = 0.05; z < 3.0; z += 0.1) m.set_occupied(Vec3(5.05, y, z));  // x in [5.0, 5.1)
+  auto line = [](const Vec3& a, const Vec3& b) {
+    ControlPoints q(3, 4);
+    q.col(0) = q.col(1) = a;
+    q.col(2) = q.col(3) = b;
+    return spline::UniformBSpline(q, 3, 1.0, 0.0);  // from a at t = 0 to b at t = 1
+  };
+  ASSERT_FALSE(m.is_occupied(Vec3(5.45, 0, 1)));
+  ASSERT_TRUE(m.is_occupied(Vec3(5.35, 0, 1)));
+  // From the band's edge into it and out again along x.
+  ControlPoints q(3, 6);
+  q.col(0) = q.col(1) = Vec3(5.45, 0, 1);
+  q.col(2) = Vec3(5.2, 0, 1);
+  q.col(3) = Vec3(5.6, 0, 1);
+  q.col(4) = q.col(5) = Vec3(5.8, 0, 1);
+  const spline::UniformBSpline out(q, 3, 0.5, 0.0);
+  const double t_out = edge_exit_time(out, m, 0.5);
+  ASSERT_TRUE(std::isfinite(t_out)) << "the exit is not found";
+  EXPECT_FALSE(m.is_occupied(out.position(t_out)));
+  EXPECT_TRUE(m.is_occupied(out.position(t_out - 0.05)));
+  bool in_band = false;
+  for (double t = 0.0; t < t_out; t += 0.01) in_band = in_band || m.is_occupied(out.position(t));
+  EXPECT_TRUE(in_band);
+  // The same exit with a leave distance shorter than the way through the band.
+  EXPECT_EQ(edge_exit_time(out, m, 0.05), -std::numeric_limits<double>::infinity());
+  // Through the wall: a raw cell.
+  EXPECT_EQ(edge_exit_time(line(Vec3(5.45, 0, 1), Vec3(4.5, 0, 1)), m, 5.0), -std::numeric_limits<double>::infinity());
+  // Away from the wall: never in the band.
+  EXPECT_EQ(edge_exit_time(line(Vec3(5.45, 0, 1), Vec3(7.0, 0, 1)), m, 5.0), -std::numeric_limits<double>::infinity());
+}

@@ -284,7 +284,7 @@ TEST(Simulation, ATrialCutByItsWorkBudgetRepeatsOnAnyThreadCount) {
   // A replan budget small enough to cut plans (the default clock, work):
   // the trial is the same on every run and thread count, although the CPU
   // time each plan took is not.
-  const Scenario sc = lossy_forest("time_budget_ms: 0.15");
+  const Scenario sc = lossy_forest("time_budget_ms: 0.08");
   ASSERT_EQ(sc.planner.budget_clock, "work");
   const TrialRecord ra = run_trial(sc, 0);
   Simulation many(sc, 0, SimulationOptions{{}, 2});

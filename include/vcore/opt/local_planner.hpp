@@ -330,6 +330,17 @@ std::optional<double> first_collision(const spline::UniformBSpline& trajectory,
                                       const map::OccupancyMap& map, double t0, double t1, double step,
                                       bool outside_is_collision = true);
 
+/// Where a trajectory that starts on the inflation's edge (an edge exit,
+/// PlanRequest::leave_edge / PlanResult::left_edge) is out of the inflated
+/// band it crosses: the first time, after entering the band, at which it is
+/// free again, provided it got there within `leave_within` metres of arc
+/// from its start on cells that are not occupied on the raw map. -infinity
+/// when it never enters the band, or does not leave it so. A drone flying
+/// the exit checks the stretch before that time against sensed cells only
+/// (the agent's own checks would otherwise stop every exit at once).
+double edge_exit_time(const spline::UniformBSpline& trajectory, const map::OccupancyMap& map, double leave_within,
+                      double step = 0.05);
+
 /// The end of the stretch that PlannerConfig::seen_stopping_prefix keeps in
 /// seen space, for a trajectory from `t0` at speed `v0` under the limits
 /// v_max / a_max: t0 + seen_prefix_reaction + v / a_max (v = v0 below
