@@ -651,13 +651,21 @@ TEST(StopAlong, StaysOnTheCurvedPathAndStops) {
 // taken whenever both were free, and re-issued it held the drone at speed
 // (E3 at 2 m/s, seed 13: a drone collision). Where the brake meets an
 // obstacle the path avoids, the stop along the path is still the one.
-TEST(ChooseStop, NeverSpeedsUpWhileTheBrakeIsFree) {
+namespace {
+/// A known-free 0.1 m grid over x in [-2, 30], |y| <= 6, z in [0, 3], 0.3 m inflation.
+map::VoxelGrid free_corridor_grid() {
   map::VoxelGridConfig gc;
   gc.bounds = Box3(Vec3(-2, -6, 0), Vec3(30, 6, 3));
   gc.resolution = 0.1;
   gc.inflation = 0.3;
-  map::VoxelGrid free_map(gc);
-  free_map.fill(map::CellState::kFree);
+  map::VoxelGrid m(gc);
+  m.fill(map::CellState::kFree);
+  return m;
+}
+}  // namespace
+
+TEST(ChooseStop, NeverSpeedsUpWhileTheBrakeIsFree) {
+  map::VoxelGrid free_map = free_corridor_grid();
   Vec3List w;
   for (int k = 0; k <= 60; ++k) {
     const double u = 0.1 * k;
@@ -686,8 +694,7 @@ TEST(ChooseStop, NeverSpeedsUpWhileTheBrakeIsFree) {
   // y = -1, a quarter circle of 1 m up to (2.6, 0), then along +y): the
   // brake would meet the wall, the stop along the path does not, so it is
   // the one, even while the drone speeds up.
-  map::VoxelGrid walled(gc);
-  walled.fill(map::CellState::kFree);
+  map::VoxelGrid walled = free_corridor_grid();
   for (double y = -5.95; y < -1.2; y += 0.1)
     for (double z = 0.05; z < 3.0; z += 0.1) walled.set_occupied(Vec3(2.65, y, z));
   auto on_path = [](double a) -> Vec3 {
@@ -1482,15 +1489,11 @@ TEST(FirstConflict, AFinishedNeighbourHoversAtItsEnd) {
 // opt::edge_exit_time: a wall whose raw cells end at x = 5.1 (0.3 m
 // inflation: cells with centres up to 5.35 blocked). A curve from a free
 // start on the band's edge, x = 5.45, into the band and out again gives
-// the time it is free again; a line that meets a raw cell, one still in the band after
-// `leave_within` metres, or one that never enters it gives -infinity.
+// the time it is free again; a line that meets a raw cell, one still in the
+// band after `leave_within` metres, or one that never enters it gives
+// -infinity.
 TEST(EdgeExitTime, TheBandIsLeftWithinTheLeaveDistanceOnRawFreeCells) {
-  map::VoxelGridConfig gc;
-  gc.bounds = Box3(Vec3(-2, -6, 0), Vec3(30, 6, 3));
-  gc.resolution = 0.1;
-  gc.inflation = 0.3;
-  map::VoxelGrid m(gc);
-  m.fill(map::CellState::kFree);
+  map::VoxelGrid m = free_corridor_grid();
   for (double y = -3.0; y < 3.0; y += 0.1)
     for (double z = 0.05; z < 3.0; z += 0.1) m.set_occupied(Vec3(5.05, y, z));  // x in [5.0, 5.1)
   auto line = [](const Vec3& a, const Vec3& b) {
