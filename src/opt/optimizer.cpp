@@ -254,16 +254,18 @@ SolveResult Optimizer::minimize(ControlPoints& q, int degree, double knot_span, 
   }
 
   bool converged = false;
+  // Both L-BFGS backends stop alike: the gradient test, the relative
+  // decrease over 3 iterations, iterations, 40 evaluations a line search.
+  LbfgsParams lp;
+  lp.memory = config_.memory;
+  lp.epsilon = config_.gradient_tolerance;
+  lp.max_iterations = config_.max_iterations;
+  if (config_.relative_cost_tolerance > 0.0) {
+    lp.past = 3;
+    lp.delta = config_.relative_cost_tolerance;
+  }
+  lp.max_linesearch = 40;
   if (config_.kind == SolverKind::kLBFGS) {
-    LbfgsParams lp;
-    lp.memory = config_.memory;
-    lp.epsilon = config_.gradient_tolerance;
-    lp.max_iterations = config_.max_iterations;
-    if (config_.relative_cost_tolerance > 0.0) {
-      lp.past = 3;
-      lp.delta = config_.relative_cost_tolerance;
-    }
-    lp.max_linesearch = 40;
     const LbfgsResult lr = m.lbfgs.minimize(
         3 * nfree, m.x.data(), [&m](const double* xv, double* g) { return m.objective(xv, g); },
         [&m](int k, double) {
@@ -277,15 +279,13 @@ SolveResult Optimizer::minimize(ControlPoints& q, int degree, double knot_span, 
   } else if (config_.kind == SolverKind::kLibLBFGS) {
     lbfgs_parameter_t param;
     lbfgs_parameter_init(&param);
-    param.m = config_.memory;
-    param.epsilon = config_.gradient_tolerance;
-    param.max_iterations = config_.max_iterations;
-    if (config_.relative_cost_tolerance > 0.0) {
-      param.past = 3;
-      param.delta = config_.relative_cost_tolerance;
-    }
+    param.m = lp.memory;
+    param.epsilon = lp.epsilon;
+    param.max_iterations = lp.max_iterations;
+    param.past = lp.past;
+    param.delta = lp.delta;
     param.linesearch = LBFGS_LINESEARCH_MORETHUENTE;
-    param.max_linesearch = 40;
+    param.max_linesearch = lp.max_linesearch;
     double fx = 0.0;
     const int ret = lbfgs(3 * nfree, m.x.data(), &fx, &Impl::lbfgs_eval, &Impl::lbfgs_progress, &m, &param);
     switch (ret) {
