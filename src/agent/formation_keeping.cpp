@@ -293,9 +293,7 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
       last_replan = now - cfg.replan_period + cfg.creep_replan_period;
     }
     traj = std::move(pr.trajectory);
-    // An edge exit crosses the inflated band within the planner's leave
-    // distance (opt::LocalPlanner, PlanRequest::leave_edge).
-    edge_leave_until = pr.left_edge ? opt::edge_exit_time(*traj, *map, map->inflation() + 2.0 * map->resolution())
+    edge_leave_until = pr.left_edge ? opt::edge_exit_time(*traj, *map, opt::edge_leave_distance(*map))
                                     : -std::numeric_limits<double>::infinity();
     if (std::isnan(first_plan_time)) first_plan_time = now;
     r.trajectory = *traj;

@@ -923,7 +923,7 @@ PlanResult LocalPlanner::creep(const PlanRequest& req, const Vec3& goal) {
   const double check = c.check_step > 0.0 ? c.check_step : 0.5 * map.resolution();
   const double deep_r = std::max(0.0, map.inflation() - map.resolution());
   const double start_clear = res.started_blocked ? raw_clearance(map, req.start.position, deep_r) : deep_r;
-  const double leave_within = map.inflation() + 2.0 * map.resolution();
+  const double leave_within = edge_leave_distance(map);
   const int segs = n - 3;
   const int S = std::max(2, static_cast<int>(std::ceil(2.0 * h / check)));
   bool inside = res.started_blocked;
@@ -1035,7 +1035,7 @@ PlanResult LocalPlanner::plan_once(const PlanRequest& req, const CpuBudget& budg
         req.leave_edge && !start_blocked ? raw_clearance(map, req.start.position, edge_r) : edge_r;
     const bool on_edge = req.leave_edge && !start_blocked && edge_clear < edge_r;
     res.left_edge = on_edge;
-    m.astar.set_edge_leave(on_edge ? map.inflation() + 2.0 * map.resolution() : 0.0);
+    m.astar.set_edge_leave(on_edge ? edge_leave_distance(map) : 0.0);
     // A goal beyond the floor or the ceiling: the nearest reachable altitude.
     Vec3 goal = req.local_goal;
     goal.z() = std::clamp(goal.z(), z_lo, z_hi);

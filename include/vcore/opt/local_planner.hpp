@@ -330,11 +330,19 @@ std::optional<double> first_collision(const spline::UniformBSpline& trajectory,
                                       const map::OccupancyMap& map, double t0, double t1, double step,
                                       bool outside_is_collision = true);
 
+/// How far along its way (arc length) a plan from a start inside the
+/// inflation, or on its edge with PlanRequest::leave_edge, may cross the
+/// inflated band: one inflation and two cells [m].
+inline double edge_leave_distance(const map::OccupancyMap& map) {
+  return map.inflation() + 2.0 * map.resolution();
+}
+
 /// Where a trajectory that starts on the inflation's edge (an edge exit,
 /// PlanRequest::leave_edge / PlanResult::left_edge) is out of the inflated
 /// band it crosses: the first time, after entering the band, at which it is
 /// free again, provided it got there within `leave_within` metres of arc
-/// from its start on cells that are not occupied on the raw map. -infinity
+/// (edge_leave_distance(), the planner's) from its start on cells that are
+/// not occupied on the raw map. -infinity
 /// when it never enters the band, or does not leave it so. A drone flying
 /// the exit checks the stretch before that time against sensed cells only
 /// (the agent's own checks would otherwise stop every exit at once).
