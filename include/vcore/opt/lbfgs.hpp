@@ -234,7 +234,7 @@ Lbfgs::Search Lbfgs::line_search(Vec& x, double& f, Vec& g, const Vec& d, double
       stmax = stp + 4.0 * (stp - stx);
     }
     stp = std::clamp(stp, p.min_step, p.max_step);
-    if (stp >= limit) stp = stx + 0.5 * (limit - stx);
+    if (limit < p.max_step && stp >= limit) stp = stx + 0.5 * (limit - stx);
     // No better point can be found: take the best so far.
     if (brackt && (stp <= stmin || stp >= stmax || stmax - stmin <= p.xtol * stmax)) stp = stx;
 
