@@ -97,6 +97,37 @@ TEST(CorePenalty, NoCoreNoCostAndCheapSwitch) {
   EXPECT_EQ(term.radius(), 2.0);
 }
 
+// The core positions are kept between evaluations (one solve asks the
+// same times again and again): every evaluation still equals a fresh
+// term's, when the control-point times change, the first free point
+// moves, or the core is changed in place (same object, same size).
+TEST(CorePenalty, KeptCorePositionsFollowEveryChange) {
+  spline::UniformBSpline core = line_spline(Vec3::Zero(), Vec3(1, 0, 0), 0.0, 20.0);
+  const spline::UniformBSpline drone = line_spline(Vec3(0, 2, 0), Vec3(1.2, 0, 0), 0.0, 5.0, 0.3);
+  const ControlPoints& q = drone.control_points();
+  const int n = static_cast<int>(q.cols());
+  CorePenalty kept(CorePenaltyConfig{0.5, false}, &core);
+  auto check = [&](const opt::SplineView& s, const char* what) {
+    ControlPoints g1 = ControlPoints::Zero(3, n), g2 = ControlPoints::Zero(3, n);
+    const double a = kept.evaluate(s, g1);
+    const double b = CorePenalty(CorePenaltyConfig{0.5, false}, &core).evaluate(s, g2);
+    EXPECT_EQ(a, b) << what;
+    EXPECT_EQ((g1 - g2).cwiseAbs().maxCoeff(), 0.0) << what;
+    return a;
+  };
+  const double first = check(opt::SplineView{q, 3, 0.3, 0.0, 0}, "first");
+  EXPECT_EQ(check(opt::SplineView{q, 3, 0.3, 0.0, 0}, "again"), first);
+  EXPECT_NE(check(opt::SplineView{q, 3, 0.3, 1.0, 0}, "later start"), first);
+  EXPECT_NE(check(opt::SplineView{q, 3, 0.4, 0.0, 0}, "other knot span"), first);
+  check(opt::SplineView{q, 3, 0.3, 0.0, 3}, "first free 3");
+  check(opt::SplineView{q, 3, 0.3, 0.0, 0}, "first free 0 again");
+  // The same core object, moved 1 m in y in place: the kept positions are stale.
+  ControlPoints cq = core.control_points();
+  cq.row(1).array() += 1.0;
+  core = spline::UniformBSpline(cq, core.degree(), core.knot_span(), core.start_time());
+  EXPECT_NE(check(opt::SplineView{q, 3, 0.3, 0.0, 0}, "core moved in place"), first);
+}
+
 TEST(CorePenalty, RefusesBadRadius) {
   for (double r : {0.0, -1.0, std::nan("")}) {
     try {

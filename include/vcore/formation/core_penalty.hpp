@@ -20,6 +20,8 @@
 /// is clamped to the core's time domain (before its start it is at its start,
 /// after its end it rests at its goal). Gradient: dJ/dQ_j = 2 w_dt (d_j - R)
 /// (Q_j - p_v(t_j)) / d_j, C^1 at d = R.
+#include <vector>
+
 #include "vcore/opt/cost_term.hpp"
 #include "vcore/spline/uniform_bspline.hpp"
 
@@ -48,12 +50,26 @@ class CorePenalty final : public opt::CostTerm {
   double radius() const noexcept { return config_.radius; }
 
   const char* name() const noexcept override { return "core"; }
-  /// Unweighted J_v; adds dJ_v/dQ into `gradient`. No allocation, no throw.
+  /// Unweighted J_v; adds dJ_v/dQ into `gradient`. No allocation once a
+  /// problem of the size was seen, no throw. The core positions p_v(t_j)
+  /// are kept between calls for the same control-point times and the same
+  /// core (its control points compared exactly, so a core changed in place
+  /// is seen too): an optimizer's evaluations of one solve compute them once.
+  /// Not thread-safe (the kept positions); one per drone.
   double evaluate(const opt::SplineView& s, ControlPoints& gradient) const override;
 
  private:
+  /// Makes at_ hold the core at the control-point times of `s`.
+  void update_positions(const opt::SplineView& s) const;
+
   CorePenaltyConfig config_;
   const spline::UniformBSpline* core_ = nullptr;
+  // The kept core positions and what they were computed for.
+  mutable std::vector<Vec3> at_;
+  mutable ControlPoints for_core_q_;
+  mutable const spline::UniformBSpline* for_core_ = nullptr;
+  mutable double for_core_t0_ = 0.0, for_core_dt_ = 0.0, for_t0_ = 0.0, for_dt_ = 0.0;
+  mutable int for_core_degree_ = -1, for_degree_ = -1, for_first_ = -1, for_n_ = -1;
 };
 
 }  // namespace vcore::formation
