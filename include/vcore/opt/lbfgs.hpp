@@ -126,8 +126,8 @@ LbfgsResult Lbfgs::minimize(int n, double* x_in, Objective&& fg, Stop&& stop, co
     return r;
   const int m = p.memory;
   // Work arrays: grow only (no allocation once the largest n and m were seen).
-  stride_ = (n + 1) & ~1;
-  const std::size_t need = static_cast<std::size_t>(5 + 2 * m) * static_cast<std::size_t>(stride_) + 2;
+  stride_ = n;
+  const std::size_t need = static_cast<std::size_t>(5 + 2 * m) * static_cast<std::size_t>(n);
   if (buffer_.size() < need) buffer_.assign(need, 0.0);
   if (alpha_.size() < static_cast<std::size_t>(m)) alpha_.assign(static_cast<std::size_t>(m), 0.0);
   if (ys_.size() < static_cast<std::size_t>(m)) ys_.assign(static_cast<std::size_t>(m), 0.0);
