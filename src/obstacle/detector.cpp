@@ -104,7 +104,7 @@ bool LargeObstacleDetector::prepare_window(const map::OccupancyMap& map, const V
   wz_ = 2 * (hz_ + 1) + 1;
   const std::size_t n = static_cast<std::size_t>(wx_) * wx_ * wz_;
   if (cell_.size() != n) {
-    cell_.assign(n, 0u);
+    cell_.reset(n);
     stamp_value_ = 0;
   }
   next_stamp();
@@ -129,7 +129,7 @@ Vec3 LargeObstacleDetector::cell_center(int dx, int dy, int dz) const noexcept {
 
 void LargeObstacleDetector::next_stamp() {
   if (++stamp_value_ >= (1u << 28)) {  // wrapped: clear once
-    std::fill(cell_.begin(), cell_.end(), 0u);
+    cell_.reset(cell_.size());
     stamp_value_ = 1;
   }
 }

@@ -39,6 +39,7 @@
 
 #include "vcore/core/paper.hpp"
 #include "vcore/core/types.hpp"
+#include "vcore/core/zeroed_memory.hpp"
 #include "vcore/map/occupancy_map.hpp"
 #include "vcore/map/voxel_grid.hpp"
 #include "vcore/spline/uniform_bspline.hpp"
@@ -199,7 +200,11 @@ class LargeObstacleDetector {
   int hr_ = 0, hz_ = 0, wx_ = 0, wz_ = 0;
   /// stamp << 4 | class (0 free, 1 occupied, 2 unknown) | 8 (in region);
   /// a cell is classified in this analysis when its stamp == stamp_value_.
-  std::vector<std::uint32_t> cell_;
+  /// Lazily mapped zero pages: an analysis touches the cells near the
+  /// obstacle, seldom the whole window (371 000 cells, 1.5 MB, at the
+  /// defaults and a 0.1 m map), and
+  /// zero-filling it at once cost 3.5 % of a 64-drone trial.
+  memory::ZeroedArray<std::uint32_t> cell_;
   std::uint32_t stamp_value_ = 0;
   void next_stamp();
   std::vector<std::int32_t> queue_;
