@@ -221,6 +221,19 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
   // of the layer that also holds drones from their goals, measured worse
   // (docs/experiments.md, "Links and faults").
   std::optional<opt::WeightedTerm> layer_term;
+  if (on_layer) {
+    // Held on its layer: the goal and the via points alone let the other
+    // terms (the last-heard neighbours, the obstacles) take it back down
+    // toward the others' altitude (e3-silent-3, seed 12: 1.8 -> 1.65 m
+    // under a drone at 1.35 m, a collision).
+    opt::AltitudeCost::Limits lim;
+    lim.margin = 0.0;
+    detail::hold_own_layer(lim, s.position.z(), goal().z(), req.local_goal.z());
+    layer_bound.set_limits(lim);
+    layer_term = opt::WeightedTerm{planner.config().lambda_altitude, &layer_bound};
+    req.extra_terms.push_back(*layer_term);
+    ++stats.layer_holds;
+  }
   if (cfg.additions.lost_link_layer && !on_layer && cfg.mode == FormationMode::kVirtualCore && core) {
     opt::AltitudeCost::Limits lim;
     lim.margin = 0.0;

@@ -31,4 +31,17 @@ inline void tighten_layer_bound(opt::AltitudeCost::Limits& lim, double z, double
     lim.z_min = std::max(lim.z_min, std::min(mid, z));
 }
 
+/// The bound that keeps a drone that hears nobody on its own separation
+/// layer at `layer` (its goal at `goal_z`, the drone at `z`): a floor at the
+/// layer for a layer above the goal, a ceiling for one below, never beyond
+/// where the drone is (it climbs or sinks to the layer, then stays). The
+/// others keep to their side of the middle (tighten_layer_bound): with the
+/// drone held on the layer the two are half the offset apart at least.
+inline void hold_own_layer(opt::AltitudeCost::Limits& lim, double z, double goal_z, double layer) {
+  if (layer > goal_z)
+    lim.z_min = std::min(layer, z);
+  else
+    lim.z_max = std::max(layer, z);
+}
+
 }  // namespace vcore::agent::detail

@@ -154,30 +154,55 @@ bool FreeHints::key(const Vec3& p, std::uint64_t& k) const {
   return true;
 }
 
+std::size_t FreeHints::probe(std::uint64_t k) const noexcept {
+  // A 64-bit finalizer (MurmurHash3's fmix64): the keys are packed cell
+  // coordinates, whose low bits alone would crowd neighbouring cells.
+  std::uint64_t h = k;
+  h ^= h >> 33;
+  h *= 0xff51afd7ed558ccdULL;
+  h ^= h >> 33;
+  h *= 0xc4ceb9fe1a85ec53ULL;
+  h ^= h >> 33;
+  const std::size_t mask = table_.size() - 1;
+  std::size_t i = static_cast<std::size_t>(h) & mask;
+  while (table_[i].key != kNoKey && table_[i].key != k) i = (i + 1) & mask;
+  return i;
+}
+
+void FreeHints::grow() {
+  std::vector<Slot> old;
+  old.swap(table_);
+  table_.assign(old.empty() ? 1024 : 2 * old.size(), Slot{kNoKey, 0});
+  for (const Slot& e : old)
+    if (e.key != kNoKey) table_[probe(e.key)] = e;
+}
+
 bool FreeHints::add(const Vec3& p, int source) {
   std::uint64_t k;
   if (!key(p, k)) return true;
   std::uint64_t& last = last_of_[static_cast<std::size_t>(slot(source))];
   if (k == last) return true;  // this source's bit is set there already
-  std::uint64_t* bits;
-  if (keys_.size() >= capacity_) {
-    const auto it = keys_.find(k);
-    if (it == keys_.end()) return false;
-    bits = &it->second;
-  } else {
-    if (keys_.empty()) keys_.reserve(1024);
-    bits = &keys_.try_emplace(k, 0).first->second;
+  if (table_.empty()) grow();
+  std::size_t i = probe(k);
+  if (table_[i].key == kNoKey) {
+    if (count_ >= capacity_) return false;
+    if (2 * (count_ + 1) > table_.size()) {
+      grow();
+      i = probe(k);
+    }
+    table_[i] = Slot{k, 0};
+    ++count_;
   }
-  *bits |= bit(source);
+  table_[i].sources |= bit(source);
   last = k;
   return true;
 }
 
 bool FreeHints::contains(const Vec3& p) const {
   std::uint64_t k;
-  if (keys_.empty() || !key(p, k)) return false;
-  const auto it = keys_.find(k);
-  return it != keys_.end() && (it->second & active_) != 0;
+  if (count_ == 0 || !key(p, k)) return false;
+  const Slot& e = table_[probe(k)];
+  return e.key == k && (e.sources & active_) != 0;
 }
 
 inline bool AStar::blocked(const map::OccupancyMap& map, int x, int y, int z) {

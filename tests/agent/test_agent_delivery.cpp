@@ -363,6 +363,30 @@ TEST(AgentDelivery, TheLayerBoundCases) {
   EXPECT_DOUBLE_EQ(l.z_max, 1.3);
 }
 
+// The drone that hears nobody, on its own layer (goal at 1.0 m): a floor
+// at a layer above (a ceiling at one below), never beyond where it is.
+TEST(AgentDelivery, TheOwnLayerHoldCases) {
+  using Limits = opt::AltitudeCost::Limits;
+  const double inf = std::numeric_limits<double>::infinity();
+  auto hold = [&](double z, double layer) {
+    Limits l;
+    agent::detail::hold_own_layer(l, z, 1.0, layer);
+    return l;
+  };
+  Limits l = hold(1.8, 1.8);  // on it
+  EXPECT_DOUBLE_EQ(l.z_min, 1.8);
+  EXPECT_EQ(l.z_max, inf);
+  l = hold(1.2, 1.8);  // still climbing: held from sinking only
+  EXPECT_DOUBLE_EQ(l.z_min, 1.2);
+  l = hold(2.0, 1.8);  // above it: may come down to it
+  EXPECT_DOUBLE_EQ(l.z_min, 1.8);
+  l = hold(0.5, 0.2);  // a layer below the goal: the mirror image
+  EXPECT_DOUBLE_EQ(l.z_max, 0.5);
+  EXPECT_EQ(l.z_min, -inf);
+  l = hold(0.1, 0.2);
+  EXPECT_DOUBLE_EQ(l.z_max, 0.2);
+}
+
 // A silent neighbour that this drone sees (Agent::on_sighting) is avoided
 // on a straight line from where it was seen, at its velocity, instead of on
 // its guessed core slot, while the sighting is fresh; then the guess again.

@@ -346,6 +346,7 @@ struct AgentStats {
   std::uint64_t lost_link_layers = 0;          ///< times this drone, hearing nobody, took the separation layer
   std::uint64_t quiet_paths = 0;               ///< times a quiet neighbour's path was laid out to avoid (Additions::quiet_paths)
   std::uint64_t layer_ceilings = 0;            ///< plans kept off a quiet neighbour's separation layer (Additions::lost_link_layer)
+  std::uint64_t layer_holds = 0;               ///< plans of a drone hearing nobody held on its own layer (Additions::lost_link_layer)
   // Delivery (docs/integration.md, "Delivery").
   std::uint64_t messages_stale = 0;      ///< refused as older than held (part of messages_refused)
   std::uint64_t trajectory_resends = 0;  ///< own trajectory re-sent unchanged (or hold announcements)
@@ -408,6 +409,7 @@ inline const std::vector<AgentStatsCounter>& reported_agent_counters() {
       {"lost_link_layers", &AgentStats::lost_link_layers},
       {"quiet_paths", &AgentStats::quiet_paths},
       {"layer_ceilings", &AgentStats::layer_ceilings},
+      {"layer_holds", &AgentStats::layer_holds},
   };
   return kList;
 }

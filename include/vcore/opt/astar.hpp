@@ -11,7 +11,6 @@
 #include <cstdlib>
 #include <memory>
 #include <iosfwd>
-#include <unordered_map>
 #include <limits>
 #include <vector>
 
@@ -78,10 +77,11 @@ class FreeHints {
   std::uint64_t active() const noexcept { return active_; }
   static std::uint64_t bit(int source) noexcept { return std::uint64_t{1} << slot(source); }
   void clear() noexcept {
-    keys_.clear();
+    for (Slot& e : table_) e.key = kNoKey;
+    count_ = 0;
     last_of_.fill(kNoKey);
   }
-  std::size_t size() const noexcept { return keys_.size(); }
+  std::size_t size() const noexcept { return count_; }
   double cell() const noexcept { return cell_; }
 
  private:
@@ -95,7 +95,20 @@ class FreeHints {
   /// The cell each source's bit was last set in (a trail's points come a
   /// fraction of a cell apart: most repeat the one before; no look-up then).
   std::array<std::uint64_t, 64> last_of_;  ///< kNoKey: none yet (the constructor fills it)
-  std::unordered_map<std::uint64_t, std::uint64_t> keys_;  ///< cell -> sources
+  /// Cell -> sources: open addressing with linear probing in a table of a
+  /// power-of-two size at most half full (kNoKey: an empty slot). One
+  /// probe of a cache line where std::unordered_map took a division and a
+  /// node's pointer (the trails of 63 neighbours are recorded every step of
+  /// a 64-drone swarm; docs/performance.md).
+  struct Slot {
+    std::uint64_t key;
+    std::uint64_t sources;
+  };
+  std::vector<Slot> table_;
+  std::size_t count_ = 0;
+  /// The slot of key k, or of the empty slot where it would go (table_ not empty).
+  std::size_t probe(std::uint64_t k) const noexcept;
+  void grow();
 };
 
 enum class AStarStatus { kFound, kStartBlocked, kGoalBlocked, kNoPath, kLimitReached };
