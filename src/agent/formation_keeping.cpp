@@ -168,6 +168,9 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
     const double layer = layer_altitude(goal().z());
     if (std::isfinite(layer)) {
       layer_now = true;
+      if (std::abs(s.position.z() - layer) > 0.1 * cfg.policy.lost_link_altitude_offset)
+        detail::cut_way(s.position, cfg.policy.lost_link_climb_distance, req.via_points, req.local_goal,
+                        req.goal_velocity, std::min(v_alloc, cfg.max_speed));
       req.local_goal.z() = layer;
       for (Vec3& v : req.via_points) v.z() = layer;
       req.goal_velocity.z() = 0.0;

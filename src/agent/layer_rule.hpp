@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "vcore/core/types.hpp"
 #include "vcore/opt/cost_terms.hpp"
 
 namespace vcore::agent::detail {
@@ -42,6 +43,31 @@ inline void hold_own_layer(opt::AltitudeCost::Limits& lim, double z, double goal
     lim.z_min = std::min(layer, z);
   else
     lim.z_max = std::max(layer, z);
+}
+
+/// Shortens the way from `from` through `via` to `goal` to its first
+/// `length` metres (horizontally): `goal` becomes the point there, `via`
+/// keeps the points before it, and `goal_velocity` the way's direction at
+/// that point at `speed` (the plan flies on through it). A shorter way is
+/// left as it is.
+inline void cut_way(const Vec3& from, double length, Vec3List& via, Vec3& goal, Vec3& goal_velocity, double speed) {
+  Vec3 last = from;
+  double acc = 0.0;
+  for (std::size_t k = 0; k <= via.size(); ++k) {
+    const Vec3 next = k < via.size() ? via[k] : goal;
+    const double seg = (next - last).head<2>().norm();
+    if (seg > 1e-9 && acc + seg >= length) {
+      const Vec3 dir = (next - last) / seg;  // per horizontal metre
+      goal = last + dir * (length - acc);
+      via.resize(k);
+      Vec3 h = next - last;
+      h.z() = 0.0;
+      goal_velocity = h.normalized() * speed;
+      return;
+    }
+    acc += seg;
+    last = next;
+  }
 }
 
 }  // namespace vcore::agent::detail

@@ -35,6 +35,7 @@ const std::vector<PolicyField>& policy_fields() {
       {"lost_link_altitude_offset", &P::lost_link_altitude_offset, nullptr, 0.0, true, "m"},
       {"lost_link_age", &P::lost_link_age, nullptr, 0.0, true, "s"},
       {"lost_link_descent_radius", &P::lost_link_descent_radius, nullptr, 0.0, true, "m"},
+      {"lost_link_climb_distance", &P::lost_link_climb_distance, nullptr, 0.0, true, "m"},
       {"quiet_path_spacing", &P::quiet_path_spacing, nullptr, 0.0, true, "m"},
   };
   return f;

@@ -387,6 +387,32 @@ TEST(AgentDelivery, TheOwnLayerHoldCases) {
   EXPECT_DOUBLE_EQ(l.z_max, 0.2);
 }
 
+// The way to the layer cut short (AgentPolicy::lost_link_climb_distance):
+// the goal moves to the point that far along the way (horizontally), the
+// via points beyond it are dropped, the goal velocity follows the way.
+TEST(AgentDelivery, TheClimbCutsTheWayShort) {
+  Vec3List via{Vec3(1, 0, 1), Vec3(1, 3, 1)};
+  Vec3 goal(5, 3, 1), gv = Vec3::Zero();
+  agent::detail::cut_way(Vec3(0, 0, 1), 2.5, via, goal, gv, 1.5);
+  ASSERT_EQ(via.size(), 1u);  // (1, 0) kept, (1, 3) beyond
+  EXPECT_LT((goal - Vec3(1, 1.5, 1)).norm(), 1e-12);
+  EXPECT_LT((gv - Vec3(0, 1.5, 0)).norm(), 1e-12);
+  // Horizontal metres: a climbing way is cut by its ground track.
+  via.clear();
+  goal = Vec3(8, 0, 3);
+  agent::detail::cut_way(Vec3(0, 0, 1), 2.0, via, goal, gv, 1.0);
+  EXPECT_LT((goal - Vec3(2, 0, 1.5)).norm(), 1e-12);
+  EXPECT_LT((gv - Vec3(1, 0, 0)).norm(), 1e-12);
+  // A way shorter than the cut is left as it is.
+  via = {Vec3(1, 0, 1)};
+  goal = Vec3(2, 0, 1);
+  gv = Vec3(0.3, 0, 0);
+  agent::detail::cut_way(Vec3(0, 0, 1), 2.5, via, goal, gv, 1.5);
+  EXPECT_EQ(via.size(), 1u);
+  EXPECT_EQ(goal, Vec3(2, 0, 1));
+  EXPECT_EQ(gv, Vec3(0.3, 0, 0));
+}
+
 // A silent neighbour that this drone sees (Agent::on_sighting) is avoided
 // on a straight line from where it was seen, at its velocity, instead of on
 // its guessed core slot, while the sighting is fresh; then the guess again.

@@ -160,29 +160,35 @@ TEST(RunnerFaults, ADroneThatHearsNobodyFliesOnTheSeparationLayer) {
   EXPECT_LT(peak(off, 1), 1.0 + 0.3);
 }
 
-// A drone that hears nobody is held on its layer, not only led there by
-// its goal: in the calibrated forest, drone 1 silent from t = 3 s (trial
-// seed 12 of the "Links and faults" row e3-silent-3) had followed drone 2
-// through a gap and, pulled by its other terms, sunk from its layer at
-// 1.8 m to 1.65 m onto drone 2 below it (a collision at 7.4 s). From the
-// moment it reaches the layer until it is over its goal it now stays on it.
-TEST(RunnerFaults, ASilentDroneIsHeldOnItsLayerInTheForest) {
+// A drone that hears nobody climbs to its layer within a few metres and is
+// held there, not only led there by a goal a planning horizon out: in the
+// calibrated forest with drone 1 silent from t = 3 s ("Links and faults",
+// row e3-silent-3), trial seed 12 had it sink from 1.8 m to 1.65 m onto
+// drone 2 below (a collision at 7.4 s), and seed 17 had it take 10 s to
+// rise 0.55 m (a collision at 17.2 s with drone 2 under it). It now
+// reaches the layer within 3 s of hearing nobody (t = 4.5 s) and stays on
+// it until it is over its goal.
+class SilentLayer : public ::testing::TestWithParam<int> {};
+TEST_P(SilentLayer, ASilentDroneClimbsToAndIsHeldOnItsLayerInTheForest) {
   std::ifstream in(std::string(VCORE_SOURCE_DIR) + "/scenarios/e3-forest.yaml");
   std::stringstream text;
   text << in.rdbuf();
   ASSERT_FALSE(text.str().empty());
   Scenario sc = parse_scenario(text.str() + "\nfaults:\n  - {drone: 1, at: 3, kind: silent}\n", "e3-silent-3.yaml");
-  sc.seed = 12;
+  sc.seed = static_cast<std::uint64_t>(GetParam());
   const TrialRecord r = run_trial(sc, 0);
   const TrialMetrics m = compute_metrics(r);
   EXPECT_TRUE(m.success) << m.failure_detail;
   const auto& p = r.drones[1].position;
+  const auto& t = r.drones[1].t;
   const Vec3 goal = sc.swarm.goals[1];
   const double layer = goal.z() + 0.8;  // AgentPolicy::lost_link_altitude_offset
   std::size_t k = 0;
   while (k < p.size() && p[k].z() < layer - 0.05) ++k;
   ASSERT_LT(k, p.size()) << "the silent drone never reached its layer";
+  EXPECT_LT(t[k], 3.0 + 1.5 + 3.0) << "it took until t = " << t[k] << " s to reach its layer";
   double lowest = layer;
   for (; k < p.size() && (p[k] - goal).head<2>().norm() > 1.0; ++k) lowest = std::min(lowest, p[k].z());
   EXPECT_GT(lowest, layer - 0.1) << "the silent drone sank from its layer";
 }
+INSTANTIATE_TEST_SUITE_P(RunnerFaults, SilentLayer, ::testing::Values(12, 17));

@@ -122,6 +122,14 @@ struct AgentPolicy {
   /// planning horizon out, most of the remaining collisions of the
   /// silent-drone runs were the descent onto a neighbour near the goals.
   double lost_link_descent_radius = 1.0;
+  /// ... and while more than a tenth of the offset off its layer, climbs
+  /// (or sinks) to it within this far along its way [m], > 0: its local
+  /// goal is on the layer this far ahead instead of a planning horizon out.
+  /// With the layer only at the horizon's end, each replan climbed a
+  /// fraction of the way and the drone took 10 s to rise 0.55 m (E3, drone
+  /// 1 silent from 3 s, seed 17: still 0.35 m above a neighbour when they
+  /// met). 2.5 m: 0.8 m of climb at 1.5 m/s in under 2 s, well inside a_max.
+  double lost_link_climb_distance = 2.5;
   /// Spacing of the points a quiet neighbour is avoided at along its last
   /// trajectory [m], > 0 (Additions::quiet_paths): below the 0.5 m
   /// conflict distance, so that no stretch of it is left out.
