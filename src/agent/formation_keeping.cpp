@@ -213,7 +213,8 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
   const bool formation_terms = !req.extra_terms.empty();
   // A neighbour gone quiet flies its separation layer (it hears nobody
   // either: the same rule, Additions::lost_link_layer). This drone keeps
-  // short of the middle between its own goal's altitude and that layer, a
+  // short of the middle between its own goal's altitude and that layer, or
+  // a conflict distance short of the layer where that is farther, a
   // soft ceiling (a floor for a layer below), so that no obstacle round
   // which it climbs takes it into the quiet drone's layer; never past
   // where it starts (a bound beyond the start pulls the plan faster than
@@ -231,7 +232,8 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
     // under a drone at 1.35 m, a collision).
     opt::AltitudeCost::Limits lim;
     lim.margin = 0.0;
-    detail::hold_own_layer(lim, s.position.z(), goal().z(), req.local_goal.z());
+    detail::hold_own_layer(lim, s.position.z(), goal().z(), req.local_goal.z(),
+                           0.1 * cfg.policy.lost_link_altitude_offset);
     layer_bound.set_limits(lim);
     layer_term = opt::WeightedTerm{planner.config().lambda_altitude, &layer_bound};
     req.extra_terms.push_back(*layer_term);
@@ -247,7 +249,7 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
       if (j == id || !(heard[j].quiet || heard[j].lost)) continue;
       const double layer = neighbour_layer(j);
       if (!std::isfinite(layer)) continue;
-      detail::tighten_layer_bound(lim, z, own_z, layer, far_from_goal);
+      detail::tighten_layer_bound(lim, z, own_z, layer, far_from_goal, planner.config().conflict_distance);
       any = true;
     }
     if (any && lim.z_max > lim.z_min) {

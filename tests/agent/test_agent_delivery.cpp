@@ -361,30 +361,47 @@ TEST(AgentDelivery, TheLayerBoundCases) {
   agent::detail::tighten_layer_bound(l, 1.0, 1.0, 1.8, true);
   agent::detail::tighten_layer_bound(l, 1.0, 1.0, 1.6, true);
   EXPECT_DOUBLE_EQ(l.z_max, 1.3);
+  // Kept a conflict distance (0.5 m) off the layer where the middle is
+  // nearer: the ceiling at 1.3 m, "beyond it" from 2.3 m.
+  auto kept = [&](double z, double layer, bool far) {
+    Limits k;
+    agent::detail::tighten_layer_bound(k, z, 1.0, layer, far, 0.5);
+    return k;
+  };
+  EXPECT_DOUBLE_EQ(kept(1.0, 1.8, true).z_max, 1.3);
+  EXPECT_DOUBLE_EQ(kept(2.25, 1.8, true).z_max, 2.25) << "not beyond yet: held where it is";
+  EXPECT_DOUBLE_EQ(kept(2.4, 1.8, true).z_min, 2.3);
+  EXPECT_DOUBLE_EQ(kept(1.0, 0.2, true).z_min, 0.7);
+  // A layer far off: the middle is the farther, and stays.
+  EXPECT_DOUBLE_EQ(kept(1.0, 3.0, true).z_max, 2.0);
 }
 
 // The drone that hears nobody, on its own layer (goal at 1.0 m): a floor
-// at a layer above (a ceiling at one below), never beyond where it is.
+// at a layer above and a ceiling 0.1 m over it (mirrored for one below),
+// never beyond where it is.
 TEST(AgentDelivery, TheOwnLayerHoldCases) {
   using Limits = opt::AltitudeCost::Limits;
-  const double inf = std::numeric_limits<double>::infinity();
   auto hold = [&](double z, double layer) {
     Limits l;
-    agent::detail::hold_own_layer(l, z, 1.0, layer);
+    agent::detail::hold_own_layer(l, z, 1.0, layer, 0.1);
+    l.validate();
     return l;
   };
   Limits l = hold(1.8, 1.8);  // on it
   EXPECT_DOUBLE_EQ(l.z_min, 1.8);
-  EXPECT_EQ(l.z_max, inf);
+  EXPECT_DOUBLE_EQ(l.z_max, 1.9);
   l = hold(1.2, 1.8);  // still climbing: held from sinking only
   EXPECT_DOUBLE_EQ(l.z_min, 1.2);
-  l = hold(2.0, 1.8);  // above it: may come down to it
+  EXPECT_DOUBLE_EQ(l.z_max, 1.9);
+  l = hold(2.0, 1.8);  // above it: may come down to it, no higher
   EXPECT_DOUBLE_EQ(l.z_min, 1.8);
+  EXPECT_DOUBLE_EQ(l.z_max, 2.0);
   l = hold(0.5, 0.2);  // a layer below the goal: the mirror image
   EXPECT_DOUBLE_EQ(l.z_max, 0.5);
-  EXPECT_EQ(l.z_min, -inf);
-  l = hold(0.1, 0.2);
+  EXPECT_DOUBLE_EQ(l.z_min, 0.1);
+  l = hold(0.05, 0.2);
   EXPECT_DOUBLE_EQ(l.z_max, 0.2);
+  EXPECT_DOUBLE_EQ(l.z_min, 0.05);
 }
 
 // The way to the layer cut short (AgentPolicy::lost_link_climb_distance):
