@@ -202,8 +202,8 @@ class LargeObstacleDetector {
   /// a cell is classified in this analysis when its stamp == stamp_value_.
   /// Lazily mapped zero pages: an analysis touches the cells near the
   /// obstacle, seldom the whole window (371 000 cells, 1.5 MB, at the
-  /// defaults and a 0.1 m map), and
-  /// zero-filling it at once cost 3.5 % of a 64-drone trial.
+  /// defaults and a 0.1 m map), and zero-filling it at once cost 3.5 % of
+  /// a 64-drone trial (64 windows each).
   memory::ZeroedArray<std::uint32_t> cell_;
   std::uint32_t stamp_value_ = 0;
   void next_stamp();
