@@ -1227,6 +1227,39 @@ TEST(FreeHints, InterleavedSourcesKeepEachSourcesCells) {
   }
 }
 
+// Many cells: the table grows several times (it starts at 1024 slots and
+// is kept at most half full), every cell added is found with its sources
+// after each growth, cells never added are not, the capacity still
+// refuses the cell past it, and clear() empties the grown table.
+TEST(FreeHints, GrowingTableKeepsEveryCell) {
+  constexpr int kCells = 6000;
+  FreeHints h(0.2, kCells);
+  auto at = [](int i) {  // distinct cells on a 3-D lattice, centres
+    return Vec3(0.2 * (i % 37) + 0.1, 0.2 * ((i / 37) % 41) - 3.9, 0.2 * (i / (37 * 41)) + 0.1);
+  };
+  for (int i = 0; i < kCells; ++i) {
+    ASSERT_TRUE(h.add(at(i), i % 3));
+    if (i == 511 || i == 1023 || i == 2047 || i == 4095) {  // around each growth
+      for (int k = 0; k <= i; ++k) ASSERT_TRUE(h.contains(at(k))) << "cell " << k << " after " << i + 1;
+    }
+  }
+  EXPECT_EQ(h.size(), static_cast<std::size_t>(kCells));
+  for (int i = 0; i < kCells; ++i) ASSERT_TRUE(h.contains(at(i))) << i;
+  for (int i = kCells; i < kCells + 500; ++i) EXPECT_FALSE(h.contains(at(i))) << i;
+  EXPECT_FALSE(h.add(at(kCells), 0)) << "past the capacity";
+  EXPECT_TRUE(h.add(at(6), 1)) << "a cell already there needs no room";
+  // Sources survive the growths: cell i was added by source i % 3.
+  h.set_active(FreeHints::bit(1));
+  for (int i = 0; i < 300; ++i) EXPECT_EQ(h.contains(at(i)), i % 3 == 1 || i == 6) << i;
+  h.set_active(~std::uint64_t{0});
+  h.clear();
+  EXPECT_EQ(h.size(), 0u);
+  for (int i = 0; i < kCells; i += 97) EXPECT_FALSE(h.contains(at(i)));
+  EXPECT_TRUE(h.add(at(5)));
+  EXPECT_TRUE(h.contains(at(5)));
+  EXPECT_EQ(h.size(), 1u);
+}
+
 // A low bar across the way (z < 1.2) that ends at y = +-1: over it is
 // shorter, round it is level. vertical_cost 3 goes round.
 TEST(AStar, VerticalCostPrefersGoingRound) {
