@@ -161,6 +161,7 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
     }
   }
   bool layer_now = false;
+  double own_layer = std::numeric_limits<double>::quiet_NaN();  // this drone's layer, when it flies one
   if (cfg.additions.lost_link_layer && hears_nobody && !escaping &&
       (goal() - s.position).head<2>().norm() > cfg.policy.lost_link_descent_radius) {
     // The separation layer: the same way, at goal z +- the offset (above
@@ -168,6 +169,7 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
     const double layer = layer_altitude(goal().z());
     if (std::isfinite(layer)) {
       layer_now = true;
+      own_layer = layer;
       if (std::abs(s.position.z() - layer) > 0.1 * cfg.policy.lost_link_altitude_offset)
         detail::cut_way(s.position, cfg.policy.lost_link_climb_distance, req.via_points, req.local_goal,
                         req.goal_velocity, std::min(v_alloc, cfg.max_speed));
@@ -232,8 +234,7 @@ void Agent::Impl::replan(double now, const State& s, StepResult& r) {
     // under a drone at 1.35 m, a collision).
     opt::AltitudeCost::Limits lim;
     lim.margin = 0.0;
-    detail::hold_own_layer(lim, s.position.z(), goal().z(), req.local_goal.z(),
-                           0.1 * cfg.policy.lost_link_altitude_offset);
+    detail::hold_own_layer(lim, s.position.z(), goal().z(), own_layer, 0.1 * cfg.policy.lost_link_altitude_offset);
     layer_bound.set_limits(lim);
     layer_term = opt::WeightedTerm{planner.config().lambda_altitude, &layer_bound};
     req.extra_terms.push_back(*layer_term);
